@@ -1,0 +1,1 @@
+"""Motion layer: PlaCo IK, TOPP-RA timing, limit checks, reachability masks."""
