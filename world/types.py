@@ -142,3 +142,11 @@ class ExecutionResult:
     duration_s: float = 0.0  # robot time spent
     q_final: np.ndarray | None = None
     details: dict = field(default_factory=dict)
+
+
+# The scene (the reference's table collision box has its top at z = -0.02; a sponge mattress lies on it; the
+# garment grasp heights of the reference are z = 0.045-0.055, so the mattress top is at z = 0.04).
+TABLE_TOP_Z_M = -0.02
+MATTRESS_TOP_Z_M = 0.04  # the surface the garment lies on ("table plane" for pixel <-> world)
+# TCP workspace box (reference `is_pose_within_workspace`): x, y, z ranges in metres.
+WORKSPACE_M = {"x": (0.12, 0.68), "y": (-0.5, 0.5), "z": (0.035, 0.6)}
