@@ -83,3 +83,127 @@ def rotation_index_to_angle(h) -> np.ndarray:
 
 def angle_to_rotation_index(theta) -> np.ndarray:
     return np.mod(np.rint(np.asarray(theta) / (2 * np.pi / N_ROTATIONS)).astype(int), N_ROTATIONS)
+
+
+# --- Image-plane directions <-> image angles (the convention above, written once) -------------------------------------
+
+def image_angle_to_direction(theta) -> np.ndarray:
+    """On-screen unit direction (du, dv) of image angle ``theta`` (clockwise from image-up). (...,) -> (..., 2)."""
+    theta = np.asarray(theta, dtype=float)
+    return np.stack([np.sin(theta), -np.cos(theta)], axis=-1)
+
+
+def direction_to_image_angle(d) -> np.ndarray:
+    """Image angle in [0, 2*pi) of on-screen direction(s) ``d`` = (du, dv). (..., 2) -> (...,)."""
+    d = np.asarray(d, dtype=float)
+    return np.mod(np.arctan2(d[..., 0], -d[..., 1]), 2 * np.pi)
+
+
+# --- Full camera frame (1032x772) <-> network view (256x192): crop rows/cols, then resize -----------------------------
+# cv2.resize maps pixel centres: u_net = (u_full - c0 + 0.5) * sx - 0.5 (the same mapping as network_intrinsics).
+
+def _crop_scale() -> tuple[float, float, float, float]:
+    from world.types import NET_CROP_COLS, NET_CROP_ROWS, NET_H, NET_W
+
+    sx = NET_W / (NET_CROP_COLS[1] - NET_CROP_COLS[0])
+    sy = NET_H / (NET_CROP_ROWS[1] - NET_CROP_ROWS[0])
+    return float(NET_CROP_COLS[0]), float(NET_CROP_ROWS[0]), sx, sy
+
+
+def full_to_net_points(uv_full) -> np.ndarray:
+    """Full-frame pixels (N, 2) -> network-view pixels (N, 2). Points outside the crop map outside [0, 256) x [0, 192)."""
+    c0, r0, sx, sy = _crop_scale()
+    uv = np.asarray(uv_full, dtype=float)
+    return np.stack([(uv[..., 0] - c0 + 0.5) * sx - 0.5, (uv[..., 1] - r0 + 0.5) * sy - 0.5], axis=-1)
+
+
+def net_to_full_points(uv_net) -> np.ndarray:
+    """Network-view pixels (N, 2) -> full-frame pixels (N, 2); the exact inverse of :func:`full_to_net_points`."""
+    c0, r0, sx, sy = _crop_scale()
+    uv = np.asarray(uv_net, dtype=float)
+    return np.stack([(uv[..., 0] + 0.5) / sx - 0.5 + c0, (uv[..., 1] + 0.5) / sy - 0.5 + r0], axis=-1)
+
+
+def full_to_net_affine() -> np.ndarray:
+    """(3, 3) homogeneous affine with ``[u_net, v_net, 1] = A @ [u_full, v_full, 1]``."""
+    c0, r0, sx, sy = _crop_scale()
+    return np.array([[sx, 0.0, (0.5 - c0) * sx - 0.5], [0.0, sy, (0.5 - r0) * sy - 0.5], [0.0, 0.0, 1.0]])
+
+
+def full_to_net_angle(theta_full) -> np.ndarray:
+    """Image angle in the full frame -> the same physical direction's angle in the network view (sx != sy slightly)."""
+    _, _, sx, sy = _crop_scale()
+    d = image_angle_to_direction(theta_full)
+    return direction_to_image_angle(d * np.array([sx, sy]))
+
+
+def net_to_full_angle(theta_net) -> np.ndarray:
+    _, _, sx, sy = _crop_scale()
+    d = image_angle_to_direction(theta_net)
+    return direction_to_image_angle(d / np.array([sx, sy]))
+
+
+def full_to_net_image(img: np.ndarray, interpolation: str = "area") -> np.ndarray:
+    """Crop a full frame (772, 1032[, C]) to the network's rows/cols and resize to (192, 256[, C]).
+
+    interpolation: "area" (grey images), "nearest" (masks, depth with 0 = invalid), "linear".
+    """
+    import cv2
+
+    from world.types import NET_CROP_COLS, NET_CROP_ROWS, NET_H, NET_W
+
+    flags = {"area": cv2.INTER_AREA, "nearest": cv2.INTER_NEAREST, "linear": cv2.INTER_LINEAR}
+    if interpolation not in flags:
+        raise ValueError(f"unknown interpolation {interpolation!r}; valid: {', '.join(flags)}")
+    crop = img[NET_CROP_ROWS[0]:NET_CROP_ROWS[1], NET_CROP_COLS[0]:NET_CROP_COLS[1]]
+    if crop.dtype == bool:
+        out = cv2.resize(crop.astype(np.uint8), (NET_W, NET_H), interpolation=cv2.INTER_NEAREST)
+        return out.astype(bool)
+    return cv2.resize(np.ascontiguousarray(crop), (NET_W, NET_H), interpolation=flags[interpolation])
+
+
+def net_to_full_image(img: np.ndarray, fill=0, interpolation: str = "nearest") -> np.ndarray:
+    """Paste a network-view image (192, 256[, C]) back into a full frame (772, 1032[, C]); outside the crop = ``fill``."""
+    import cv2
+
+    from world.types import NET_CROP_COLS, NET_CROP_ROWS, PHOXI_FULL
+
+    flags = {"area": cv2.INTER_AREA, "nearest": cv2.INTER_NEAREST, "linear": cv2.INTER_LINEAR}
+    if interpolation not in flags:
+        raise ValueError(f"unknown interpolation {interpolation!r}; valid: {', '.join(flags)}")
+    w, h = NET_CROP_COLS[1] - NET_CROP_COLS[0], NET_CROP_ROWS[1] - NET_CROP_ROWS[0]
+    src = img.astype(np.uint8) if img.dtype == bool else np.ascontiguousarray(img)
+    up = cv2.resize(src, (w, h), interpolation=flags[interpolation])
+    out = np.full((PHOXI_FULL.height, PHOXI_FULL.width) + img.shape[2:], fill, dtype=up.dtype)
+    out[NET_CROP_ROWS[0]:NET_CROP_ROWS[1], NET_CROP_COLS[0]:NET_CROP_COLS[1]] = up
+    return out.astype(bool) if img.dtype == bool else out
+
+
+def pixel_to_world(uv, depth_image_m: np.ndarray | None, K: CameraIntrinsics, T_world_camera: np.ndarray,
+                   window_px: int = 5, z_fallback_m: float = MATTRESS_TOP_Z_M) -> tuple[np.ndarray, np.ndarray]:
+    """Pixels (N, 2) -> world points (N, 3) using measured depth where it is valid, else the table plane.
+
+    The depth at each pixel is the median of the valid (> 0, finite) depths in a ``window_px`` square around it, so
+    speckle and single invalid pixels do not matter. Where the window has no valid depth (or ``depth_image_m`` is
+    None) the pixel ray is intersected with the plane z = ``z_fallback_m``. Returns (points, used_depth (N,) bool).
+    """
+    uv = np.atleast_2d(np.asarray(uv, dtype=float))
+    pts = pixel_to_table(uv, K, T_world_camera, z_fallback_m)
+    used = np.zeros(len(uv), dtype=bool)
+    if depth_image_m is None:
+        return pts, used
+    h, w = depth_image_m.shape
+    r = window_px // 2
+    z = np.full(len(uv), np.nan)
+    for i, (u, v) in enumerate(np.rint(uv).astype(int)):
+        if not (0 <= u < w and 0 <= v < h):
+            continue
+        patch = depth_image_m[max(v - r, 0):v + r + 1, max(u - r, 0):u + r + 1]
+        good = patch[np.isfinite(patch) & (patch > 0)]
+        if good.size:
+            z[i] = np.median(good)
+    ok = np.isfinite(z)
+    if ok.any():
+        pts[ok] = pixel_to_world_with_depth(uv[ok], z[ok], K, T_world_camera)
+        used[ok] = True
+    return pts, used

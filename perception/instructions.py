@@ -1,0 +1,202 @@
+"""Fold instructions: a template mask plus alternative ordered folding lines.
+
+Two file formats are read:
+
+* the authors' JSON (``{"instructions": [{"folding-lines": [[[x1, y1], [x2, y2]], ...], "grasp-points": ...}]}``,
+  full-frame template pixels; the template is the sibling ``<stem>-template.png``), and
+* our YAML (docs/perception.md has the schema; an example lives in tests/data/instructions/)::
+
+    name: shirt                       # optional, defaults to the file stem
+    template:
+      mask: shirt-template.png        # PNG path relative to this file; garment pixels > 127
+      frame: full                     # full (1032x772 camera frame) | net (256x192 network view)
+    units: px                         # px (template pixels) | normalized (0..1 of the template width / height)
+    alternatives:                     # one is chosen after registration: first line closest to the robot
+      - name: left-sleeve-first       # optional
+        lines:                        # folded in this order
+          - [[380, 757], [380, 57]]   # start -> end; the part LEFT of the travel direction (on screen) folds over
+          - {start: [629, 57], end: [629, 757]}
+        grasp_points: [[417, 394], [592, 394]]   # optional
+
+Every mistake raises :class:`InstructionError` naming the file, the key (with its YAML line) and what is valid.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import yaml
+
+from perception.camera import full_to_net_affine
+from perception.errors import InstructionError
+from perception.segmentation import segmentation_from_mask
+from perception.types import Alternative, FoldLine, Instruction
+from world.types import NET_H, NET_W, PHOXI_FULL
+
+FRAMES = {"full": (PHOXI_FULL.width, PHOXI_FULL.height), "net": (NET_W, NET_H)}
+UNITS = ("px", "normalized")
+TOP_KEYS = {"name", "template", "units", "alternatives"}
+REPO_ROOT = Path(__file__).resolve().parents[1]
+SEARCH_DIRS = (REPO_ROOT / "trees" / "instructions", REPO_ROOT / "tests" / "data" / "speedfolding")
+
+
+def _lines_of(node, prefix: str = "") -> dict[str, int]:
+    """Key path -> 1-based YAML line, from the composed node tree."""
+    out = {prefix or "<root>": node.start_mark.line + 1}
+    if isinstance(node, yaml.MappingNode):
+        for k, v in node.value:
+            out.update(_lines_of(v, f"{prefix}.{k.value}" if prefix else str(k.value)))
+    elif isinstance(node, yaml.SequenceNode):
+        for i, v in enumerate(node.value):
+            out.update(_lines_of(v, f"{prefix}[{i}]"))
+    return out
+
+
+class _Ctx:
+    def __init__(self, path: Path, lines: dict[str, int] | None = None):
+        self.path, self.lines = path, lines or {}
+
+    def error(self, key: str, problem: str, valid: str = "") -> InstructionError:
+        where = f"{self.path}:{self.lines[key]}" if key in self.lines else str(self.path)
+        return InstructionError(where, key, problem, valid)
+
+
+def _point(ctx: _Ctx, key: str, v) -> tuple[float, float]:
+    ok = isinstance(v, (list, tuple)) and len(v) == 2 and all(
+        isinstance(c, (int, float)) and not isinstance(c, bool) and np.isfinite(c) for c in v)
+    if not ok:
+        raise ctx.error(key, f"expected a point [x, y] of two numbers, got {v!r}")
+    return float(v[0]), float(v[1])
+
+
+def _line(ctx: _Ctx, key: str, v) -> FoldLine:
+    if isinstance(v, dict):
+        extra = set(v) - {"start", "end"}
+        if extra or not {"start", "end"} <= set(v):
+            raise ctx.error(key, f"a line mapping needs exactly 'start' and 'end', got keys {sorted(v)}")
+        a, b = _point(ctx, f"{key}.start", v["start"]), _point(ctx, f"{key}.end", v["end"])
+    elif isinstance(v, (list, tuple)) and len(v) == 2:
+        a, b = _point(ctx, f"{key}[0]", v[0]), _point(ctx, f"{key}[1]", v[1])
+    else:
+        raise ctx.error(key, f"expected a line [[x1, y1], [x2, y2]] or {{start: .., end: ..}}, got {v!r}")
+    if np.hypot(b[0] - a[0], b[1] - a[1]) < 1e-9:
+        raise ctx.error(key, "start and end are the same point; a folding line needs a direction")
+    return FoldLine(a, b)
+
+
+def _read_template(ctx: _Ctx, key: str, png: Path, frame: str) -> np.ndarray:
+    img = cv2.imread(str(png), cv2.IMREAD_GRAYSCALE)
+    if img is None:
+        raise ctx.error(key, f"template image {png} is missing or not an image")
+    if (img.shape[1], img.shape[0]) != FRAMES[frame]:
+        w, h = FRAMES[frame]
+        raise ctx.error(key, f"template {png.name} is {img.shape[1]}x{img.shape[0]} but frame {frame!r} is {w}x{h}")
+    seg = segmentation_from_mask(img > 127)
+    if seg.empty:
+        raise ctx.error(key, f"template {png.name} has no garment pixels (> 127)")
+    return seg.mask
+
+
+def _alternatives(ctx: _Ctx, raw, scale: tuple[float, float], line_key: str, grasp_key: str,
+                  prefix: str) -> tuple[Alternative, ...]:
+    if not isinstance(raw, list) or not raw:
+        raise ctx.error(prefix, "expected a non-empty list of alternatives")
+    alts = []
+    sx, sy = scale
+    for i, a in enumerate(raw):
+        k = f"{prefix}[{i}]"
+        if not isinstance(a, dict):
+            raise ctx.error(k, f"expected a mapping with '{line_key}', got {type(a).__name__}")
+        valid = {line_key, grasp_key, "name"}
+        if set(a) - valid:
+            raise ctx.error(k, f"unknown keys {sorted(set(a) - valid)}", ", ".join(sorted(valid)))
+        if line_key not in a or not isinstance(a[line_key], list) or not a[line_key]:
+            raise ctx.error(f"{k}.{line_key}" if line_key in a else k, f"needs a non-empty list '{line_key}'")
+        lines = []
+        for j, ln in enumerate(a[line_key]):
+            fl = _line(ctx, f"{k}.{line_key}[{j}]", ln)
+            lines.append(FoldLine((fl.start[0] * sx, fl.start[1] * sy), (fl.end[0] * sx, fl.end[1] * sy)))
+        gp = a.get(grasp_key)
+        grasp = None
+        if gp is not None:
+            if not isinstance(gp, list):
+                raise ctx.error(f"{k}.{grasp_key}", f"expected a list of points or null, got {gp!r}")
+            grasp = tuple((p[0] * sx, p[1] * sy) for p in
+                          (_point(ctx, f"{k}.{grasp_key}[{m}]", q) for m, q in enumerate(gp)))
+        alts.append(Alternative(tuple(lines), grasp, str(a.get("name", f"alternative {i}"))))
+    return tuple(alts)
+
+
+def load_json_instruction(path: str | Path, template_path: str | Path | None = None) -> Instruction:
+    """The authors' format (facts 5.1): full-frame template pixels; template = ``<stem>-template.png``."""
+    path = Path(path)
+    ctx = _Ctx(path)
+    try:
+        raw = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise ctx.error("<root>", f"cannot read JSON: {e}") from e
+    if not isinstance(raw, dict) or "instructions" not in raw:
+        raise ctx.error("instructions", "missing top-level key 'instructions'")
+    png = Path(template_path) if template_path else path.with_name(f"{path.stem}-template.png")
+    template = _read_template(ctx, "template", png, "full")
+    alts = _alternatives(ctx, raw["instructions"], (1.0, 1.0), "folding-lines", "grasp-points", "instructions")
+    return Instruction(path.stem, template, alts, full_to_net_affine(), str(path))
+
+
+def load_yaml_instruction(path: str | Path) -> Instruction:
+    """Our YAML format (module docstring)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+        node = yaml.compose(text)
+        raw = yaml.safe_load(text)
+    except (OSError, yaml.YAMLError) as e:
+        raise InstructionError(path, "<root>", f"cannot read YAML: {e}") from e
+    ctx = _Ctx(path, _lines_of(node) if node is not None else {})
+    if not isinstance(raw, dict):
+        raise ctx.error("<root>", "expected a mapping", ", ".join(sorted(TOP_KEYS)))
+    if set(raw) - TOP_KEYS:
+        bad = sorted(set(raw) - TOP_KEYS)[0]
+        raise ctx.error(bad, "unknown key", ", ".join(sorted(TOP_KEYS)))
+    for k in ("template", "alternatives"):
+        if k not in raw:
+            raise ctx.error("<root>", f"missing key '{k}'", ", ".join(sorted(TOP_KEYS)))
+    t = raw["template"]
+    if not isinstance(t, dict) or "mask" not in t:
+        raise ctx.error("template", "expected a mapping with 'mask' (PNG path) and 'frame'", "mask, frame")
+    if set(t) - {"mask", "frame"}:
+        raise ctx.error(f"template.{sorted(set(t) - {'mask', 'frame'})[0]}", "unknown key", "mask, frame")
+    frame = t.get("frame", "full")
+    if frame not in FRAMES:
+        raise ctx.error("template.frame", f"unknown frame {frame!r}", ", ".join(FRAMES))
+    units = raw.get("units", "px")
+    if units not in UNITS:
+        raise ctx.error("units", f"unknown units {units!r}", ", ".join(UNITS))
+    template = _read_template(ctx, "template.mask", (path.parent / str(t["mask"])).resolve(), frame)
+    w, h = FRAMES[frame]
+    scale = (float(w), float(h)) if units == "normalized" else (1.0, 1.0)
+    alts = _alternatives(ctx, raw["alternatives"], scale, "lines", "grasp_points", "alternatives")
+    T = full_to_net_affine() if frame == "full" else np.eye(3)
+    return Instruction(str(raw.get("name", path.stem)), template, alts, T, str(path))
+
+
+def load_instruction(name_or_path: str | Path, search_dirs=SEARCH_DIRS) -> Instruction:
+    """Load by path (.json / .yaml / .yml) or by bare name, looked up as ``<dir>/<name>.yaml`` then ``.json``."""
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml"):
+        return load_yaml_instruction(p)
+    if p.suffix == ".json":
+        return load_json_instruction(p)
+    tried = []
+    for d in search_dirs:
+        for ext in (".yaml", ".yml", ".json"):
+            cand = Path(d) / f"{name_or_path}{ext}"
+            tried.append(str(cand))
+            if cand.exists():
+                return load_instruction(cand)
+    names = sorted({f.stem for d in search_dirs if Path(d).is_dir() for f in Path(d).iterdir()
+                    if f.suffix in (".yaml", ".yml", ".json")})
+    raise InstructionError(name_or_path, "<name>", "no such instruction", ", ".join(names) or "(none found)")

@@ -1,0 +1,139 @@
+"""Garment segmentation and coverage on the network view (256x192), grey (+ depth where it helps).
+
+Pipeline: grey > threshold (the garment is bright on a dark mattress) -> drop pixels that the depth says are far
+above the mattress (robot arms; only where depth is valid, so speckle never removes garment) -> open (speckle, thin
+overlay lines) -> close (small gaps) -> largest connected component -> holes filled (dark prints on the shirt, red
+overlay glyphs). The reference did the same at full resolution (threshold 90, erode 8 / dilate 16 / erode 8,
+largest contour); :func:`segment_reference` reproduces it for comparison.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import cv2
+import numpy as np
+
+from perception.errors import ImageError
+from perception.types import Segmentation
+from world.types import MATTRESS_TOP_Z_M, CameraIntrinsics, Observation
+
+
+@dataclass(frozen=True)
+class SegmentParams:
+    threshold: int | None = 90  # grey level (0..255) above which a pixel is cloth; None = Otsu per frame
+    open_px: int = 3  # opening kernel (px): removes speckle and 1-2 px overlay lines (reference: 8 px at full res)
+    close_px: int = 5  # closing kernel (px): bridges small gaps (reference: 16 px dilate at full res ~ 5 net px)
+    max_height_m: float = 0.10  # valid depth higher than this above the mattress is not garment (robot arms)
+    exclude_bottom_rows: int = 0  # rows cut at the bottom (the reference cut 100 full rows = below the net crop)
+    min_area_px: int = 30  # smaller components are noise, not a garment
+
+
+EMPTY_BBOX = (0, 0, 0, 0)
+
+
+def _check_gray(gray: np.ndarray) -> np.ndarray:
+    if not isinstance(gray, np.ndarray) or gray.ndim not in (2, 3):
+        raise ImageError("gray", f"expected a (H, W) uint8 array, got {getattr(gray, 'shape', type(gray))}")
+    if gray.ndim == 3:
+        gray = cv2.cvtColor(gray, cv2.COLOR_BGR2GRAY)
+    if gray.dtype != np.uint8:
+        gray = np.clip(gray, 0, 255).astype(np.uint8)
+    return gray
+
+
+@lru_cache(maxsize=8)
+def _height_factors(K: CameraIntrinsics, T_bytes: bytes) -> tuple[float, np.ndarray]:
+    """World z = z0 + depth * factor (H, W) for optical-axis depth; cached per camera."""
+    T = np.frombuffer(T_bytes).reshape(4, 4)
+    u, v = np.meshgrid(np.arange(K.width), np.arange(K.height))
+    r = T[2, :3]
+    factor = r[0] * (u - K.cx) / K.fx + r[1] * (v - K.cy) / K.fy + r[2]
+    return float(T[2, 3]), factor.astype(np.float32)
+
+
+def height_above_mattress(depth_m: np.ndarray, K: CameraIntrinsics, T_world_camera: np.ndarray) -> np.ndarray:
+    """Height (m) above the mattress of every pixel; NaN where depth is invalid (<= 0 or not finite)."""
+    z0, factor = _height_factors(K, np.ascontiguousarray(T_world_camera, dtype=float).tobytes())
+    d = np.asarray(depth_m, dtype=np.float32)
+    h = z0 + d * factor - MATTRESS_TOP_Z_M
+    return np.where(np.isfinite(d) & (d > 0), h, np.nan)
+
+
+def segmentation_from_mask(mask: np.ndarray, min_area_px: int = 1) -> Segmentation:
+    """Largest connected component of ``mask`` with its holes filled, plus contour, centroid and bbox."""
+    m = np.ascontiguousarray(mask, dtype=np.uint8)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+    if n <= 1 or stats[1:, cv2.CC_STAT_AREA].max() < min_area_px:
+        return Segmentation(np.zeros(m.shape, bool), np.zeros((0, 2)), 0, (float("nan"), float("nan")), EMPTY_BBOX)
+    k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    comp = (labels == k).astype(np.uint8)
+    contours, _ = cv2.findContours(comp, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    c = max(contours, key=len)
+    filled = np.zeros_like(comp)
+    cv2.drawContours(filled, [c], -1, 1, thickness=cv2.FILLED)
+    filled |= comp
+    mom = cv2.moments(filled, binaryImage=True)
+    x, y, w, h = cv2.boundingRect(c)
+    return Segmentation(filled.astype(bool), c.reshape(-1, 2).astype(float), int(mom["m00"]),
+                        (mom["m10"] / mom["m00"], mom["m01"] / mom["m00"]), (int(x), int(y), int(w), int(h)))
+
+
+def _kernel(px: int) -> np.ndarray:
+    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (px, px))
+
+
+def garment_pixels(gray: np.ndarray, depth_m: np.ndarray | None = None, K: CameraIntrinsics | None = None,
+                   T_world_camera: np.ndarray | None = None, params: SegmentParams = SegmentParams()) -> np.ndarray:
+    """The raw cloth mask (uint8 0/1) before component selection."""
+    gray = _check_gray(gray)
+    if params.threshold is None:
+        _, m = cv2.threshold(gray, 0, 1, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    else:
+        m = (gray > params.threshold).astype(np.uint8)
+    if depth_m is not None and K is not None and T_world_camera is not None:
+        if depth_m.shape != gray.shape:
+            raise ImageError("depth_m", f"shape {depth_m.shape} differs from gray {gray.shape}")
+        with np.errstate(invalid="ignore"):
+            m[height_above_mattress(depth_m, K, T_world_camera) > params.max_height_m] = 0
+    if params.exclude_bottom_rows > 0:
+        m[-params.exclude_bottom_rows:] = 0
+    if params.open_px > 1:
+        m = cv2.morphologyEx(m, cv2.MORPH_OPEN, _kernel(params.open_px))
+    if params.close_px > 1:
+        m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, _kernel(params.close_px))
+    return m
+
+
+def segment(gray: np.ndarray, depth_m: np.ndarray | None = None, K: CameraIntrinsics | None = None,
+            T_world_camera: np.ndarray | None = None, params: SegmentParams = SegmentParams()) -> Segmentation:
+    """Garment mask of a frame (grey uint8 (H, W) or BGR; optional depth in metres with its camera)."""
+    return segmentation_from_mask(garment_pixels(gray, depth_m, K, T_world_camera, params), params.min_area_px)
+
+
+def segment_observation(obs: Observation, params: SegmentParams = SegmentParams()) -> Segmentation:
+    return segment(obs.gray, obs.depth_m, obs.intrinsics, obs.T_world_camera, params)
+
+
+def coverage(seg: Segmentation | np.ndarray, flat_area_px: float) -> float:
+    """Garment area / flat template area, clipped to [0, 1] (a stretched or tilted view can exceed the template)."""
+    area = seg.area_px if isinstance(seg, Segmentation) else int(np.count_nonzero(seg))
+    if flat_area_px <= 0:
+        raise ValueError(f"flat_area_px must be > 0, got {flat_area_px}")
+    return float(np.clip(area / flat_area_px, 0.0, 1.0))
+
+
+def segment_reference(gray_full: np.ndarray, threshold: int = 90, remove_bottom: bool = True) -> np.ndarray:
+    """The reference's full-resolution rule (facts 2.3), for comparison: bool mask (772, 1032)."""
+    g = _check_gray(gray_full)
+    m = (g > threshold).astype(np.uint8) * 255
+    k8, k16 = np.ones((8, 8), np.uint8), np.ones((16, 16), np.uint8)
+    m = cv2.erode(cv2.dilate(cv2.erode(m, k8), k16), k8)
+    if remove_bottom:
+        m[-100:] = 0
+    contours, _ = cv2.findContours(m, cv2.RETR_TREE, cv2.CHAIN_APPROX_SIMPLE)
+    out = np.zeros_like(m)
+    if contours:
+        cv2.fillPoly(out, [max(contours, key=cv2.contourArea)], 255)
+    return out > 0
