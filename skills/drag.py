@@ -1,0 +1,91 @@
+"""Drag (paper "Drag"; code facts 4.5): both arms grasp and pull the garment a fixed distance away from the centre of
+its mask, perpendicular to the line through the two grasps, using friction with the table to smooth it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from skills.arms import assign_to_arm, require_in_workspace
+from skills.base import Skill, SkillContext
+from skills.geometry import PlanarPose, top_down
+from skills.grasp import DRAG_GRASP, GraspParams, grasp_waypoints, gripper_yaw
+from skills.types import FULL_SPEED, MotionPlan, Speed
+
+
+@dataclass(frozen=True)
+class DragAction:
+    pose_1: PlanarPose
+    pose_2: PlanarPose
+    mask_centre_xy: tuple[float, float]  # world (x, y) of the garment mask's centroid
+
+
+@dataclass(frozen=True)
+class DragParams:
+    grasp: GraspParams = DRAG_GRASP  # 4 mm above the surface, no depth offset
+    distance_m: float = 0.046  # reference: 50 full-res px ~ 4.6 cm (derived)
+    carry_height_m: float = 0.02  # [2 cm above the pick, 2 cm above the place, the place]
+    place_min_z_m: float = 0.05  # reference clamps drag places to z >= 0.05
+    speed: Speed = FULL_SPEED  # the reference drags at full speed, not drag_speed
+    settle_after_release_s: float = 0.3
+    retreat_up_m: float = 0.04
+
+
+def drag_direction(p1: np.ndarray, p2: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """Unit (2,) perpendicular to p1 -> p2 pointing away from ``centre``; degenerate lines use mid - centre."""
+    mid = 0.5 * (p1 + p2)
+    d = p2 - p1
+    away = mid - centre
+    if np.linalg.norm(d) < 1e-6:
+        n = away
+    else:
+        n = np.array([-d[1], d[0]])
+        if np.dot(n, away) < 0:
+            n = -n
+    norm = np.linalg.norm(n)
+    return n / norm if norm > 1e-9 else np.array([-1.0, 0.0])  # toward the robot when all else fails
+
+
+class Drag(Skill):
+    name = "drag"
+    action_type = DragAction
+    params_type = DragParams
+
+    def plan(self, action: DragAction, ctx: SkillContext, q_start=None) -> MotionPlan:
+        p = self.params
+        b = self.builder(action, ctx, q_start)
+        n = drag_direction(action.pose_1.xy, action.pose_2.xy, np.asarray(action.mask_centre_xy, dtype=float))
+        places = {}
+        for name, pose in (("pose_1", action.pose_1), ("pose_2", action.pose_2)):
+            require_in_workspace(name, pose)
+            place = pose.moved(*(n * p.distance_m))
+            require_in_workspace(f"{name} place", place)
+            places[pose] = place
+        left, right, _ = assign_to_arm(action.pose_1, action.pose_2)
+        b.plan.notes.update(direction=n, places={"left": places[left], "right": places[right]})
+        b.grasp({"left": grasp_waypoints(left, p.grasp), "right": grasp_waypoints(right, p.grasp)}, p.grasp,
+                label="drag: grasp")
+        b.move("drag", p.speed, **{arm: _carry(pick, places[pick], p) for arm, pick in (("left", left),
+                                                                                         ("right", right))})
+        for arm in ("left", "right"):
+            b.gripper(arm, False, label="release")
+        b.wait(p.settle_after_release_s, "cloth settles")
+        tcp = b.tcp()
+        up = {}
+        for arm in ("left", "right"):
+            T = tcp[arm].copy()
+            T[2, 3] += p.retreat_up_m
+            up[arm] = T
+        b.move("retreat up", FULL_SPEED, **up)
+        return b.plan
+
+
+def _carry(pick: PlanarPose, place: PlanarPose, p) -> list[np.ndarray]:
+    """[carry height above the pick, carry height above the place, the place] with the grasp's yaw."""
+    yaw, _ = gripper_yaw(pick.yaw)
+    z_place = max(place.z, p.place_min_z_m)
+    return [top_down(pick.x, pick.y, pick.z + p.carry_height_m, yaw),
+            top_down(place.x, place.y, z_place + p.carry_height_m, yaw),
+            top_down(place.x, place.y, z_place, yaw)]

@@ -1,0 +1,150 @@
+"""Fling (paper "Fling"; code facts 4.1): grasp two points, lift, stretch until tension, fling forward then backward
+while lowering toward the table, release.
+
+Reference quirk fixed here: the reference passes 4 speeds for 5 fling waypoints and ``zip`` drops the last one, so the
+executed fling ends at x = 0.26 m. We execute all five (``include_final_waypoint=True``); set it False to replay the
+reference exactly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from skills.arms import assign_to_arm, crossed, require_in_workspace
+from skills.base import Skill, SkillContext
+from skills.geometry import PlanarPose, top_down
+from skills.grasp import GraspParams, grasp_waypoints
+from skills.planning import PlanBuilder
+from skills.types import DRAG_SPEED, FLING_SPEED, FULL_SPEED, STRETCH_SPEED, MotionPlan, Speed, Step
+
+Waypoint = tuple[float, float, float, Speed]  # (x m, z m, pitch b rad, speed)
+
+
+@dataclass(frozen=True)
+class FlingAction:
+    """Two grasp poses (either order; arms are assigned by distance to the shoulders)."""
+
+    pose_1: PlanarPose
+    pose_2: PlanarPose
+
+
+@dataclass(frozen=True)
+class FlingParams:
+    grasp: GraspParams = GraspParams()  # the common grasp, 7 mm deeper on bunched cloth
+    min_width_m: float = 0.14  # hand distance used for lifting is the grasp distance clamped to [min, max]
+    max_width_m: float = 0.30
+    uncross_height_m: float = 0.02  # crossed arms first go this high above the grasp midpoint, at y = mid +- d/2
+    crossed_margin_m: float = 0.05  # arms count as crossed if left y < right y + this
+    lift: tuple[tuple[float, float, float], ...] = ((0.45, 0.35, 0.0), (0.50, 0.50, 0.2))  # (x, z, b)
+    lift_speed: Speed = FULL_SPEED
+    settle_before_stretch_s: float = 0.1  # reference sleeps 0.1 s before stretching
+    stretch_x_m: float = 0.50
+    stretch_z_m: float = 0.50
+    stretch_b_rad: float = 0.2
+    stretch_extra_m: float = 0.25  # each hand moves out to min(d/2 + extra, max_half) ...
+    stretch_max_half_width_m: float = 0.35
+    stretch_speed: Speed = STRETCH_SPEED  # 6 cm/s
+    tension_threshold_n: float = 2.0  # stop stretching at this hand-hand pull (reference: ContactL torque 0.025)
+    no_tension_half_width_m: float = 0.12  # no tension before the max width: reference goes back to +-0.12 m
+    fling: tuple[Waypoint, ...] = field(default_factory=lambda: (
+        (0.76, 0.60, 1.5, FLING_SPEED), (0.52, 0.38, 1.1, FLING_SPEED), (0.30, 0.07, 0.4, FLING_SPEED),
+        (0.26, 0.07, 0.4, DRAG_SPEED), (0.15, 0.07, 0.0, DRAG_SPEED)))
+    include_final_waypoint: bool = True  # the reference silently drops the 5th waypoint (see module doc)
+    settle_after_release_s: float = 0.5  # let the cloth land before the next image
+    retreat_up_m: float = 0.05  # lift the open grippers clear of the cloth
+
+
+def hand_pose(x: float, y: float, z: float, b: float) -> np.ndarray:
+    """Reference lift/fling orientation: a = pi, pitch b, c = pi (tool x toward the robot)."""
+    return top_down(x, y, z, np.pi, b)
+
+
+class Fling(Skill):
+    name = "fling"
+    action_type = FlingAction
+    params_type = FlingParams
+
+    def plan(self, action: FlingAction, ctx: SkillContext, q_start=None) -> MotionPlan:
+        b = self.builder(action, ctx, q_start)
+        left, right = grasp_lift_stretch(b, action.pose_1, action.pose_2, self.params, self.name)
+        b.plan.notes.update(left=left, right=right)
+        nominal = self.params.no_tension_half_width_m
+        b.move("no tension: narrow", FULL_SPEED,
+               left=hand_pose(self.params.stretch_x_m, nominal, self.params.stretch_z_m, self.params.stretch_b_rad),
+               right=hand_pose(self.params.stretch_x_m, -nominal, self.params.stretch_z_m, self.params.stretch_b_rad))
+        self.fling_tail(b, nominal, -nominal)
+        return b.plan
+
+    def fling_tail(self, b: PlanBuilder, y_left: float, y_right: float) -> None:
+        p = self.params
+        wps = list(p.fling if p.include_final_waypoint else p.fling[:-1])
+        for speed, group in _group_by_speed(wps):
+            b.move(f"fling @ {speed.linear_mps:.2f} m/s", speed,
+                   left=[hand_pose(x, y_left, z, pb) for x, z, pb in group],
+                   right=[hand_pose(x, y_right, z, pb) for x, z, pb in group])
+        release(b, p.settle_after_release_s, p.retreat_up_m)
+
+    def replan_after_early_stop(self, plan: MotionPlan, index: int, q_now: np.ndarray,
+                                ctx: SkillContext) -> list[Step]:
+        """The stretch stopped on tension: fling at the measured hand positions (reference: read the poses)."""
+        b = PlanBuilder(plan.skill, ctx.motion, q_now)
+        tcp = b.tcp()
+        plan.notes["stretched_y"] = (float(tcp["left"][1, 3]), float(tcp["right"][1, 3]))
+        self.fling_tail(b, tcp["left"][1, 3], tcp["right"][1, 3])
+        return b.plan.steps
+
+
+def grasp_lift_stretch(b: PlanBuilder, pose_1: PlanarPose, pose_2: PlanarPose, p: FlingParams,
+                       label: str) -> tuple[PlanarPose, PlanarPose]:
+    """Steps 1-4 shared by fling and fling-to-fold. Returns the (left, right) grasp poses."""
+    require_in_workspace("pose_1", pose_1)
+    require_in_workspace("pose_2", pose_2)
+    left, right, _ = assign_to_arm(pose_1, pose_2)
+    d = float(np.clip(np.linalg.norm(left.xy - right.xy), p.min_width_m, p.max_width_m))
+    gl, gr = grasp_waypoints(left, p.grasp), grasp_waypoints(right, p.grasp)
+    b.grasp({"left": gl, "right": gr}, p.grasp, label=f"{label}: grasp")
+    lifts_l, lifts_r = [], []
+    if crossed(left, right, p.crossed_margin_m):
+        mid = 0.5 * (left.xy + right.xy)
+        z = max(left.z, right.z) + p.uncross_height_m
+        lifts_l.append(hand_pose(mid[0], mid[1] + d / 2, z, 0.0))
+        lifts_r.append(hand_pose(mid[0], mid[1] - d / 2, z, 0.0))
+    for x, z, pb in p.lift:
+        lifts_l.append(hand_pose(x, d / 2, z, pb))
+        lifts_r.append(hand_pose(x, -d / 2, z, pb))
+    b.move(f"{label}: lift", p.lift_speed, left=lifts_l, right=lifts_r)
+    b.check_hold("left", "right", label="after lift")
+    b.wait(p.settle_before_stretch_s, "before stretch")
+    y = min(d / 2 + p.stretch_extra_m, p.stretch_max_half_width_m)
+    b.move(f"{label}: stretch", p.stretch_speed, stop_on_tension_n=p.tension_threshold_n,
+           left=hand_pose(p.stretch_x_m, y, p.stretch_z_m, p.stretch_b_rad),
+           right=hand_pose(p.stretch_x_m, -y, p.stretch_z_m, p.stretch_b_rad))
+    b.plan.notes.update(width_m=d, stretch_half_width_m=y)
+    return left, right
+
+
+def release(b: PlanBuilder, settle_s: float, retreat_up_m: float, arms=("left", "right")) -> None:
+    """Open the grippers, let the cloth settle, lift the open grippers straight up."""
+    for arm in arms:
+        b.gripper(arm, False, label="release")
+    b.wait(settle_s, "cloth lands")
+    if retreat_up_m > 0:
+        tcp = b.tcp()
+        up = {}
+        for arm in arms:
+            T = tcp[arm].copy()
+            T[2, 3] += retreat_up_m
+            up[arm] = T
+        b.move("retreat up", FULL_SPEED, **up)
+
+
+def _group_by_speed(wps: list[Waypoint]) -> list[tuple[Speed, list[tuple[float, float, float]]]]:
+    groups: list[tuple[Speed, list]] = []
+    for x, z, pb, speed in wps:
+        if groups and groups[-1][0] == speed:
+            groups[-1][1].append((x, z, pb))
+        else:
+            groups.append((speed, [(x, z, pb)]))
+    return groups

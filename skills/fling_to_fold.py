@@ -1,0 +1,90 @@
+"""Fling-to-fold (code facts 4.2): fling while holding a sleeve and the bottom corner on the same side, lay the
+garment down while pulling it toward the robot, and flip the held edge over: the first fold, straight from a fling.
+
+The arm holding the sleeve rides ``sleeve_raise_m`` higher; the reference's 5 cm and its x offsets encode the
+t-shirt's dimensions. :meth:`FlingToFoldParams.for_garment` scales the raise from a garment's flat sleeve-to-corner
+height difference instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from skills.base import Skill, SkillContext
+from skills.fling import FlingParams, grasp_lift_stretch, hand_pose, release
+from skills.geometry import PlanarPose
+from skills.planning import PlanBuilder
+from skills.types import FLING_SPEED, FULL_SPEED, MotionPlan, Step
+
+
+@dataclass(frozen=True)
+class FlingToFoldAction:
+    sleeve: PlanarPose  # a sleeve tip
+    corner: PlanarPose  # the bottom corner on the sleeve's side (not the diagonal one)
+
+
+@dataclass(frozen=True)
+class FlingToFoldParams:
+    fling: FlingParams = FlingParams()  # grasp, lift and stretch as in the fling
+    sleeve_raise_m: float = 0.05  # the sleeve arm's extra height zS (reference zL / zR)
+    y_shift_m: float = 0.05  # every lay-down waypoint is at stretched y + this (reference)
+    # (x, x_uses_other_raise, z, z_uses_own_raise, b): x += z_other if flagged, z += z_own if flagged.
+    lay_down: tuple[tuple[float, str, float, bool, float], ...] = field(default_factory=lambda: (
+        (0.76, "", 0.55, True, 1.5), (0.52, "", 0.33, True, 1.1), (0.40, "", 0.10, True, 0.8),
+        (0.20, "other", 0.07, True, 0.0), (0.10, "other", 0.07, True, 0.0), (0.20, "", 0.12, True, 0.0),
+        (0.27, "own", 0.13, True, -0.8), (0.33, "own", 0.07, False, -1.1)))
+    retreat: tuple[float, float, float] = (0.47, 0.20, -0.6)  # (x, z, b) after opening, at fling speed
+    settle_after_release_s: float = 0.5
+
+    @classmethod
+    def for_garment(cls, sleeve_to_corner_height_m: float, **kw) -> "FlingToFoldParams":
+        """The reference's 5 cm belongs to its t-shirt, whose sleeve tip sits about 10 cm above the bottom corner
+        in the hanging direction; scale the raise with the garment's value (clipped to 0-10 cm)."""
+        return cls(sleeve_raise_m=float(np.clip(0.5 * sleeve_to_corner_height_m, 0.0, 0.10)), **kw)
+
+
+class FlingToFold(Skill):
+    name = "fling_to_fold"
+    action_type = FlingToFoldAction
+    params_type = FlingToFoldParams
+
+    def plan(self, action: FlingToFoldAction, ctx: SkillContext, q_start=None) -> MotionPlan:
+        b = self.builder(action, ctx, q_start)
+        p = self.params
+        left, right = grasp_lift_stretch(b, action.sleeve, action.corner, p.fling, self.name)
+        sleeve_arm = "left" if left is action.sleeve else "right"
+        b.plan.notes.update(sleeve_arm=sleeve_arm, left=left, right=right)
+        y = p.fling.no_tension_half_width_m
+        b.move("no tension: narrow", FULL_SPEED,
+               left=hand_pose(p.fling.stretch_x_m, y, p.fling.stretch_z_m, p.fling.stretch_b_rad),
+               right=hand_pose(p.fling.stretch_x_m, -y, p.fling.stretch_z_m, p.fling.stretch_b_rad))
+        self.tail(b, y, -y, sleeve_arm)
+        return b.plan
+
+    def tail(self, b: PlanBuilder, y_left: float, y_right: float, sleeve_arm: str) -> None:
+        p = self.params
+        raise_ = {a: (p.sleeve_raise_m if a == sleeve_arm else 0.0) for a in ("left", "right")}
+        other = {"left": "right", "right": "left"}
+        ys = {"left": y_left + p.y_shift_m, "right": y_right + p.y_shift_m}
+        wps = {}
+        for arm in ("left", "right"):
+            own, oth = raise_[arm], raise_[other[arm]]
+            wps[arm] = [hand_pose(x + {"": 0.0, "own": own, "other": oth}[xo], ys[arm], z + (own if zo else 0.0), pb)
+                        for x, xo, z, zo, pb in p.lay_down]
+        b.move("fling-to-fold: lay down", FLING_SPEED, **wps)
+        release(b, p.settle_after_release_s, 0.0)
+        x, z, pb = p.retreat
+        b.move("retreat", FLING_SPEED, left=hand_pose(x, ys["left"], z, pb), right=hand_pose(x, ys["right"], z, pb))
+
+    def replan_after_early_stop(self, plan: MotionPlan, index: int, q_now: np.ndarray,
+                                ctx: SkillContext) -> list[Step]:
+        b = PlanBuilder(plan.skill, ctx.motion, q_now)
+        tcp = b.tcp()
+        self.tail(b, tcp["left"][1, 3], tcp["right"][1, 3], plan.notes["sleeve_arm"])
+        return b.plan.steps
+
+
+def with_fling(params: FlingToFoldParams, **fling_changes) -> FlingToFoldParams:
+    return replace(params, fling=replace(params.fling, **fling_changes))

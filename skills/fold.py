@@ -1,0 +1,79 @@
+"""Fold (paper "Fold"; the reference's bimanual ``pick_and_place``, code facts 4.4): both arms pick the two points
+perception's folding heuristic gives for one folding line and place them mirrored across it. The release height
+grows with each fold of a garment (0.04 + 0.03 i metres of approach height), since the stack gets thicker.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from skills.arms import assign_to_arm, require_in_workspace
+from skills.base import Skill, SkillContext
+from skills.geometry import PlanarPose, top_down
+from skills.grasp import PLACE_GRASP, GraspParams, grasp_waypoints, gripper_yaw
+from skills.types import FULL_SPEED, MotionPlan, Speed
+
+
+@dataclass(frozen=True)
+class FoldAction:
+    """One folding line's picks and places; a single-arm fold leaves pick_2/place_2 None."""
+
+    pick_1: PlanarPose
+    place_1: PlanarPose  # place yaws are ignored: each gripper keeps its pick orientation (reference)
+    pick_2: PlanarPose | None = None
+    place_2: PlanarPose | None = None
+    fold_index: int = 0  # i-th line of the instruction: sets the approach height
+
+
+@dataclass(frozen=True)
+class FoldParams:
+    grasp: GraspParams = PLACE_GRASP  # approach 6 cm, 8 mm deeper on bunched cloth, settle 0.4 s
+    approach_height_m: float = 0.04  # h for the first fold; h/2 above the pick, h above the place, h/2 release
+    approach_height_step_m: float = 0.03  # ... plus this per fold (0.04, 0.07, 0.10 m)
+    carry_speed: Speed = FULL_SPEED
+    settle_after_release_s: float = 0.3
+    retreat_up_m: float = 0.10  # reference: 10 cm above the place
+
+
+class Fold(Skill):
+    name = "fold"
+    action_type = FoldAction
+    params_type = FoldParams
+
+    def approach_height(self, fold_index: int) -> float:
+        return self.params.approach_height_m + self.params.approach_height_step_m * fold_index
+
+    def plan(self, action: FoldAction, ctx: SkillContext, q_start=None) -> MotionPlan:
+        p = self.params
+        b = self.builder(action, ctx, q_start)
+        pairs = [(action.pick_1, action.place_1)]
+        if action.pick_2 is not None and action.place_2 is not None:
+            pairs.append((action.pick_2, action.place_2))
+        for k, (pick, place) in enumerate(pairs):
+            require_in_workspace(f"pick_{k + 1}", pick)
+            require_in_workspace(f"place_{k + 1}", place)
+        if len(pairs) == 2:
+            left, right, swapped = assign_to_arm(pairs[0][0], pairs[1][0])
+            by_arm = {"left": pairs[1] if swapped else pairs[0], "right": pairs[0] if swapped else pairs[1]}
+        else:
+            arm = "right" if pairs[0][0].y < 0 else "left"
+            by_arm = {arm: pairs[0]}
+        h = self.approach_height(action.fold_index)
+        grasps = {arm: grasp_waypoints(pick, p.grasp) for arm, (pick, _) in by_arm.items()}
+        b.grasp(grasps, p.grasp, label="fold: grasp")
+        carry = {}
+        for arm, (pick, place) in by_arm.items():
+            yaw_pick, _ = gripper_yaw(pick.yaw)
+            yaw_place = yaw_pick  # reference: place theta = pick theta (the wrist does not turn while carrying)
+            carry[arm] = [top_down(pick.x, pick.y, pick.z + h / 2, yaw_pick),
+                          top_down(place.x, place.y, place.z + h, yaw_place),
+                          top_down(place.x, place.y, place.z + h / 2, yaw_place)]
+        b.plan.notes.update(arms=tuple(by_arm), approach_height_m=h)
+        b.move("fold: carry over the line", p.carry_speed, **carry)
+        for arm in by_arm:
+            b.gripper(arm, False, label="release")
+        b.wait(p.settle_after_release_s, "cloth settles")
+        up = {arm: top_down(place.x, place.y, place.z + h / 2 + p.retreat_up_m, gripper_yaw(pick.yaw)[0])
+              for arm, (pick, place) in by_arm.items()}
+        b.move("retreat up", FULL_SPEED, **up)
+        return b.plan

@@ -1,0 +1,51 @@
+"""Home (code facts 4.10): open the grippers, lift low TCPs clear of the cloth, joint move to the home state."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from skills.base import Skill, SkillContext
+from skills.types import FULL_SPEED, MotionPlan, Speed
+from world.types import ARMS, HOME_Q
+
+
+@dataclass(frozen=True)
+class HomeAction:
+    open_grippers: bool = True
+
+
+@dataclass(frozen=True)
+class HomeParams:
+    q_home: tuple[float, ...] = tuple(HOME_Q)  # reference home states (physical joint order)
+    min_height_m: float = 0.15  # a TCP lower than this first rises to it (reference minimum_height)
+    speed: Speed = FULL_SPEED
+    already_home_rad: float = 1e-3  # nothing to do closer than this
+
+
+class Home(Skill):
+    name = "home"
+    action_type = HomeAction
+    params_type = HomeParams
+
+    def plan(self, action: HomeAction, ctx: SkillContext, q_start=None) -> MotionPlan:
+        p = self.params
+        b = self.builder(action, ctx, q_start)
+        if action.open_grippers:
+            for arm in ARMS:
+                b.gripper(arm, False, label="home")
+        q_home = np.asarray(p.q_home, dtype=float)
+        if np.max(np.abs(b.q - q_home)) < p.already_home_rad:
+            return b.plan
+        tcp = b.tcp()
+        lift = {}
+        for arm in ARMS:
+            if tcp[arm][2, 3] < p.min_height_m:
+                T = tcp[arm].copy()
+                T[2, 3] = p.min_height_m
+                lift[arm] = T
+        if lift:
+            b.move("home: lift clear", p.speed, **lift)
+        b.joint("home", q_home, p.speed)
+        return b.plan

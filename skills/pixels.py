@@ -1,0 +1,48 @@
+"""Network-pixel poses -> planar world poses, through perception/camera.py (which owns the conversion).
+
+A pixel pose is (u, v, h): column, row in the 256x192 view and rotation index h (theta = 2*pi*h/20, clockwise on
+screen from image-up, the push-in direction). Anything with ``.u``, ``.v``, ``.h`` works (models.action.PixelPose).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from perception.camera import image_angle_to_world_yaw, pixel_to_table, pixel_to_world_with_depth, \
+    rotation_index_to_angle
+from skills.geometry import PlanarPose
+from world.types import MATTRESS_TOP_Z_M, Observation
+
+
+def surface_point(u: float, v: float, obs: Observation, window_px: int = 1) -> np.ndarray:
+    """(3,) world point under pixel (u, v): the median valid depth in a (2w+1)^2 window, else the table plane."""
+    H, W = obs.depth_m.shape
+    iu, iv = int(np.clip(round(u), 0, W - 1)), int(np.clip(round(v), 0, H - 1))
+    win = obs.depth_m[max(0, iv - window_px): iv + window_px + 1, max(0, iu - window_px): iu + window_px + 1]
+    valid = win[win > 0]
+    if len(valid):
+        p = pixel_to_world_with_depth(np.array([[u, v]]), np.array([np.median(valid)]), obs.intrinsics,
+                                      obs.T_world_camera)[0]
+        if np.all(np.isfinite(p)):
+            return p
+    return pixel_to_table(np.array([[u, v]]), obs.intrinsics, obs.T_world_camera, MATTRESS_TOP_Z_M)[0]
+
+
+def pose_from_pixel(u: float, v: float, h: int | None, obs: Observation, theta: float | None = None) -> PlanarPose:
+    """PlanarPose at pixel (u, v) with the push-in direction of rotation index ``h`` (or image angle ``theta``)."""
+    p = surface_point(u, v, obs)
+    th = float(rotation_index_to_angle(h)) if theta is None else float(theta)
+    yaw = float(image_angle_to_world_yaw(np.array([[u, v]]), th, obs.intrinsics, obs.T_world_camera,
+                                         z_m=float(p[2]))[0])
+    return PlanarPose(float(p[0]), float(p[1]), yaw, float(max(p[2], MATTRESS_TOP_Z_M)))
+
+
+def pose_from_pixel_pose(pp, obs: Observation) -> PlanarPose:
+    """Convert a ``models.action.PixelPose``-like object (u, v, h)."""
+    return pose_from_pixel(pp.u, pp.v, int(pp.h), obs)
+
+
+def xy_from_pixel(u: float, v: float, obs: Observation) -> tuple[float, float]:
+    """World (x, y) on the table plane under pixel (u, v) (mask centres, targets)."""
+    p = pixel_to_table(np.array([[u, v]]), obs.intrinsics, obs.T_world_camera, MATTRESS_TOP_Z_M)[0]
+    return float(p[0]), float(p[1])

@@ -1,0 +1,111 @@
+"""Building a MotionPlan: Cartesian segments -> the motion layer -> checked joint trajectories.
+
+:class:`MotionBackend` is the part of ``skills.motion`` the primitives use; :func:`motion_backend` adapts the motion
+layer's planner to it (one place to change if that API moves). :class:`PlanBuilder` chains segments: each one is
+planned from the joint state the previous one ends in, so the whole plan exists before anything moves.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from skills.errors import SkillFailure
+from skills.grasp import GraspParams, GraspWaypoints
+from skills.types import (CartesianSegment, CheckHoldStep, GripperStep, MotionPlan, Reason, Speed,
+                          TrajectoryStep, WaitStep)
+from world.types import JointTrajectory
+
+
+class MotionBackend(Protocol):
+    """What the primitives need from the motion layer. Every returned trajectory is limit-checked."""
+
+    def plan_segment(self, segment: CartesianSegment, q_start: np.ndarray) -> JointTrajectory: ...
+
+    def plan_joint(self, q_goal: np.ndarray, q_start: np.ndarray, speed: Speed, label: str) -> JointTrajectory: ...
+
+    def fk(self, q: np.ndarray) -> dict[str, np.ndarray]:  # arm -> (4, 4) T_world_tcp
+        ...
+
+
+def failure_from_exception(exc: Exception, label: str) -> SkillFailure:
+    """Map a motion-layer error to a SkillFailure reason by its type name (IK, collision, reach, limits)."""
+    if isinstance(exc, SkillFailure):
+        return exc
+    names = " ".join(c.__name__.lower() for c in type(exc).__mro__)
+    text = f"{names} {exc}".lower()
+    if "collision" in text:
+        reason = Reason.COLLISION
+    elif "reach" in text or "workspace" in text:
+        reason = Reason.UNREACHABLE
+    else:
+        reason = Reason.IK_FAILED
+    return SkillFailure(reason, f"{label}: {exc}", error=exc)
+
+
+class PlanBuilder:
+    """Accumulates the steps of one MotionPlan, planning each segment from the previous segment's end."""
+
+    def __init__(self, skill: str, motion: MotionBackend, q_start: np.ndarray):
+        self.motion = motion
+        self.plan = MotionPlan(skill=skill, q_start=np.asarray(q_start, dtype=float).copy())
+        self.q = self.plan.q_start.copy()
+
+    def tcp(self) -> dict[str, np.ndarray]:
+        """TCP poses at the current end of the plan."""
+        return self.motion.fk(self.q)
+
+    def move(self, label: str, speed: Speed, stop_on_tension_n: float | None = None,
+             **waypoints: list[np.ndarray] | np.ndarray) -> TrajectoryStep:
+        """A synchronised Cartesian move; keyword per arm (``left=[T1, T2]``), a single 4x4 is one waypoint."""
+        wps = {arm: tuple([w] if np.ndim(w) == 2 else list(w)) for arm, w in waypoints.items() if w is not None}
+        seg = CartesianSegment(wps, speed, label, stop_on_tension_n)
+        return self.add_segment(seg)
+
+    def add_segment(self, seg: CartesianSegment) -> TrajectoryStep:
+        try:
+            traj = self.motion.plan_segment(seg, self.q)
+        except Exception as exc:  # the motion layer's errors become reasons here, nowhere else
+            raise failure_from_exception(exc, seg.label) from exc
+        step = TrajectoryStep(traj, seg, seg.label, seg.stop_on_tension_n)
+        self.plan.steps.append(step)
+        self.q = traj.q[-1].copy()
+        return step
+
+    def joint(self, label: str, q_goal: np.ndarray, speed: Speed) -> TrajectoryStep:
+        try:
+            traj = self.motion.plan_joint(np.asarray(q_goal, dtype=float), self.q, speed, label)
+        except Exception as exc:
+            raise failure_from_exception(exc, label) from exc
+        step = TrajectoryStep(traj, None, label)
+        self.plan.steps.append(step)
+        self.q = traj.q[-1].copy()
+        return step
+
+    def gripper(self, arm: str, closed: bool, require_hold: bool = False, label: str = "") -> None:
+        self.plan.steps.append(GripperStep(arm, closed, require_hold, label))
+
+    def check_hold(self, *arms: str, label: str = "") -> None:
+        self.plan.steps.append(CheckHoldStep(tuple(arms), label))
+
+    def wait(self, duration_s: float, label: str = "") -> None:
+        if duration_s > 0:
+            self.plan.steps.append(WaitStep(float(duration_s), label))
+
+    def grasp(self, grasps: dict[str, GraspWaypoints], p: GraspParams, label: str = "grasp",
+              synchronised_approach: bool = True) -> None:
+        """The common grasp for one or both arms: approach, tilt + push-in, close (must hold), settle."""
+        for arm, g in grasps.items():
+            self.plan.grasp_poses.setdefault(arm, []).append(g.push)
+        if synchronised_approach:
+            self.move(f"{label}: approach", p.approach_speed, **{a: g.approach for a, g in grasps.items()})
+            self.move(f"{label}: tilt + push in", p.grasp_speed, **{a: [g.tilt, g.push] for a, g in grasps.items()})
+        else:  # one arm after the other (the reference's pick-and-place grasps each arm separately)
+            for arm, g in grasps.items():
+                self.move(f"{label}: approach {arm}", p.approach_speed, **{arm: g.approach})
+            for arm, g in grasps.items():
+                self.move(f"{label}: tilt + push in {arm}", p.grasp_speed, **{arm: [g.tilt, g.push]})
+        for arm in grasps:
+            self.gripper(arm, True, require_hold=True, label=label)
+        self.wait(p.close_wait_s, "after closing")

@@ -1,0 +1,119 @@
+"""The 2-second fold of a t-shirt (code facts 4.7), in world coordinates.
+
+Perception gives the template's '2s' line as where it enters (p1) and leaves (p2) the garment contour. The left arm
+grasps p1, the right arm pinches the middle of the line and rolls its wrist; the left arm carries p1 over to p2,
+releases and regrasps both layers there; both arms lift the shirt to hang it, shake it (10 short cycles), and lay it
+down in one sweep away from the robot. Every number is the reference's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from skills.arms import require_in_workspace
+from skills.base import Skill, SkillContext
+from skills.fling import hand_pose
+from skills.geometry import PlanarPose, top_down, tool, transform
+from skills.grasp import GraspParams, grasp_waypoints, gripper_yaw
+from skills.types import FLING_SPEED, FULL_SPEED, MOVE_CLOTHES_SPEED, MotionPlan
+
+
+@dataclass(frozen=True)
+class TwoSecondFoldAction:
+    p1: PlanarPose  # the line's entry into the contour (grasped by the left arm); yaw ignored
+    p2: PlanarPose  # its exit (where p1 is laid and regrasped); yaw ignored
+
+
+@dataclass(frozen=True)
+class TwoSecondFoldParams:
+    grasp: GraspParams = GraspParams(close_wait_s=0.1)  # left grasp at p1, pushing along the line
+    pinch_back_m: float = 0.026  # right pinch point: midpoint offset along its tool x ...
+    pinch_side_m: float = 0.03  # ... and tool y (sign by the line direction)
+    pinch_depth_m: float = 0.014  # ... and this far below the surface: a pinch from the top
+    pinch_approach_m: float = 0.06
+    pinch_roll_rad: float = 0.85  # right wrist roll about tool x after pinching
+    carry_height_m: float = 0.10  # left arm passes this high above the midpoint
+    regrasp_open_offset_m: float = 0.01  # release p1 at p2 + this along tool x, rolled by ...
+    regrasp_open_roll_rad: float = 0.2
+    regrasp_close_offset_m: float = 0.04  # ... then close this far along tool x, pitched by ...
+    regrasp_close_pitch_rad: float = 0.1
+    regrasp_wait_s: float = 0.25
+    hang_half_width_inset_m: float = 0.035  # hands hang at y = +-(d/2 - inset)
+    hang_low: tuple[float, float, float] = (0.456, 0.466, 0.10)  # (x left, x right, z) ...
+    hang_high: tuple[float, float] = (0.40, 0.43)  # (x, z) of the hang
+    shake_cycles: int = 10
+    shake_dx_m: tuple[float, float] = (-0.02, -0.03)  # left, right shake offsets in x ...
+    shake_dz_m: float = 0.03  # ... and z; roll 0.15, pitch 0.1, yaw 0.1 (reference)
+    put_down: tuple[tuple[float, float], ...] = ((0.31, 0.25), (0.51, 0.05))  # (x, z) at fling speed
+    retreat_up_m: float = 0.06
+    settle_after_release_s: float = 0.5
+
+
+class TwoSecondFold(Skill):
+    name = "two_second_fold"
+    action_type = TwoSecondFoldAction
+    params_type = TwoSecondFoldParams
+
+    def plan(self, action: TwoSecondFoldAction, ctx: SkillContext, q_start=None) -> MotionPlan:
+        p = self.params
+        b = self.builder(action, ctx, q_start)
+        require_in_workspace("p1", action.p1)
+        require_in_workspace("p2", action.p2)
+        line = action.p2.xy - action.p1.xy
+        line_yaw = float(np.arctan2(line[1], line[0]))
+        mid = 0.5 * (action.p1.xy + action.p2.xy)
+        z_mid = 0.5 * (action.p1.z + action.p2.z)
+        sgn = -1.0 if line[1] < 0 else 1.0  # which side of the line the pinch sits
+        gl = grasp_waypoints(PlanarPose(action.p1.x, action.p1.y, line_yaw, action.p1.z), p.grasp)
+        ryaw, _ = gripper_yaw(line_yaw + np.pi / 2)
+        pinch = tool(top_down(mid[0], mid[1], z_mid, ryaw), x=-p.pinch_back_m, y=-sgn * p.pinch_side_m,
+                     z=p.pinch_depth_m)
+        b.plan.grasp_poses.update(left=[gl.push], right=[pinch])
+        b.move("2s: approach", FULL_SPEED, left=gl.approach, right=tool(pinch, z=-p.pinch_approach_m))
+        b.move("2s: grasp p1 + pinch middle", p.grasp.grasp_speed, left=[gl.tilt, gl.push], right=pinch)
+        b.gripper("left", True, require_hold=True, label="p1")
+        b.gripper("right", True, require_hold=True, label="pinch")
+        b.wait(p.grasp.close_wait_s)
+        rolled = tool(pinch, a=sgn * p.pinch_roll_rad)
+        b.move("2s: roll pinch, lift p1", MOVE_CLOTHES_SPEED, left=gl.approach, right=rolled)
+        lyaw = float(np.arctan2(gl.approach[1, 0], gl.approach[0, 0]))
+        over = top_down(mid[0], mid[1], z_mid + p.carry_height_m, lyaw)
+        regrasp = top_down(action.p2.x, action.p2.y, action.p2.z, lyaw)
+        b.move("2s: over the middle", FULL_SPEED, left=over)
+        b.move("2s: lay p1 on p2", MOVE_CLOTHES_SPEED,
+               left=tool(regrasp, x=p.regrasp_open_offset_m, a=p.regrasp_open_roll_rad))
+        b.gripper("left", False, label="lay p1")
+        b.move("2s: regrasp both layers", FULL_SPEED,
+               left=tool(regrasp, x=p.regrasp_close_offset_m, b=p.regrasp_close_pitch_rad))
+        b.gripper("left", True, require_hold=True, label="regrasp")
+        b.wait(p.regrasp_wait_s)
+        d = float(np.linalg.norm(action.p1.xy - mid))
+        yl, yr = d / 2 - p.hang_half_width_inset_m + 0.0, -(d / 2 - p.hang_half_width_inset_m)
+        xl, xr, zl = p.hang_low
+        xh, zh = p.hang_high
+        b.move("2s: to hang", MOVE_CLOTHES_SPEED,
+               left=[over, top_down(xl, yl, zl, np.pi / 2 + 0.4)],
+               right=[tool(rolled, z=-0.05), top_down(xr, yr, zl, -np.pi / 2)])
+        b.move("2s: hang", FULL_SPEED, left=hand_pose(xh, yl, zh, 0.0), right=hand_pose(xh, yr, zh, 0.0))
+        b.check_hold("left", "right", label="hanging")
+        base_l, base_r = hand_pose(xh, yl, zh, 0.0), hand_pose(xh, yr, zh, 0.0)
+        shake_l = base_l @ transform(0, 0, 0, 0.15, 0.1, -0.1)
+        shake_l[:3, 3] += (p.shake_dx_m[0], -0.01, p.shake_dz_m)
+        shake_r = base_r @ transform(0, 0, 0, -0.15, -0.1, 0.1)
+        shake_r[:3, 3] += (p.shake_dx_m[1], -0.01, p.shake_dz_m)
+        wl, wr = [], []
+        for _ in range(p.shake_cycles):
+            wl += [shake_l, base_l]
+            wr += [base_r, shake_r]
+        b.move("2s: shake", FLING_SPEED, left=wl, right=wr)
+        (x1, z1), (x2, z2) = p.put_down
+        b.move("2s: put down", FLING_SPEED, left=[hand_pose(x1, yl, z1, 0.0), hand_pose(x2, yl, z2, 0.0)],
+               right=[hand_pose(x1, yr, z1, 0.0), hand_pose(x2, yr, z2, 0.0)])
+        for arm in ("left", "right"):
+            b.gripper(arm, False, label="release")
+        b.wait(p.settle_after_release_s)
+        b.move("2s: retreat", FULL_SPEED, left=hand_pose(x2, yl, z2 + p.retreat_up_m, 0.0),
+               right=hand_pose(x2, yr, z2 + p.retreat_up_m, 0.0))
+        return b.plan
