@@ -1,0 +1,3 @@
+"""The executive's leaf behaviours; importing this package registers them all."""
+
+from executive.leaves import act, decide, fold, observe, data  # noqa: F401

@@ -1,0 +1,144 @@
+"""Leaves that act: run a primitive, reset the garment. Long work returns RUNNING across ticks.
+
+A skill that offers ``steps(action, ctx)`` (a generator) is advanced one step per tick, deterministically; any other
+skill's blocking ``run`` goes to a worker thread and the leaf polls it. ``terminate(INVALID)`` (preemption) sets
+``ctx.cancel_event`` and closes the generator or waits for the worker; the skill must honour the event.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from concurrent.futures import Future
+
+from py_trees.common import Status
+
+from executive.nodes import Leaf, leaf, port
+from executive.ports import CANCELLED, ERROR, PRIMITIVES, ActionLike, SkillResult, as_skill_result, iterate_steps
+from executive.metrics import ActionRecord
+
+log = logging.getLogger(__name__)
+JOIN_TIMEOUT_S = 30.0  # wall seconds to wait for a cancelled worker (a trajectory in flight finishes first)
+
+
+class WorldJob(Leaf):
+    """Base: ``begin()`` returns a generator (stepped per tick) or a callable (run in a worker thread)."""
+
+    def initialise(self) -> None:
+        self._gen = self._future = None
+        self._result = None
+        self.ctx.cancel_event.clear()
+        self._t0 = self.ctx.now()
+        try:
+            job = self.begin()
+        except Exception as e:
+            self._result = SkillResult(ERROR, f"{type(e).__name__}: {e}")
+            return
+        if hasattr(job, "__next__"):
+            self._gen = job
+        else:
+            self._future = Future()
+            fut = self._future
+
+            def work():
+                try:
+                    fut.set_result(job())
+                except BaseException as e:  # delivered to the tick thread
+                    fut.set_exception(e)
+
+            self._thread = threading.Thread(target=work, name=f"job:{self.name}", daemon=True)
+            self._thread.start()
+            self.ctx.recorder.note_busy(fut)
+
+    def step(self) -> Status:
+        if self._result is None and self._gen is not None:
+            try:
+                self.feedback_message = str(next(self._gen))
+                return Status.RUNNING
+            except StopIteration as stop:
+                self._result = stop.value
+        elif self._result is None and self._future is not None:
+            if not self._future.done():
+                self.feedback_message = f"running ({self.ctx.now() - self._t0:.1f} s robot time)"
+                return Status.RUNNING
+            exc = self._future.exception()
+            self._result = SkillResult(ERROR, f"{type(exc).__name__}: {exc}") if exc else self._future.result()
+        return self.finish(self._result)
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status != Status.INVALID:
+            return
+        self.ctx.cancel_event.set()
+        if self._gen is not None:
+            self._gen.close()
+        if self._future is not None and not self._future.done():
+            self._thread.join(JOIN_TIMEOUT_S)
+            if self._thread.is_alive():
+                log.error("%s: worker did not stop within %.0f s after cancel", self.name, JOIN_TIMEOUT_S)
+        self.feedback_message = "preempted"
+
+    def begin(self):
+        raise NotImplementedError
+
+    def finish(self, result) -> Status:
+        raise NotImplementedError
+
+
+@leaf
+class RunPrimitive(WorldJob):
+    """Run one primitive's skill on the action; RUNNING while the world executes; FAILURE explains the outcome."""
+
+    PORT_CHOICES = {"primitive": PRIMITIVES + ("",)}
+    INPUT_PORTS = {"action": port(ActionLike, "the action to execute", required=False),
+                   "primitive": port(str, "skill to run; '' = the action's own primitive", default="")}
+    OUTPUT_PORTS = {"result": port(SkillResult, "what the skill reported")}
+
+    def connect(self) -> None:
+        fixed = self._consts.get("primitive", "")
+        if fixed:
+            self.ctx.skill(fixed)  # fail in setup, before the first tick, when the skill is missing
+
+    def begin(self):
+        from executive.leaves.decide import primitive_of
+
+        action = self.inp("action") if self.has_input("action") else None
+        self.primitive = self.inp("primitive") or (primitive_of(action) if action is not None else "")
+        if not self.primitive:
+            raise ValueError("no primitive: neither the 'primitive' port nor an action gives one")
+        skill = self.ctx.skill(self.primitive)
+        gen = iterate_steps(skill, action, self.ctx)
+        return gen if gen is not None else (lambda: skill.run(action, self.ctx))
+
+    def finish(self, result) -> Status:
+        res = as_skill_result(result)
+        if self.ctx.cancelled() and res.ok:
+            res = SkillResult(CANCELLED, "cancelled")
+        self.out("result", res)
+        m = self.ctx.metrics
+        m.add_action(ActionRecord(self.primitive, res.status, res.reason, self._t0,
+                                  res.robot_time_s or self.ctx.now() - self._t0, dict(res.phase_times_s)))
+        self.recorder.log_skill(self.primitive, res)
+        if res.ok:
+            self.feedback_message = f"{self.primitive} ok in {res.robot_time_s:.1f} s robot time"
+            return Status.SUCCESS
+        return self.fail(f"{self.primitive} {res.status}" + (f": {res.reason}" if res.reason else ""))
+
+
+@leaf
+class ResetGarment(WorldJob):
+    """Bring the garment into a new random crumpled state (world.reset_scene with a seed from the episode rng)."""
+
+    INPUT_PORTS = {"seed": port(int, "scene seed; -1 draws one from the episode's rng", default=-1)}
+    OUTPUT_PORTS: dict = {}
+
+    def begin(self):
+        seed = int(self.inp("seed"))
+        seed = int(self.ctx.rng.integers(0, 2**31 - 1)) if seed < 0 else seed
+        self._seed = seed
+        return lambda: self.ctx.world.reset_scene(seed)
+
+    def finish(self, result) -> Status:
+        if isinstance(result, SkillResult) and not result.ok:
+            return self.fail(f"reset failed: {result.reason}")
+        self.feedback_message = f"scene reset (seed {self._seed})"
+        return Status.SUCCESS

@@ -1,0 +1,84 @@
+"""Leaves for folding: register the fold instruction on the mask, plan the next fold line, track progress."""
+
+from __future__ import annotations
+
+import numpy as np
+from py_trees.common import Status
+from py_trees.ports import NoDataAvailable
+
+from executive.leaves.observe import _NeedsPerception
+from executive.nodes import Leaf, leaf, port
+from executive.ports import ActionLike
+from world.types import Observation
+
+
+@leaf
+class RegisterInstruction(_NeedsPerception):
+    """Register the garment's fold instruction (template + folding lines) onto the current mask."""
+
+    INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask"),
+                   "instruction": port(str, "instruction name; '' = the episode's garment", default="")}
+    OUTPUT_PORTS = {"registration": port(object, "the registered instruction (has .fold_lines)"),
+                    "fold_index": port(int, "index of the next line to fold (0)")}
+
+    def step(self) -> Status:
+        name = self.inp("instruction") or self.ctx.garment
+        reg = self.ctx.perception.register_instruction(self.inp("mask"), self.inp("observation"), name)
+        self.out("registration", reg)
+        self.out("fold_index", 0)
+        self.feedback_message = f"instruction {name!r}: {len(reg.fold_lines)} lines"
+        return Status.SUCCESS
+
+
+@leaf
+class AllLinesFolded(Leaf):
+    """SUCCESS when every line of the registered instruction has been folded."""
+
+    INPUT_PORTS = {"registration": port(object, "registered instruction"),
+                   "fold_index": port(int, "next line index")}
+    OUTPUT_PORTS: dict = {}
+
+    def step(self) -> Status:
+        n, i = len(self.inp("registration").fold_lines), self.inp("fold_index")
+        if i >= n:
+            self.ctx.metrics.folded = True
+            self.feedback_message = f"all {n} lines folded"
+            return Status.SUCCESS
+        return self.fail(f"line {i + 1}/{n} still to fold")
+
+
+@leaf
+class PlanFoldLine(_NeedsPerception):
+    """Plan the bimanual fold of the next line (perception's folding heuristic) as an action."""
+
+    INPUT_PORTS = {"registration": port(object, "registered instruction"),
+                   "fold_index": port(int, "line to fold"),
+                   "observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask")}
+    OUTPUT_PORTS = {"action": port(ActionLike, "the fold action")}
+
+    def step(self) -> Status:
+        reg, i = self.inp("registration"), self.inp("fold_index")
+        if i >= len(reg.fold_lines):
+            return self.fail(f"no line {i}: the instruction has {len(reg.fold_lines)}")
+        action = self.ctx.perception.fold_action(reg, i, self.inp("mask"), self.inp("observation"))
+        self.out("action", action)
+        self.recorder.log_action(action, "fold")
+        self.feedback_message = f"fold line {i + 1}/{len(reg.fold_lines)} planned"
+        return Status.SUCCESS
+
+
+@leaf
+class AdvanceFoldLine(Leaf):
+    """Mark the current line folded: fold_index += 1."""
+
+    INPUT_PORTS = {"fold_index": port(int, "line just folded")}
+    OUTPUT_PORTS = {"next_index": port(int, "the next line (wire to the same key)")}
+
+    def step(self) -> Status:
+        try:
+            i = self.inp("fold_index")
+        except NoDataAvailable:
+            return self.fail("no fold_index: register an instruction first")
+        self.out("next_index", i + 1)
+        self.feedback_message = f"line {i + 1} folded"
+        return Status.SUCCESS

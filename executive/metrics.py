@@ -1,0 +1,106 @@
+"""Episode metrics (the paper's: smoothing actions, coverage over steps, fold success, duration, cycle time, FPH).
+
+Every time is robot time from the world's clock. Leaves write into the episode's :class:`EpisodeMetrics`;
+:func:`summarise` aggregates episodes and :func:`format_table` prints them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+SMOOTHING_PRIMITIVES = ("fling", "pick_and_place", "drag", "fling_to_fold", "move")
+
+
+@dataclass
+class ActionRecord:
+    primitive: str
+    status: str
+    reason: str
+    start_s: float
+    robot_time_s: float
+    phase_times_s: dict
+
+
+@dataclass
+class EpisodeMetrics:
+    episode: int = 0
+    seed: int = 0
+    garment: str = ""
+    tree: str = ""
+    start_s: float = 0.0
+    end_s: float = 0.0
+    actions: list[ActionRecord] = field(default_factory=list)
+    coverage: list[float] = field(default_factory=list)  # after every segmentation
+    coverage_after_action: list[float] = field(default_factory=list)  # after each smoothing action
+    steps: int = 0  # counted against the horizon
+    sufficiently_smoothed: bool = False
+    folded: bool = False  # every fold line executed successfully
+    status: str = ""  # the root's final status
+    failure: str = ""  # why the episode failed (the feedback of the deepest failing node)
+    ticks: int = 0
+    samples_saved: int = 0
+    _pending_coverage: bool = False
+
+    def add_action(self, rec: ActionRecord) -> None:
+        self.actions.append(rec)
+        if rec.primitive in SMOOTHING_PRIMITIVES:
+            self._pending_coverage = True
+
+    def add_coverage(self, c: float) -> None:
+        self.coverage.append(float(c))
+        if self._pending_coverage:
+            self.coverage_after_action.append(float(c))
+            self._pending_coverage = False
+
+    @property
+    def smoothing_actions(self) -> int:
+        return sum(1 for a in self.actions if a.primitive in SMOOTHING_PRIMITIVES)
+
+    @property
+    def grasp_failures(self) -> int:
+        return sum(1 for a in self.actions if a.status == "grasp_failed")
+
+    @property
+    def duration_s(self) -> float:
+        return max(0.0, self.end_s - self.start_s)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d.pop("_pending_coverage", None)
+        d.update(smoothing_actions=self.smoothing_actions, duration_s=self.duration_s,
+                 grasp_failures=self.grasp_failures)
+        return d
+
+
+def summarise(episodes: list[EpisodeMetrics]) -> dict:
+    """Aggregates: cycle time = robot time per episode over all; FPH = successful folds per robot hour."""
+    n = len(episodes)
+    total_s = sum(e.duration_s for e in episodes)
+    folds = [e for e in episodes if e.folded]
+    success = sum(1 for e in episodes if e.status == "SUCCESS")
+    return {
+        "episodes": n,
+        "success_rate": success / n if n else 0.0,
+        "folds": len(folds),
+        "mean_smoothing_actions": sum(e.smoothing_actions for e in episodes) / n if n else 0.0,
+        "mean_duration_folded_s": sum(e.duration_s for e in folds) / len(folds) if folds else None,
+        "cycle_time_s": total_s / n if n else 0.0,
+        "fph": 3600.0 * len(folds) / total_s if total_s > 0 else 0.0,
+        "robot_time_s": total_s,
+    }
+
+
+def format_table(episodes: list[EpisodeMetrics]) -> str:
+    rows = ["ep  seed  status   actions  coverage after each action        smoothed folded  duration_s  failure",
+            "--  ----  -------  -------  --------------------------------  -------- ------  ----------  -------"]
+    for e in episodes:
+        cov = " ".join(f"{c:.2f}" for c in e.coverage_after_action) or "-"
+        rows.append(f"{e.episode:<3} {e.seed:<5} {e.status:<8} {e.smoothing_actions:<8} {cov[:32]:<33} "
+                    f"{'yes' if e.sufficiently_smoothed else 'no':<8} {'yes' if e.folded else 'no':<7} "
+                    f"{e.duration_s:<11.1f} {e.failure[:60]}")
+    s = summarise(episodes)
+    dur = "-" if s["mean_duration_folded_s"] is None else f"{s['mean_duration_folded_s']:.1f} s"
+    rows.append(f"success {s['success_rate']:.0%}  folds {s['folds']}/{s['episodes']}  mean smoothing actions "
+                f"{s['mean_smoothing_actions']:.1f}  mean duration (folded) {dur}  cycle time {s['cycle_time_s']:.1f} s  "
+                f"FPH {s['fph']:.1f}  (robot time)")
+    return "\n".join(rows)

@@ -1,0 +1,22 @@
+tree: fling_to_fold
+doc: >
+  The paper's fling-to-fold strategy. Smoothing stops as soon as a fling-to-fold was executed (or when Sufficiently
+  Smoothed); the remaining lines of the F2F instruction are then folded.
+params:
+  horizon: {default: 10, doc: "H"}
+  instruction: {default: "", doc: "instruction for the lines after the F2F ('' = the episode's garment)"}
+root:
+  type: Sequence
+  name: FlingToFold
+  memory: true
+  children:
+    - type: Include
+      file: smooth.yaml
+      name: Smooth
+      remap: {observation: observation, mask: mask, coverage: coverage, action: action, steps: steps}
+      params: {horizon: $horizon, exit_after: fling_to_fold}
+    - type: Include
+      file: fold_lines.yaml
+      name: Fold
+      remap: {observation: observation, mask: mask, coverage: coverage}
+      params: {instruction: $instruction}

@@ -1,0 +1,40 @@
+tree: fold_lines
+doc: Register the fold instruction on the current mask, then fold its lines one after another.
+params:
+  instruction: {default: "", doc: "instruction name ('' = the episode's garment)"}
+  max_fold_lines: {default: 6, doc: "upper bound on lines in one instruction"}
+  fold_retries: {default: 2, doc: "tries per fold line"}
+root:
+  type: Sequence
+  name: FoldLines
+  memory: true
+  children:
+    - {type: CaptureObservation, name: CaptureForFold, observation: "{observation}"}
+    - {type: SegmentGarment, name: SegmentForFold, observation: "{observation}", mask: "{mask}",
+       coverage: "{coverage}"}
+    - {type: RegisterInstruction, name: RegisterInstruction, observation: "{observation}", mask: "{mask}",
+       instruction: $instruction, registration: "{registration}", fold_index: "{fold_index}"}
+    - type: Repeat
+      name: FoldEachLine
+      num_success: $max_fold_lines
+      child:
+        type: Selector
+        name: DoneOrFoldNext
+        memory: true
+        children:
+          - {type: AllLinesFolded, name: AllLinesFolded, registration: "{registration}", fold_index: "{fold_index}"}
+          - type: Sequence
+            name: FoldNextLine
+            memory: true
+            children:
+              - {type: PlanFoldLine, name: PlanFoldLine, registration: "{registration}", fold_index: "{fold_index}",
+                 observation: "{observation}", mask: "{mask}", action: "{fold_action}"}
+              - type: Retry
+                name: FoldRetries
+                num_failures: $fold_retries
+                child: {type: RunPrimitive, name: Fold, action: "{fold_action}", primitive: fold,
+                        result: "{fold_result}"}
+              - {type: AdvanceFoldLine, name: AdvanceFoldLine, fold_index: "{fold_index}",
+                 next_index: "{fold_index}"}
+    - {type: AllLinesFolded, name: CheckAllFolded, registration: "{registration}", fold_index: "{fold_index}"}
+    - {type: RecordMetrics, name: RecordFolded, event: folded}

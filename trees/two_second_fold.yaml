@@ -1,0 +1,25 @@
+tree: two_second_fold
+doc: The paper's 2-second fold. Smooth, register the '2s' template, then one fast bimanual fold primitive.
+params:
+  horizon: {default: 10, doc: "H"}
+  instruction: {default: "2s", doc: "the 2-second-fold template"}
+root:
+  type: Sequence
+  name: TwoSecondFold
+  memory: true
+  children:
+    - type: Include
+      file: smooth.yaml
+      name: Smooth
+      remap: {observation: observation, mask: mask, coverage: coverage, action: action, steps: steps}
+      params: {horizon: $horizon}
+    - {type: CaptureObservation, name: CaptureForFold, observation: "{observation}"}
+    - {type: SegmentGarment, name: SegmentForFold, observation: "{observation}", mask: "{mask}",
+       coverage: "{coverage}"}
+    - {type: RegisterInstruction, name: Register2s, observation: "{observation}", mask: "{mask}",
+       instruction: $instruction, registration: "{registration}", fold_index: "{fold_index}"}
+    - {type: PlanFoldLine, name: Plan2sFold, registration: "{registration}", fold_index: "{fold_index}",
+       observation: "{observation}", mask: "{mask}", action: "{fold_action}"}
+    - {type: RunPrimitive, name: TwoSecondFold, action: "{fold_action}", primitive: two_second_fold,
+       result: "{fold_result}"}
+    - {type: RecordMetrics, name: RecordFolded, event: folded}
