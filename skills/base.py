@@ -73,6 +73,19 @@ class Skill(abc.ABC):
         return b.plan.steps
 
     # ---- the workflow -------------------------------------------------------------------------------------------
+    def coerce_action(self, action: Any) -> Any:
+        """The typed action for ``action``: itself, or one built from a generic action object (the executive's
+        ``Action``: ``pose_1``/``pose_2`` as PlanarPose or (x, y, yaw[, z]) tuples, extras in ``details``)."""
+        if isinstance(action, self.action_type):
+            return action
+        make = getattr(self.action_type, "from_generic", None)
+        if make is not None and hasattr(action, "pose_1"):
+            try:
+                return make(action)
+            except (TypeError, ValueError, KeyError) as e:
+                raise BadActionError(self.name, self.action_type, action) from e
+        raise BadActionError(self.name, self.action_type, action)
+
     def builder(self, action: Any, ctx: SkillContext, q_start: np.ndarray | None = None) -> PlanBuilder:
         """A PlanBuilder starting at ``q_start`` (default: the robot's joint state), after checking the action type."""
         if not isinstance(action, self.action_type):
@@ -84,6 +97,7 @@ class Skill(abc.ABC):
         robot = ctx.robot
         result = SkillResult(skill=self.name, ok=False)
         t0, w0 = robot.now(), time.perf_counter()
+        action = self.coerce_action(action)
         try:
             plan = self.plan(action, ctx)
         except SkillFailure as f:
@@ -109,8 +123,11 @@ class Skill(abc.ABC):
     def _execute(self, plan: MotionPlan, ctx: SkillContext, result: SkillResult) -> None:
         robot, ph = ctx.robot, result.phase_s
         steps, i = plan.steps, 0
+        cancelled = getattr(ctx, "cancelled", None)
         while i < len(steps):
             s = steps[i]
+            if callable(cancelled) and cancelled():
+                raise SkillFailure(Reason.CANCELLED, f"cancelled before {type(s).__name__} {s.label!r}")
             t = robot.now()
             if isinstance(s, TrajectoryStep):
                 res = robot.execute(s.traj, stop_on_tension_n=s.stop_on_tension_n)

@@ -10,7 +10,7 @@ import numpy as np
 
 from skills.arms import assign_to_arm, require_in_workspace
 from skills.base import Skill, SkillContext
-from skills.geometry import PlanarPose, top_down
+from skills.geometry import as_planar, PlanarPose, top_down
 from skills.grasp import DRAG_GRASP, GraspParams, grasp_waypoints, gripper_yaw
 from skills.types import FULL_SPEED, MotionPlan, Speed
 
@@ -20,6 +20,11 @@ class DragAction:
     pose_1: PlanarPose
     pose_2: PlanarPose
     mask_centre_xy: tuple[float, float]  # world (x, y) of the garment mask's centroid
+
+    @classmethod
+    def from_generic(cls, a) -> "DragAction":
+        d = getattr(a, "details", None) or {}
+        return cls(as_planar(a.pose_1), as_planar(a.pose_2), tuple(d["mask_centre_xy"]))
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ import numpy as np
 
 from skills.arms import assign_to_arm, crossed, require_in_workspace
 from skills.base import Skill, SkillContext
-from skills.geometry import PlanarPose, top_down
+from skills.geometry import as_planar, PlanarPose, top_down
 from skills.grasp import GraspParams, grasp_waypoints
 from skills.planning import PlanBuilder
 from skills.types import DRAG_SPEED, FLING_SPEED, FULL_SPEED, STRETCH_SPEED, MotionPlan, Speed, Step
@@ -28,6 +28,10 @@ class FlingAction:
 
     pose_1: PlanarPose
     pose_2: PlanarPose
+
+    @classmethod
+    def from_generic(cls, a) -> "FlingAction":
+        return cls(as_planar(a.pose_1), as_planar(a.pose_2))
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ import numpy as np
 
 from skills.base import Skill, SkillContext
 from skills.fling import FlingParams, grasp_lift_stretch, hand_pose, release
-from skills.geometry import PlanarPose
+from skills.geometry import as_planar, PlanarPose
 from skills.planning import PlanBuilder
 from skills.types import FLING_SPEED, FULL_SPEED, MotionPlan, Step
 
@@ -23,6 +23,10 @@ from skills.types import FLING_SPEED, FULL_SPEED, MotionPlan, Step
 class FlingToFoldAction:
     sleeve: PlanarPose  # a sleeve tip
     corner: PlanarPose  # the bottom corner on the sleeve's side (not the diagonal one)
+
+    @classmethod
+    def from_generic(cls, a) -> "FlingToFoldAction":
+        return cls(as_planar(a.pose_1), as_planar(a.pose_2))
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from skills.arms import assign_to_arm, require_in_workspace
 from skills.base import Skill, SkillContext
-from skills.geometry import PlanarPose, top_down
+from skills.geometry import as_planar, PlanarPose, top_down
 from skills.grasp import PLACE_GRASP, GraspParams, grasp_waypoints, gripper_yaw
 from skills.types import FULL_SPEED, MotionPlan, Speed
 
@@ -23,6 +23,13 @@ class FoldAction:
     pick_2: PlanarPose | None = None
     place_2: PlanarPose | None = None
     fold_index: int = 0  # i-th line of the instruction: sets the approach height
+
+    @classmethod
+    def from_generic(cls, a) -> "FoldAction":
+        d = getattr(a, "details", None) or {}
+        p2, q2 = a.pose_2, d.get("place_2")
+        return cls(as_planar(a.pose_1), as_planar(d["place_1"]), None if p2 is None else as_planar(p2),
+                   None if q2 is None else as_planar(q2), int(d.get("fold_index", 0)))
 
 
 @dataclass(frozen=True)

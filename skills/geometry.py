@@ -90,3 +90,13 @@ class PlanarPose:
 
     def moved(self, dx: float = 0.0, dy: float = 0.0, yaw: float | None = None) -> "PlanarPose":
         return PlanarPose(self.x + dx, self.y + dy, self.yaw if yaw is None else yaw, self.z)
+
+
+def as_planar(p) -> "PlanarPose":
+    """A PlanarPose from a PlanarPose or an (x, y, yaw[, z]) sequence."""
+    if isinstance(p, PlanarPose):
+        return p
+    vals = [float(v) for v in p]
+    if len(vals) not in (3, 4):
+        raise ValueError(f"a planar pose is (x, y, yaw[, z]), got {len(vals)} values")
+    return PlanarPose(*vals)

@@ -15,6 +15,10 @@ from world.types import ARMS, HOME_Q
 class HomeAction:
     open_grippers: bool = True
 
+    @classmethod
+    def from_generic(cls, a) -> "HomeAction":
+        return cls()
+
 
 @dataclass(frozen=True)
 class HomeParams:

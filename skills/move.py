@@ -16,7 +16,7 @@ import numpy as np
 from skills.arms import assign_to_arm, require_in_workspace
 from skills.base import Skill, SkillContext
 from skills.drag import _carry
-from skills.geometry import PlanarPose
+from skills.geometry import as_planar, PlanarPose
 from skills.grasp import DRAG_GRASP, GraspParams, grasp_waypoints
 from skills.types import FULL_SPEED, MotionPlan, Speed
 
@@ -26,6 +26,11 @@ class MoveAction:
     pose_1: PlanarPose
     pose_2: PlanarPose
     shift_xy: tuple[float, float]  # world (dx, dy): target - current mask centre
+
+    @classmethod
+    def from_generic(cls, a) -> "MoveAction":
+        d = getattr(a, "details", None) or {}
+        return cls(as_planar(a.pose_1), as_planar(a.pose_2), tuple(d["shift_xy"]))
 
 
 @dataclass(frozen=True)

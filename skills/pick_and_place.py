@@ -12,7 +12,7 @@ import numpy as np
 
 from skills.arms import assign_to_arm, require_in_workspace
 from skills.base import Skill, SkillContext
-from skills.geometry import PlanarPose, top_down, tool
+from skills.geometry import as_planar, PlanarPose, top_down, tool
 from skills.grasp import HOLD_PICK_GRASP, GraspParams, grasp_waypoints, gripper_yaw
 from skills.types import FULL_SPEED, HALF_SPEED, MOVE_CLOTHES_SPEED, MotionPlan, Speed
 
@@ -24,6 +24,12 @@ class PickAndPlaceAction:
     pick: PlanarPose
     place: PlanarPose  # its yaw is ignored: the picking gripper keeps its orientation
     hold: PlanarPose | None = None  # None: no hold (reference: no hold if the cloth behind the pick is < 10 cm)
+
+    @classmethod
+    def from_generic(cls, a) -> "PickAndPlaceAction":
+        d = getattr(a, "details", None) or {}
+        hold = d.get("hold")
+        return cls(as_planar(a.pose_1), as_planar(a.pose_2), None if hold is None else as_planar(hold))
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ import numpy as np
 from skills.arms import arm_for_point, require_in_workspace
 from skills.base import Skill, SkillContext
 from skills.errors import SkillFailure
-from skills.geometry import PlanarPose, top_down, tool
+from skills.geometry import as_planar, PlanarPose, top_down, tool
 from skills.grasp import gripper_yaw
 from skills.types import FULL_SPEED, MotionPlan, Reason, SkillResult
 
@@ -23,6 +23,12 @@ from skills.types import FULL_SPEED, MotionPlan, Reason, SkillResult
 class ResetAction:
     pick: PlanarPose | None = None  # None with use_world_reset; else e.g. the mask centroid + U[-30, 30) px
     seed: int = 0  # for the world reset
+
+    @classmethod
+    def from_generic(cls, a) -> "ResetAction":
+        d = getattr(a, "details", None) or {}
+        p = getattr(a, "pose_1", None)
+        return cls(None if p is None else as_planar(p), int(d.get("seed", 0)))
 
 
 @dataclass(frozen=True)
@@ -96,3 +102,6 @@ class Reset(Skill):
         b.wait(p.settle_s, "cloth settles")
         b.plan.notes.update(arm=arm, release=release)
         return b.plan
+
+
+RandomDrop = Reset  # the executive's registry name for the same primitive

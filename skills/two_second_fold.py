@@ -15,7 +15,7 @@ import numpy as np
 from skills.arms import require_in_workspace
 from skills.base import Skill, SkillContext
 from skills.fling import hand_pose
-from skills.geometry import PlanarPose, top_down, tool, transform
+from skills.geometry import as_planar, PlanarPose, top_down, tool, transform
 from skills.grasp import GraspParams, grasp_waypoints, gripper_yaw
 from skills.types import FLING_SPEED, FULL_SPEED, MOVE_CLOTHES_SPEED, MotionPlan
 
@@ -24,6 +24,10 @@ from skills.types import FLING_SPEED, FULL_SPEED, MOVE_CLOTHES_SPEED, MotionPlan
 class TwoSecondFoldAction:
     p1: PlanarPose  # the line's entry into the contour (grasped by the left arm); yaw ignored
     p2: PlanarPose  # its exit (where p1 is laid and regrasped); yaw ignored
+
+    @classmethod
+    def from_generic(cls, a) -> "TwoSecondFoldAction":
+        return cls(as_planar(a.pose_1), as_planar(a.pose_2))
 
 
 @dataclass(frozen=True)

@@ -44,6 +44,7 @@ class Reason(str, Enum):
     TIMEOUT = "timeout"
     REFUSED = "refused"  # the backend refused a trajectory (a bug: plans are always checked)
     HARDWARE = "hardware"
+    CANCELLED = "cancelled"  # the caller cancelled between steps (executive)
 
 
 @dataclass(frozen=True, eq=False)

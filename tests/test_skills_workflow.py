@@ -109,3 +109,15 @@ def test_pick_and_place_moves_only_the_pick_arm_while_holding():
 def test_registry_has_every_primitive():
     assert set(SKILLS) == {"fling", "fling_to_fold", "pick_and_place", "drag", "fold", "move", "two_second_fold",
                            "reset", "home"}
+
+
+def test_generic_action_objects_are_coerced():
+    from types import SimpleNamespace
+    c = ctx()
+    a = SimpleNamespace(primitive="drag", pose_1=(0.45, 0.12, np.pi), pose_2=(0.45, -0.12, np.pi, 0.045),
+                        details={"mask_centre_xy": (0.55, 0.0)})
+    res = Drag().run(a, c)
+    assert res.ok, res.message
+    assert res.plan.notes["direction"] == pytest.approx([-1.0, 0.0])
+    with pytest.raises(BadActionError):
+        Drag().run(SimpleNamespace(pose_1=(0.4, 0.1, 0.0), pose_2=(0.4, -0.1, 0.0), details={}), c)
