@@ -1,0 +1,180 @@
+"""Fold-line geometry (paper, Folding Pipeline; facts 5.3), all in network pixels.
+
+For a directed line: p_ent / p_exit are where the (infinite) line enters and leaves the garment contour; the mask
+splits into the base (side of rot90(end - start)) and the fold-on-top part (left of the travel direction on screen).
+The two picks are the fold-on-top contour points maximising the area of the quadrilateral (p_ent, p1, p2, p_exit),
+restricted to points whose pick AND mirrored place lie in the reachable image region (the reference's fixed image
+quadrilateral and its mirror). Pick angles are the inward contour normals (image-angle convention of
+perception.camera); places are the picks mirrored across the line, keeping the pick angle (as the reference did).
+Picks closer than ``merge_px`` become one single-arm pick. Problems come back as ``FoldPlan.reason``, never raised.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from perception.camera import direction_to_image_angle, full_to_net_points
+from perception.segmentation import segmentation_from_mask
+from perception.types import FoldLine, FoldPlan, Segmentation
+
+# Reference reachable image quadrilateral (full-frame px, facts 5.3 item 4), in network pixels.
+REACHABLE_QUAD_NET = full_to_net_points(np.array([(110, 84), (1000, 104), (1000, 610), (110, 560)], float))
+NET_PX_PER_FULL_PX = 256 / 875
+
+
+@dataclass(frozen=True)
+class FoldParams:
+    merge_px: float = 30 * NET_PX_PER_FULL_PX  # picks closer than this merge into one single-arm pick (ref: 30 full px)
+    reachable_quad: tuple = tuple(map(tuple, REACHABLE_QUAD_NET))  # picks and places must lie inside; () = anywhere
+    min_fold_area_px: int = 15  # a smaller fold-on-top part is "nothing_to_fold"
+    line_margin_px: float = 2.0  # contour points this close to the line are the cut, not a garment edge
+    max_candidates: int = 300  # contour points searched pairwise (O(n^2))
+    normal_span: int = 4  # contour neighbours either side used for the normal
+    snap_px: float = 10.0  # snap picks to the nearest outline corner within this distance (the reference mapped its
+    #                       winners to the nearest CHAIN_APPROX_SIMPLE vertex, i.e. to corners; 0 = off)
+    snap_epsilon_px: float = 1.5  # cv2.approxPolyDP tolerance that defines the corners
+
+
+def line_contour_intersections(contour: np.ndarray, line: FoldLine) -> np.ndarray:
+    """Line parameters t (px along the unit direction from ``line.start``) where the infinite line crosses the
+    closed polygon ``contour`` (N, 2); sorted."""
+    if len(contour) < 3:
+        return np.zeros(0)
+    a = contour
+    b = np.roll(contour, -1, axis=0)
+    sa, sb = line.side(a), line.side(b)
+    cross = (sa * sb < 0) | ((sa == 0) & (sb != 0))
+    if not cross.any():
+        return np.zeros(0)
+    f = sa[cross] / (sa[cross] - sb[cross])
+    p = a[cross] + f[:, None] * (b[cross] - a[cross])
+    return np.sort((p - np.asarray(line.start)) @ line.direction)
+
+
+def split_mask(mask: np.ndarray, line: FoldLine) -> tuple[np.ndarray, np.ndarray]:
+    """(base, fold_on_top) bool masks: pixel centres with side > 0 are base, the rest of the garment folds over."""
+    h, w = mask.shape
+    u, v = np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float))
+    n = line.base_normal
+    side = (u - line.start[0]) * n[0] + (v - line.start[1]) * n[1]
+    return mask & (side > 0), mask & (side <= 0)
+
+
+def apply_fold(mask: np.ndarray, line: FoldLine) -> np.ndarray:
+    """The garment's silhouette after an ideal fold: base united with the fold-on-top part mirrored across the line."""
+    base, fold = split_mask(mask, line)
+    h, w = mask.shape
+    d = line.direction
+    n = line.base_normal
+    # Reflection as an affine x' = x - 2 ((x - s) . n) n  =  (I - 2 n n^T) x + 2 (s . n) n
+    R = np.eye(2) - 2 * np.outer(n, n)
+    t = 2 * (np.asarray(line.start) @ n) * n
+    warped = cv2.warpAffine(fold.astype(np.uint8), np.c_[R, t], (w, h), flags=cv2.INTER_NEAREST) > 0
+    del d
+    return base | warped
+
+
+def inward_normal_angles(contour: np.ndarray, idx: np.ndarray, mask: np.ndarray, span: int = 4) -> np.ndarray:
+    """Image angles of the inward normals at ``contour[idx]`` (tangent from the points ``span`` either side; the
+    side is the one where the mask is)."""
+    n_pts = len(contour)
+    t = contour[(idx + span) % n_pts] - contour[(idx - span) % n_pts]
+    t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-9)
+    nrm = np.c_[-t[:, 1], t[:, 0]]
+    h, w = mask.shape
+    score = np.zeros(len(idx))
+    for step in (1.5, 3.0, 4.5):
+        for sgn in (1.0, -1.0):
+            q = np.rint(contour[idx] + sgn * step * nrm).astype(int)
+            ok = (q[:, 0] >= 0) & (q[:, 0] < w) & (q[:, 1] >= 0) & (q[:, 1] < h)
+            inside = np.zeros(len(idx), bool)
+            inside[ok] = mask[q[ok, 1], q[ok, 0]]
+            score += sgn * inside
+    nrm[score < 0] *= -1
+    return direction_to_image_angle(nrm)
+
+
+def _inside_polygon(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    poly32 = poly.astype(np.float32).reshape(-1, 1, 2)
+    return np.array([cv2.pointPolygonTest(poly32, (float(x), float(y)), False) >= 0 for x, y in pts], bool)
+
+
+def max_quadrilateral(a: np.ndarray, b: np.ndarray, cand: np.ndarray) -> tuple[int, int, float]:
+    """Indices (i, j) into ``cand`` (N, 2) maximising |area(a, cand[i], cand[j], b)|, and that area."""
+    d1 = cand - a  # diagonal a -> h2 uses cand[j]; diagonal h1 -> b uses cand[i]
+    d2 = b - cand
+    area = 0.5 * np.abs(d1[None, :, 0] * d2[:, None, 1] - d1[None, :, 1] * d2[:, None, 0])  # [i, j]
+    k = int(np.argmax(area))
+    i, j = divmod(k, len(cand))
+    return i, j, float(area[i, j])
+
+
+def snap_to_corners(C: np.ndarray, pick_idx: np.ndarray, snap_px: float, eps_px: float, line: FoldLine,
+                    line_margin_px: float) -> np.ndarray:
+    """Move each pick index to the nearest polygon-approximation vertex of ``C`` within ``snap_px`` (not on the cut)."""
+    approx = cv2.approxPolyDP(C.astype(np.float32).reshape(-1, 1, 2), eps_px, True).reshape(-1, 2)
+    approx = approx[np.abs(line.side(approx)) > line_margin_px]
+    if len(approx) == 0:
+        return pick_idx
+    out = pick_idx.copy()
+    for k, i in enumerate(pick_idx):
+        dist = np.linalg.norm(approx - C[i], axis=1)
+        m = int(np.argmin(dist))
+        if dist[m] <= snap_px:
+            out[k] = int(np.argmin(np.linalg.norm(C - approx[m], axis=1)))
+    return out
+
+
+def circular_mean(angles) -> float:
+    a = np.asarray(angles, float)
+    return float(np.mod(np.arctan2(np.sin(a).mean(), np.cos(a).mean()), 2 * np.pi))
+
+
+def plan_fold(seg: Segmentation, line: FoldLine, params: FoldParams = FoldParams()) -> FoldPlan:
+    """Picks, places and angles for folding ``seg`` along ``line`` (network pixels)."""
+    if seg.empty:
+        return FoldPlan(reason="empty_mask")
+    ts = line_contour_intersections(seg.contour, line)
+    if len(ts) < 2:
+        return FoldPlan(reason="line_misses_garment")
+    d = line.direction
+    p_ent = np.asarray(line.start) + ts[0] * d
+    p_exit = np.asarray(line.start) + ts[-1] * d
+    base, fold = split_mask(seg.mask, line)
+    extra = {"entry": tuple(map(float, p_ent)), "exit": tuple(map(float, p_exit)),
+             "base_area_px": int(base.sum()), "fold_area_px": int(fold.sum())}
+    if extra["fold_area_px"] < params.min_fold_area_px:
+        return FoldPlan(reason="nothing_to_fold", extra=extra)
+    if extra["base_area_px"] < params.min_fold_area_px:
+        return FoldPlan(reason="nothing_left_as_base", extra=extra)
+    part = segmentation_from_mask(fold)
+    C = part.contour
+    keep = np.abs(line.side(C)) > params.line_margin_px
+    if params.reachable_quad:
+        quad = np.asarray(params.reachable_quad, float)
+        keep &= _inside_polygon(C, quad) & _inside_polygon(line.mirror(C), quad)
+    idx = np.nonzero(keep)[0]
+    if len(idx) == 0:
+        return FoldPlan(reason="fold_part_unreachable", extra=extra)
+    if len(idx) > params.max_candidates:
+        idx = idx[np.linspace(0, len(idx) - 1, params.max_candidates).astype(int)]
+    i, j, area = max_quadrilateral(p_ent, p_exit, C[idx])
+    pick_idx = np.array([idx[i], idx[j]])
+    if params.snap_px > 0:
+        pick_idx = snap_to_corners(C, pick_idx, params.snap_px, params.snap_epsilon_px, line, params.line_margin_px)
+    picks = C[pick_idx]
+    angles = inward_normal_angles(C, pick_idx, part.mask, params.normal_span)
+    extra["quad_area_px"] = area
+    if np.linalg.norm(picks[0] - picks[1]) < params.merge_px:
+        p = picks.mean(axis=0)
+        a = circular_mean(angles)
+        place = line.mirror(p[None])[0]
+        return FoldPlan((tuple(map(float, p)),), (tuple(map(float, place)),), (a,), True, "", (a,), extra)
+    order = np.argsort(picks[:, 0])  # image-left pick first (the left arm works on the image-left side)
+    picks, angles = picks[order], angles[order]
+    places = line.mirror(picks)
+    return FoldPlan(tuple(map(lambda p: tuple(map(float, p)), picks)), tuple(map(lambda p: tuple(map(float, p)), places)),
+                    tuple(map(float, angles)), False, "", tuple(map(float, angles)), extra)

@@ -1,0 +1,219 @@
+"""Template registration: a particle-swarm optimiser over a 2D affine transform, maximising IoU with the mask.
+
+The paper says "a particle-swarm optimizer computes an affine transformation"; the authors' code only did a greedy
+random search over translation + rotation (facts 5.2). Here:
+
+* the affine (in network pixels) is x = c_mask + t + R(rot) @ [[e^a, k], [0, e^b]] @ (q - c_template), with q the
+  template point in the network view, R clockwise on screen, e^a / e^b scales and k a shear (det > 0 always, so
+  the template is never mirrored);
+* the score is a soft IoU: an anti-aliased template canvas is warped into the view (one cv2.warpAffine per particle,
+  bilinear, so the score varies smoothly with sub-pixel motion) and compared with the mask; only the part of the
+  template inside the view counts, so a garment cut by the image edge is not penalised for what cannot be seen;
+* stage 1 sweeps 36 rotations at the area-matched scale, stage 2 runs the PSO from the best rotations at half
+  resolution, stage 3 polishes with a small swarm at full resolution. Seeded; about 530 evaluations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import cv2
+import numpy as np
+
+from perception.types import Alternative, FoldLine, Instruction, Registration, Segmentation
+
+LO = np.array([-25.0, -25.0, -np.inf, np.log(0.6), np.log(0.6), -0.3])  # tx, ty (px), rot, log sx, log sy, shear
+HI = np.array([25.0, 25.0, np.inf, np.log(1.6), np.log(1.6), 0.3])
+
+
+@dataclass(frozen=True)
+class RegisterParams:
+    seed: int = 0
+    n_rotations: int = 36  # stage 1 sweep
+    n_seeds: int = 3  # best sweep rotations the swarm starts from
+    particles: int = 24
+    iterations: int = 16
+    coarse_scale: float = 0.5  # stages 1-2 run at half the network resolution
+    refine_particles: int = 10
+    refine_iterations: int = 8
+    fine_scale: float = 1.0
+    affine: bool = True  # False: similarity only (scale shared, no shear)
+
+
+@dataclass(frozen=True, eq=False)
+class _Canvas:
+    image: np.ndarray  # uint8 (h, w): the template at ``scale`` x network resolution, anti-aliased
+    scale: float  # canvas px per net px
+    origin: np.ndarray  # (2,) net coordinates of canvas pixel (0, 0)
+    centroid: np.ndarray  # (2,) template centroid in net coordinates (nominal placement)
+    area: float  # template area in net px^2
+
+
+@lru_cache(maxsize=32)
+def _canvas(instruction: Instruction, scale: float) -> _Canvas:
+    T = instruction.T_net_template
+    ys, xs = np.nonzero(instruction.template)
+    q = np.c_[xs, ys] @ T[:2, :2].T + T[:2, 2]
+    lo = np.floor(q.min(axis=0)) - 4
+    size = np.ceil((q.max(axis=0) + 4 - lo) * scale).astype(int)
+    S = np.array([[scale, 0, -lo[0] * scale], [0, scale, -lo[1] * scale], [0, 0, 1.0]]) @ T
+    img = cv2.warpAffine(instruction.template.astype(np.uint8) * 255, S[:2], (int(size[0]), int(size[1])),
+                         flags=cv2.INTER_AREA)
+    area = len(xs) * abs(np.linalg.det(T[:2, :2]))
+    return _Canvas(img, scale, lo, q.mean(axis=0), float(area))
+
+
+def affine_matrices(params: np.ndarray, c_t: np.ndarray, c_m: np.ndarray) -> np.ndarray:
+    """(P, 6) parameters -> (P, 3, 3) affines in network pixels (template-net -> current)."""
+    tx, ty, rot, a, b, k = params.T
+    c, s = np.cos(rot), np.sin(rot)
+    sx, sy = np.exp(a), np.exp(b)
+    L = np.empty((len(params), 2, 2))
+    L[:, 0, 0], L[:, 0, 1] = c * sx, c * k - s * sy
+    L[:, 1, 0], L[:, 1, 1] = s * sx, s * k + c * sy
+    A = np.zeros((len(params), 3, 3))
+    A[:, :2, :2] = L
+    A[:, :2, 2] = c_m + np.c_[tx, ty] - L @ c_t
+    A[:, 2, 2] = 1.0
+    return A
+
+
+class _Scorer:
+    """Soft IoU of the warped template canvas with the mask, one cv2.warpAffine per particle."""
+
+    def __init__(self, canvas: _Canvas, mask: np.ndarray, scale: float):
+        self.canvas, self.scale = canvas, scale
+        h, w = mask.shape
+        self.size = (int(round(w * scale)), int(round(h * scale)))
+        small = cv2.resize(mask.astype(np.uint8) * 255, self.size, interpolation=cv2.INTER_AREA)
+        self.mask = (small > 127).astype(np.uint8)
+        self.mask_area = float(np.count_nonzero(self.mask)) * 255.0
+        # canvas px -> net: q = c / canvas.scale + origin; net -> output px: x * scale
+        self.C = np.array([[1 / canvas.scale, 0, canvas.origin[0]], [0, 1 / canvas.scale, canvas.origin[1]],
+                           [0, 0, 1.0]])
+        self.S = np.diag([scale, scale, 1.0])
+        self.n = 0
+
+    def __call__(self, A: np.ndarray) -> np.ndarray:
+        out = np.empty(len(A))
+        for i, a in enumerate(A):
+            W = (self.S @ a @ self.C)[:2]
+            w = cv2.warpAffine(self.canvas.image, W, self.size, flags=cv2.INTER_LINEAR)
+            inter = cv2.sumElems(cv2.bitwise_and(w, w, mask=self.mask))[0]
+            area = cv2.sumElems(w)[0]
+            out[i] = inter / max(self.mask_area + area - inter, 1e-9)
+        self.n += len(A)
+        return out
+
+
+def _clip(x: np.ndarray) -> np.ndarray:
+    x = np.clip(x, LO, HI)
+    x[:, 2] = np.mod(x[:, 2] + np.pi, 2 * np.pi) - np.pi
+    return x
+
+
+def _pso(x: np.ndarray, f, iters: int, rng: np.random.Generator, vmax: np.ndarray, tie) -> tuple[np.ndarray, float]:
+    """Global-best PSO (inertia 0.72, c1 = c2 = 1.49) maximising ``f``; the rotation difference wraps."""
+    v = rng.uniform(-1, 1, x.shape) * vmax * 0.5
+    x = tie(_clip(x))
+    fx = f(x)
+    pbest, pval = x.copy(), fx.copy()
+    g = int(np.argmax(pval))
+    for _ in range(iters):
+        r1, r2 = rng.random(x.shape), rng.random(x.shape)
+        gv = pbest[g] - x
+        gv[:, 2] = np.mod(gv[:, 2] + np.pi, 2 * np.pi) - np.pi
+        pv = pbest - x
+        pv[:, 2] = np.mod(pv[:, 2] + np.pi, 2 * np.pi) - np.pi
+        v = np.clip(0.72 * v + 1.49 * r1 * pv + 1.49 * r2 * gv, -vmax, vmax)
+        x = tie(_clip(x + v))
+        fx = f(x)
+        better = fx > pval
+        pbest[better], pval[better] = x[better], fx[better]
+        g = int(np.argmax(pval))
+    return pbest[g], float(pval[g])
+
+
+def register(seg: Segmentation, instruction: Instruction, params: RegisterParams = RegisterParams()) -> Registration:
+    """Register ``instruction``'s template to the mask ``seg`` (network view). Returns the template-pixel -> net
+    affine and its IoU (0 with the nominal placement when the mask is empty)."""
+    if seg.empty:
+        return Registration(instruction.T_net_template.copy(), 0.0, (), 0)
+    rng = np.random.default_rng(params.seed)
+    c_m = np.asarray(seg.centroid)
+    coarse = _Scorer(_canvas(instruction, params.coarse_scale), seg.mask, params.coarse_scale)
+    c_t = coarse.canvas.centroid
+    tie = (lambda x: x) if params.affine else _similarity
+    f_coarse = lambda x: coarse(affine_matrices(x, c_t, c_m))  # noqa: E731
+
+    # Stage 1: rotation sweep at the area-matched scale.
+    s0 = np.clip(0.5 * np.log(seg.area_px / coarse.canvas.area), LO[3], HI[3])
+    rots = np.linspace(-np.pi, np.pi, params.n_rotations, endpoint=False)
+    sweep = np.zeros((len(rots), 6))
+    sweep[:, 2], sweep[:, 3], sweep[:, 4] = rots, s0, s0
+    order = np.argsort(-f_coarse(sweep))
+    best_rots = rots[order[:params.n_seeds]]
+
+    # Stage 2: PSO from the best rotations.
+    x0 = np.zeros((params.particles, 6))
+    x0[:, 2] = best_rots[np.arange(params.particles) % len(best_rots)]
+    x0[:, 3] = x0[:, 4] = s0
+    x0[len(best_rots):] += rng.normal(0, 1, (params.particles - len(best_rots), 6)) * np.array(
+        [3.0, 3.0, 0.1, 0.05, 0.05, 0.04])
+    vmax = np.array([3.0, 3.0, 0.12, 0.05, 0.05, 0.04])
+    best, _ = _pso(x0, f_coarse, params.iterations, rng, vmax, tie)
+
+    # Stage 3: polish at full resolution.
+    fine = _Scorer(_canvas(instruction, params.fine_scale), seg.mask, params.fine_scale)
+    f_fine = lambda x: fine(affine_matrices(x, c_t, c_m))  # noqa: E731
+    x1 = best + rng.normal(0, 1, (params.refine_particles, 6)) * np.array([0.7, 0.7, 0.01, 0.01, 0.01, 0.01])
+    x1[0] = best
+    best, _ = _pso(x1, f_fine, params.refine_iterations, rng, vmax * 0.2, tie)
+
+    A = affine_matrices(best[None], c_t, c_m)[0]
+    transform = A @ instruction.T_net_template
+    return Registration(transform, warped_iou(seg.mask, instruction, transform), tuple(map(float, best)),
+                        coarse.n + fine.n)
+
+
+def _similarity(x: np.ndarray) -> np.ndarray:
+    x = x.copy()
+    x[:, 4] = x[:, 3]
+    x[:, 5] = 0.0
+    return x
+
+
+def warp_template(instruction: Instruction, transform: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """The template pushed through ``transform`` (template px -> net px) into a bool image of ``shape``."""
+    out = cv2.warpAffine(instruction.template.astype(np.uint8), transform[:2], (shape[1], shape[0]),
+                         flags=cv2.INTER_NEAREST)
+    return out.astype(bool)
+
+
+def warped_iou(mask: np.ndarray, instruction: Instruction, transform: np.ndarray) -> float:
+    """Exact IoU (in view) of the warped template with ``mask``."""
+    w = warp_template(instruction, transform, mask.shape)
+    union = np.count_nonzero(w | mask)
+    return float(np.count_nonzero(w & mask) / union) if union else 0.0
+
+
+def transform_alternative(alt: Alternative, transform: np.ndarray) -> Alternative:
+    """Lines and grasp points of an alternative in network pixels."""
+    gp = None
+    if alt.grasp_points is not None:
+        gp = tuple(tuple(map(float, p)) for p in np.asarray(alt.grasp_points) @ transform[:2, :2].T + transform[:2, 2])
+    return Alternative(tuple(ln.transformed(transform) for ln in alt.lines), gp, alt.name)
+
+
+def choose_alternative(instruction: Instruction, reg: Registration) -> tuple[int, Alternative]:
+    """The alternative whose FIRST line is closest to the robot (largest v_start + v_end after the transform; the
+    robot is at the bottom of the image). Ties keep file order. Returns (index, alternative in network pixels)."""
+    alts = [transform_alternative(a, reg.transform) for a in instruction.alternatives]
+    keys = [a.lines[0].start[1] + a.lines[0].end[1] for a in alts]
+    i = int(np.argmax(keys))  # argmax returns the first maximum: file order on ties
+    return i, alts[i]
+
+
+__all__ = ["RegisterParams", "register", "choose_alternative", "transform_alternative", "warp_template",
+           "warped_iou", "affine_matrices", "FoldLine"]
