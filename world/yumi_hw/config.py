@@ -65,7 +65,7 @@ class EgmConfig:
     watchdog_timeout_s: float = _f(0.1, _POS, "stop when an arm's feedback is missing this long")
     start_timeout_s: float = _f(3.0, _POS, "first feedback must arrive this soon after the start signal")
     max_tracking_error_rad: float = _f(0.2, _POS, "stop when measured and commanded joints differ more")
-    settle_tolerance_rad: float = _f(0.005, _POS, "end of a trajectory: arms count as arrived within this")
+    settle_tolerance_rad: float = _f(0.0005, _POS, "end: arrived within this (Robot contract: 1e-3 rad)")
     settle_timeout_s: float = _f(1.0, _POS, "end of a trajectory: give the arms this long to arrive")
     send_speed_ref: bool = _f(True, why="send joint speeds as EGM speed references (feed-forward)")
 

@@ -25,7 +25,7 @@ egm:
   watchdog_timeout_s: 0.1
   start_timeout_s: 3.0
   max_tracking_error_rad: 0.2
-  settle_tolerance_rad: 0.005
+  settle_tolerance_rad: 0.0005        # below the Robot contract's 1e-3 rad start tolerance
   settle_timeout_s: 1.0
   send_speed_ref: true
 
