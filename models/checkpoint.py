@@ -27,7 +27,7 @@ def save_checkpoint(path: str | Path, net: BiMaMaNet, *, manifest: dict | None =
                "state_dict": {k: v.detach().cpu() for k, v in net.state_dict().items()},
                "manifest": manifest or {}, "metrics": metrics or {}, "epoch": epoch,
                "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-               "torch": torch.__version__}
+               "torch": str(torch.__version__)}
     tmp = path.with_name(path.name + ".tmp")
     torch.save(payload, tmp)
     os.replace(tmp, path)
@@ -43,7 +43,7 @@ def read_checkpoint(path: str | Path) -> dict:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as e:  # torch raises many types for truncated/corrupt files
         raise CheckpointError(path, f"not a readable torch checkpoint (corrupt or truncated?): "
-                                    f"{type(e).__name__}: {str(e).splitlines()[0][:200]}") from None
+                                    f"{type(e).__name__}: {_last_line(e)}") from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         found = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
         raise CheckpointMismatchError(path, "format", FORMAT, found)
@@ -53,6 +53,11 @@ def read_checkpoint(path: str | Path) -> dict:
         if key not in payload:
             raise CheckpointError(path, f"missing entry {key!r}")
     return payload
+
+
+def _last_line(e: Exception) -> str:
+    lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
+    return lines[-1][:300] if lines else ""
 
 
 def checkpoint_config(path: str | Path, payload: dict) -> NetConfig:
