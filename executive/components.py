@@ -33,6 +33,10 @@ TARGETS: dict[str, dict[str, str]] = {
     "perception": {
         "default": "perception.pipeline:Perception",
     },
+    "backend": {},  # worlds come from world.backends.make_world unless a backend is registered here (tests)
+    "motion": {
+        "default": "skills.planning:motion_backend",  # a function: motion_backend(world) -> MotionBackend
+    },
 }
 _FACTORIES: dict[tuple[str, str], Callable[..., Any]] = {}
 
@@ -68,6 +72,8 @@ def resolve(kind: str, name: str, world: Any = None, **kw: Any) -> Any:
     except (ImportError, AttributeError) as e:
         raise ComponentUnavailableError(kind, name, target, f"{type(e).__name__}: {e}") from e
     try:
+        if not isinstance(cls, type):  # a factory function
+            return cls(world, **kw)
         if hasattr(cls, "from_world"):
             return cls.from_world(world, **kw)
         return cls(**kw)

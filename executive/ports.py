@@ -180,6 +180,7 @@ class EpisodeContext:
     garment: str = ""
     motion: Any = None  # skills' MotionBackend (skills.planning); lets a skill use this object as its SkillContext
     cancel_event: threading.Event = field(default_factory=threading.Event)
+    pending: set = field(default_factory=set)  # futures of skills running in worker threads (the runner waits)
 
     @property
     def robot(self):

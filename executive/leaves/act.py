@@ -48,7 +48,8 @@ class WorldJob(Leaf):
 
             self._thread = threading.Thread(target=work, name=f"job:{self.name}", daemon=True)
             self._thread.start()
-            self.ctx.recorder.note_busy(fut)
+            self.ctx.pending.add(fut)
+            fut.add_done_callback(self.ctx.pending.discard)
 
     def step(self) -> Status:
         if self._result is None and self._gen is not None:

@@ -1,0 +1,240 @@
+"""``python -m executive``: run, validate, show, list and export behaviour trees.
+
+Exit codes: 0 success; 1 a tree, component or episode failed (one message, no traceback); 2 bad command line;
+3 an internal error (``--debug`` shows the traceback); 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import logging
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+from executive.errors import ExecutiveError
+
+log = logging.getLogger("executive")
+
+
+def _params(pairs: list[str]) -> dict:
+    out = {}
+    for p in pairs or []:
+        k, sep, v = p.partition("=")
+        if not sep or not k:
+            raise ExecutiveError(f"--param expects NAME=VALUE, got {p!r}")
+        out[k.strip()] = yaml.safe_load(v)
+    return out
+
+
+def _load(path: str, params: dict | None = None):
+    from executive.loader import load_tree
+
+    return load_tree(path, params)
+
+
+class Progress:
+    """One status line on stderr (rewritten in place on a terminal, throttled otherwise)."""
+
+    def __init__(self, enabled: bool):
+        self.enabled, self.tty, self.last = enabled, sys.stderr.isatty(), 0.0
+        self.prefix = ""
+
+    def __call__(self, msg: str) -> None:
+        now = time.monotonic()
+        if not self.enabled or now - self.last < (0.1 if self.tty else 5.0):
+            return
+        self.last = now
+        line = f"{self.prefix} {msg}"
+        sys.stderr.write(("\r" + line[:150].ljust(150)) if self.tty else line + "\n")
+        sys.stderr.flush()
+
+    def done(self) -> None:
+        if self.enabled and self.tty:
+            sys.stderr.write("\n")
+
+
+def cmd_validate(a) -> int:
+    from executive.errors import TreeValidationError
+
+    bad = 0
+    for t in a.trees:
+        try:
+            spec = _load(t, _params(a.param))
+            print(f"ok  {t}  ({sum(1 for _ in spec.root.iterate())} nodes, {len(spec.files)} files)")
+        except TreeValidationError as e:
+            bad += 1
+            print(str(e), file=sys.stderr)
+    return 1 if bad else 0
+
+
+def cmd_show(a) -> int:
+    spec = _load(a.tree, _params(a.param))
+    if a.dot:
+        import py_trees
+
+        from executive.build import build_tree
+
+        print(py_trees.display.dot_tree(build_tree(spec)).to_string())
+    else:
+        from executive.display import unicode_tree
+
+        print(unicode_tree(spec))
+    return 0
+
+
+def cmd_list(a) -> int:
+    import executive.loader  # noqa: F401  (registers every node)
+    from executive import components
+    from executive.display import catalogue
+
+    print(catalogue())
+    print("== components (executive.components) ==")
+    for kind, targets in components.TARGETS.items():
+        for name in components.names(kind):
+            print(f"{kind:<10} {name:<16} {targets.get(name, '(registered factory)')}")
+    return 0
+
+
+def cmd_export(a) -> int:
+    from executive.xml_export import to_xml
+
+    xml = to_xml(_load(a.tree, _params(a.param)))
+    if a.output:
+        Path(a.output).write_text(xml)
+        print(f"wrote {a.output}")
+    else:
+        sys.stdout.write(xml)
+    return 0
+
+
+def cmd_run(a) -> int:
+    from executive import components
+    from executive.errors import ComponentUnavailableError
+    from executive.metrics import format_table, summarise
+    from executive.recording import Recorder, RerunRecorder
+    from executive.runner import RunConfig, open_world, run_episodes
+
+    spec = _load(a.tree, _params(a.param))
+    world = open_world(a.backend, a.garment, a.seed)
+    recorder = RerunRecorder(a.record) if a.record else Recorder()
+    try:
+        kw = {"checkpoint": a.checkpoint} if a.checkpoint else {}
+        policy = components.resolve("policy", a.policy, world=world, **kw)
+        perception = components.resolve("perception", a.perception, world=world)
+        try:
+            motion = components.resolve("motion", "default", world=world)
+        except ComponentUnavailableError as e:
+            log.info("no motion backend for skills: %s", e)
+            motion = None
+        progress = Progress(not a.quiet)
+        cfg = RunConfig(episodes=a.episodes, seed=a.seed, garment=a.garment, max_ticks=a.max_ticks,
+                        progress=progress, reset_before_episode=not a.no_reset)
+        episodes = []
+        for i in range(a.episodes):
+            progress.prefix = f"[{spec.name} ep {i + 1}/{a.episodes} seed {a.seed + i}]"
+            cfg_i = RunConfig(**{**cfg.__dict__, "episodes": 1, "seed": a.seed + i})
+            m = run_episodes(spec, world, policy, perception, cfg_i, recorder, motion=motion)[0]
+            m.episode = i
+            episodes.append(m)
+            progress.done()
+            print(f"episode {i}: {m.status} after {m.smoothing_actions} smoothing actions, "
+                  f"{m.duration_s:.1f} s robot time" + (f" -- {m.failure}" if m.failure else ""), file=sys.stderr)
+    finally:
+        recorder.close()
+        world.close()
+    print(format_table(episodes))
+    if a.json:
+        Path(a.json).write_text(json.dumps({"episodes": [e.to_dict() for e in episodes],
+                                            "summary": summarise(episodes)}, indent=1, default=str))
+    if a.record:
+        print(f"recording: {a.record} ({Path(a.record).stat().st_size / 1e6:.1f} MB)")
+    return 0 if all(e.status == "SUCCESS" for e in episodes) else 1
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit 2, no usage wall
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="python -m executive", description="Behaviour trees for SpeedFolding: run, validate, "
+                "show, list and export YAML trees (trees/*.yaml).")
+    p.add_argument("--debug", action="store_true", help="log at DEBUG and show tracebacks of internal errors")
+    p.add_argument("--plugin", action="append", default=[], metavar="MODULE",
+                   help="import MODULE first (it may register components with executive.components.register)")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    r = sub.add_parser("run", help="run episodes of a tree", description="Run episodes of TREE and print a "
+                       "per-episode summary (robot time). Exit 0 only when every episode succeeded.")
+    r.add_argument("tree")
+    r.add_argument("--garment", default="tshirt", help="garment (default: tshirt)")
+    r.add_argument("--seed", type=int, default=0, help="seed of the first episode (then +1 per episode)")
+    r.add_argument("--episodes", type=int, default=1)
+    r.add_argument("--backend", default="mock", choices=["sim", "mock", "hardware"], help="world backend")
+    r.add_argument("--record", metavar="FILE.rrd", help="write a rerun recording")
+    r.add_argument("--policy", default="bimama", help="policy name in executive.components (default: bimama)")
+    r.add_argument("--checkpoint", help="policy checkpoint (passed to the policy as checkpoint=)")
+    r.add_argument("--perception", default="default", help="perception component name")
+    r.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="override a tree param")
+    r.add_argument("--max-ticks", type=int, default=20000, help="stop an episode after this many ticks")
+    r.add_argument("--no-reset", action="store_true", help="do not reset the scene before each episode")
+    r.add_argument("--json", metavar="FILE", help="also write the metrics as JSON")
+    r.add_argument("--quiet", action="store_true", help="no progress line")
+    r.set_defaults(fn=cmd_run)
+
+    v = sub.add_parser("validate", help="check tree files without running them",
+                       description="Check every TREE (syntax, node types, ports, types, keys, includes).")
+    v.add_argument("trees", nargs="+", metavar="TREE")
+    v.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
+    v.set_defaults(fn=cmd_validate)
+
+    s = sub.add_parser("show", help="print a tree", description="Print TREE as a unicode tree (or Graphviz dot).")
+    s.add_argument("tree")
+    s.add_argument("--dot", action="store_true", help="Graphviz dot source instead")
+    s.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
+    s.set_defaults(fn=cmd_show)
+
+    ls = sub.add_parser("list", help="list node types and components",
+                        description="Every registered node type with its arguments/ports and docs.")
+    ls.set_defaults(fn=cmd_list)
+
+    x = sub.add_parser("export-xml", help="export to BehaviorTree.CPP XML (Groot2)",
+                       description="Write TREE as BehaviorTree.CPP v4 XML (includes flattened).")
+    x.add_argument("tree")
+    x.add_argument("-o", "--output", help="file to write (default: stdout)")
+    x.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
+    x.set_defaults(fn=cmd_export)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if a.debug else logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        for mod in a.plugin:
+            try:
+                importlib.import_module(mod)
+            except ImportError as e:
+                raise ExecutiveError(f"--plugin {mod}: {e}") from None
+        return a.fn(a)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except ExecutiveError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    except Exception as e:  # world/skill/model errors carry their own messages
+        from world.errors import WorldError
+
+        if isinstance(e, (WorldError, OSError, ValueError)) and not a.debug:
+            print(f"error: {type(e).__name__}: {e}", file=sys.stderr)
+            return 1
+        if a.debug:
+            raise
+        print(f"internal error: {type(e).__name__}: {e} (rerun with --debug for the traceback)", file=sys.stderr)
+        return 3
