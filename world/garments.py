@@ -35,7 +35,7 @@ class GarmentSpec:
     albedo: float = 0.85  # grey level of the cloth in [0, 1]; bright garment on a dark mattress
     mass_kg: float = 0.2  # 0.1-0.5 kg is stable at dt 1/500
     elastic_stiffness: float = 100.0  # 40 sags 2.6 %, 200 needs dt 1/1000, 400 explodes
-    bending_stiffness: float = 0.1  # 0.01-0.5 crumple alike; 2.0 is visibly stiffer
+    bending_stiffness: float = 0.4  # 0.01-0.5 crumple alike (0.4: drop coverage ~0.34, 0.1: ~0.29); 2.0 is stiff
     damping_stiffness: float = 0.01  # 0 explodes; >= 0.03 turns the cloth into a viscous sheet
     friction: float = 1.0  # 0.5 lets a folded layer drag the bottom one along
     max_triangle_area_m2: float = 8e-4  # t-shirt mesh resolution ('triangle' max area); ~250 nodes at 8e-4
@@ -64,8 +64,9 @@ GARMENTS: dict[str, GarmentSpec] = {
     # unseen: larger, darker grey, stiffer in bending and softer in stretch
     "tshirt_unseen": GarmentSpec("tshirt_unseen", "tshirt", width_m=0.44, length_m=0.54, sleeve_length_m=0.16,
                                  sleeve_opening_m=0.14, albedo=0.62, mass_kg=0.26, elastic_stiffness=70.0,
-                                 bending_stiffness=0.3, max_triangle_area_m2=9e-4),
-    "towel": GarmentSpec("towel", "towel", width_m=0.50, length_m=0.30, albedo=0.9, grid=(20, 12)),
+                                 bending_stiffness=0.8, max_triangle_area_m2=9e-4),
+    "towel": GarmentSpec("towel", "towel", width_m=0.50, length_m=0.30, albedo=0.9, bending_stiffness=0.2,
+                         grid=(20, 12)),
 }
 
 

@@ -29,6 +29,8 @@ class SimParams:
     reset_drop_height_m: tuple[float, float] = (0.40, 0.45)  # reference gen_random_scene release height
     reset_lift_s: float = 0.8  # time to lift the grasped point to the release pose
     reset_hold_s: float = 0.3  # hang still before the drop
+    reset_sweep_m: float = 0.2  # horizontal swing before letting go (the reference sweeps the pile after the drop)
+    reset_sweep_s: float = 0.4  # swing duration; the release speed is 2 * sweep / duration
     reset_random_pose: bool = True  # random flat yaw/shift before the reset grasp (still seeded)
 
     @property
@@ -43,6 +45,7 @@ class SimParams:
             "gripper_actuation_s": (0.0, 2.0), "rest_mean_speed_mps": (1e-4, 0.1), "rest_max_speed_mps": (1e-3, 1.0),
             "settle_timeout_s": (0.1, 30.0), "max_strain": (0.5, 100.0), "max_extent_m": (0.5, 10.0),
             "reset_lift_s": (0.1, 5.0), "reset_hold_s": (0.0, 5.0),
+            "reset_sweep_m": (0.0, 0.5), "reset_sweep_s": (0.05, 3.0),
         }
         for key, (lo, hi) in ranges.items():
             v = getattr(self, key)

@@ -153,6 +153,15 @@ class Scene:
                 return True
         return self.frozen
 
+    def drive_grippers(self, goals: dict[str, np.ndarray], duration_s: float, orn=(0.0, 0.0, 0.0, 1.0)) -> None:
+        """Scripted moves (reset, tests, benchmarks): gripper bodies along smooth straight lines, arms untouched."""
+        starts = {a: self.grippers[a].pos.copy() for a in goals}
+        n = max(1, int(round(duration_s / self.dt_s)))
+        for k in range(1, n + 1):
+            s = k / n
+            s = s * s * (3.0 - 2.0 * s)  # zero velocity at both ends
+            self.step({a: (starts[a] + s * (np.asarray(g, float) - starts[a]), orn) for a, g in goals.items()})
+
     # -- grasping --------------------------------------------------------------------------------------------
     def close_gripper(self, arm: str, pose: tuple[np.ndarray, tuple] | None = None) -> int:
         """Anchor what lies between the fingertips at the TCP (or at ``pose``, for scripted gripper bodies)."""

@@ -88,19 +88,20 @@ class SimWorld(World):
         target = pixel_to_world_with_depth(np.array([[u, v]]), frame.depth_m[v, u], self.camera.K,
                                            self.camera.T_world_camera)[0]
         arm = "right" if target[1] < 0 else "left"
-        g = sc.grippers[arm]
         start = X[np.linalg.norm(X - target, axis=1).argmin()].copy()
         orn = (0.0, 0.0, 0.0, 1.0)
         sc.step({arm: (start, orn)})
         sc.close_gripper(arm, (start, orn))
-        release = np.array([rng.uniform(0.35, 0.45), rng.uniform(-0.1, 0.1), rng.uniform(*prm.reset_drop_height_m)])
-        n_lift = int(round(prm.reset_lift_s / sc.dt_s))
-        for k in range(1, n_lift + 1):
-            s = k / n_lift
-            s = s * s * (3 - 2 * s)  # smooth start and stop
-            sc.step({arm: (start + s * (release - start), orn)})
-        for _ in range(int(round(prm.reset_hold_s / sc.dt_s))):
-            sc.step({arm: (release, orn)})
+        # reference release pose x ~ U(0.35, 0.45); shifted +5 cm so the pile lands mid-view (view centre x = 0.445)
+        release = np.array([rng.uniform(0.40, 0.50), rng.uniform(-0.1, 0.1), rng.uniform(*prm.reset_drop_height_m)])
+        ang = rng.choice([0.5 * np.pi, -0.5 * np.pi]) + rng.uniform(-0.5, 0.5)  # along the view's long side (y)
+        sweep = 0.5 * prm.reset_sweep_m * np.array([np.cos(ang), np.sin(ang), 0.0])
+        sc.drive_grippers({arm: release - 2 * sweep}, prm.reset_lift_s, orn)
+        sc.drive_grippers({arm: release - 2 * sweep}, prm.reset_hold_s, orn)
+        # swing across the release pose, accelerating, and let go at full speed: the cloth lays itself out
+        n = max(1, int(round(prm.reset_sweep_s / sc.dt_s)))
+        for k in range(1, n + 1):
+            sc.step({arm: (release - 2 * sweep + 2 * sweep * (k / n) ** 2, orn)})
         sc.open_gripper(arm)
         sc.settle()
         for a in ARMS:  # the arms stayed home (the reset drives the gripper bodies directly)
