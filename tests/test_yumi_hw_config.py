@@ -67,3 +67,11 @@ def test_world_factory_builds_without_connecting_and_refuses_reset():
         world.reset_scene(0)
     with pytest.raises(NotImplementedError):
         world.reset_scene(1)
+
+
+def test_missing_calibration_file_names_the_config_key(tmp_path):
+    p = tmp_path / "c.yaml"
+    p.write_text("type: yumi\ncontroller: {rws_url: http://x}\nsafety: {speed_ratio: 0.1}\n"
+                 "camera: {recorded_dir: /tmp, calibration: mine.yaml}\n")
+    with pytest.raises(ConfigError, match=r"key 'camera.calibration': no file .*mine.yaml"):
+        make_yumi_world(config_path=p)

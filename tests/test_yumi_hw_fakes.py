@@ -237,6 +237,7 @@ class FakeRws:
 
 def write_config(tmp_path, rws_url: str, **overrides) -> "object":
     """A config file for the fakes (ports 0 = ephemeral, short timeouts); ``overrides``: {"safety.dry_run": True}."""
+    from world.yumi_hw.calibration import PHOXI_CALIBRATION
     from world.yumi_hw.config import load_config
     data = {
         "type": "yumi",
@@ -245,7 +246,8 @@ def write_config(tmp_path, rws_url: str, **overrides) -> "object":
         "egm": {"bind_host": LOOPBACK, "ports": {"left": 0, "right": 0}, "watchdog_timeout_s": 0.2,
                 "start_timeout_s": 1.0, "settle_timeout_s": 0.5},
         "grippers": {"settle_s": 0.05, "poll_s": 0.01, "settle_timeout_s": 1.0},
-        "camera": {"source": "recorded", "recorded_dir": "/work/shared/reference/speedfolding_data/dataset"},
+        "camera": {"source": "recorded", "recorded_dir": "/work/shared/reference/speedfolding_data/dataset",
+                   "calibration": str(PHOXI_CALIBRATION)},
     }
     for key, value in overrides.items():
         d = data

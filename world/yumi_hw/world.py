@@ -6,7 +6,7 @@ import logging
 from pathlib import Path
 
 from world.interfaces import Camera, World
-from world.yumi_hw.calibration import load_calibration
+from world.yumi_hw.calibration import PHOXI_CALIBRATION, load_calibration
 from world.yumi_hw.camera import PhoXiCamera, RecordedCamera
 from world.yumi_hw.config import YumiConfig, load_config
 from world.yumi_hw.errors import ConfigError, SceneResetUnsupportedError
@@ -53,7 +53,11 @@ class YumiWorld(World):
 
 
 def make_camera(cfg: YumiConfig, clock) -> Camera:
-    calib = load_calibration(cfg.resolve(cfg.camera.calibration))
+    cal_path = cfg.resolve(cfg.camera.calibration)
+    if not cal_path.is_file():
+        raise ConfigError(cfg.source_path, "camera.calibration", f"no file {cal_path} (relative paths start at the "
+                          f"config file's folder; the reference PhoXi calibration is {PHOXI_CALIBRATION})")
+    calib = load_calibration(cal_path)
     if cfg.camera.source == "phoxi":
         return PhoXiCamera(cfg.camera.phoxi, calib, clock)
     if not cfg.camera.recorded_dir:

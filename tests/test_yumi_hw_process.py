@@ -1,0 +1,91 @@
+"""Process-level behaviour of the YuMi backend: the dry-run CLI, and SIGTERM mid-motion stopping the arms."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from test_yumi_hw_fakes import FakeEgmArm, FakeRws, write_config
+from test_yumi_hw_robot import Rig
+from world.types import HOME_LEFT, HOME_RIGHT
+from world.yumi_hw.__main__ import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_dry_run_cli_reads_everything_and_writes_nothing(tmp_path, capsys):
+    r = Rig(tmp_path)
+    try:
+        assert main(["check", "--config", r.cfg.source_path]) == 0
+        out = capsys.readouterr().out
+        assert "controller: state motoron, mode AUTO" in out and "dry run ok: nothing was moved" in out
+        assert "event-log error" not in out  # old errors stay out; new ones would be listed
+        assert "left: ABB axes 1-6" in out and "gripper 25.0 mm" in out and "camera: 256x192" in out
+        assert not [c for c in r.rws.calls if c[0] == "POST"]
+    finally:
+        r.close()
+
+
+def test_cli_bad_config_exits_2_with_one_line(tmp_path, capsys):
+    p = tmp_path / "c.yaml"
+    p.write_text("type: yumi\ncontroller: {rws_url: http://x}\nsafety: {speed_ratio: 0}\n")
+    assert main(["validate", "--config", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "c.yaml:3: key 'safety.speed_ratio'" in err
+
+
+_CHILD = textwrap.dedent("""
+    import sys
+    sys.path.insert(0, {tests!r})
+    from test_yumi_hw_fakes import _pretend_checked, min_jerk
+    from world.types import HOME_Q
+    from world.yumi_hw import load_config, make_yumi_world
+    world = make_yumi_world(config=load_config({cfg!r}))
+    world.connect()
+    print("ports", world.robot.egm_ports["left"], world.robot.egm_ports["right"], flush=True)
+    sys.stdin.readline()
+    world.robot.execute(_pretend_checked(min_jerk(HOME_Q, HOME_Q + 0.3, 20.0)))
+    print("finished without being stopped", flush=True)
+""")
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGTERM") or os.name != "posix", reason="POSIX signals")
+def test_sigterm_mid_motion_stops_egm_and_rapid_before_exit(tmp_path):
+    arms = {"left": FakeEgmArm(HOME_LEFT), "right": FakeEgmArm(HOME_RIGHT)}
+    rws = FakeRws(arms)
+    cfg = write_config(tmp_path, rws.url, **{"safety.speed_ratio": 0.2})
+    script = _CHILD.format(tests=str(ROOT / "tests"), cfg=cfg.source_path)
+    child = subprocess.Popen([sys.executable, "-c", script], cwd=ROOT, stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = child.stdout.readline().split()
+        assert line[:1] == ["ports"], child.stderr.read()
+        arms["left"].target, arms["right"].target = ("127.0.0.1", int(line[1])), ("127.0.0.1", int(line[2]))
+        child.stdin.write("go\n")
+        child.stdin.flush()
+        for _ in range(500):  # bounded: up to 5 s for the motion to get going
+            if len(arms["left"].records) >= 50:
+                break
+            time.sleep(0.01)
+        assert len(arms["left"].records) >= 50
+        child.send_signal(signal.SIGTERM)
+        out, err = child.communicate(timeout=10)
+    finally:
+        if child.poll() is None:
+            child.kill()
+        rws.close()
+        for a in arms.values():
+            a.close()
+    assert child.returncode == 128 + signal.SIGTERM and "finished" not in out
+    posts = [c for c in rws.calls if c[0] == "POST"]
+    egm_stop = [i for i, c in enumerate(posts) if c[1].endswith("/EGM_STOP") and c[2].get("lvalue") == "1"]
+    rapid_stop = [i for i, c in enumerate(posts) if c[1] == "rw/rapid/execution" and c[2].get("stopmode") == "stop"]
+    assert egm_stop and rapid_stop and egm_stop[0] < rapid_stop[0], err
+    assert "stopping the arms: SystemExit" in err
