@@ -13,7 +13,7 @@ def test_show_writes_grey_depth_and_side_views(tmp_path, capsys):
     out = tmp_path / "scene.png"
     assert main(["show", "--garment", "towel", "--flat", "--param", "garment_grid=(12, 8)", "--out", str(out)]) == 0
     img = cv2.imread(str(out))
-    assert img is not None and img.shape[0] > 384 and img.shape[1] == 512
+    assert img is not None and img.shape == (384 + 512, 1024, 3)
     assert "coverage" in capsys.readouterr().out
 
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from world.errors import WorldError
 
-SIDE_EYE_M, SIDE_TARGET_M = (0.95, -1.05, 0.55), (0.40, 0.0, 0.12)
+SIDE_EYE_M, SIDE_TARGET_M = (1.40, -0.85, 0.70), (0.32, 0.0, 0.20)  # in front of the robot, to its right
 
 
 def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
@@ -73,14 +73,13 @@ def show(args) -> int:
         depth = cv2.applyColorMap((255 * (1 - dn)).astype(np.uint8), cv2.COLORMAP_VIRIDIS)
         depth[~valid] = 0
         depth = cv2.resize(depth, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
-        K_side = CameraIntrinsics(fx=420.0, fy=420.0, cx=255.5, cy=191.5, width=512, height=384)
+        K_side = CameraIntrinsics(fx=760.0, fy=760.0, cx=511.5, cy=255.5, width=1024, height=512)
         side = render_scene(world.scene, Renderer(K_side, look_at(SIDE_EYE_M, SIDE_TARGET_M)), world.camera._robot)
         side = cv2.cvtColor(side.gray, cv2.COLOR_GRAY2BGR)
         _label(gray, f"grey 256x192  {args.garment}  coverage {cov:.2f}")
         _label(depth, f"depth {lo:.3f}-{hi:.3f} m (near = bright)")
         _label(side, f"side view  t = {world.robot.now():.2f} s robot time")
-        img = np.vstack([np.hstack([gray, depth]), side if side.shape[1] == 2 * gray.shape[1] else
-                         cv2.resize(side, (2 * gray.shape[1], side.shape[0] * 2 * gray.shape[1] // side.shape[1]))])
+        img = np.vstack([np.hstack([gray, depth]), side])
         if not cv2.imwrite(args.out, img):
             print(f"error: could not write {args.out}", file=sys.stderr)
             return 2
