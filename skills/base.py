@@ -182,9 +182,10 @@ class Skill(abc.ABC):
                 lifted[arm] = T
             from skills.types import HALF_SPEED
             step = b.move("recover: lift", HALF_SPEED, **lifted)
-            t = robot.now()
-            robot.execute(step.traj)
-            ph["motion"] += robot.now() - t
+            if step is not None:
+                t = robot.now()
+                robot.execute(step.traj)
+                ph["motion"] += robot.now() - t
         except (SkillFailure, WorldError) as e:  # recovery is best effort
             log.warning("%s: recovery after grasp failure failed: %s", self.name, e)
 

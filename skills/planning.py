@@ -34,8 +34,8 @@ def failure_from_exception(exc: Exception, label: str) -> SkillFailure:
     if isinstance(exc, SkillFailure):
         return exc
     names = " ".join(c.__name__.lower() for c in type(exc).__mro__)
-    text = f"{names} {exc}".lower()
-    if "collision" in text:
+    text = f"{names} {getattr(exc, 'kind', '')} {exc}".lower()
+    if "collision" in text or "colliding" in text:
         reason = Reason.COLLISION
     elif "reach" in text or "workspace" in text:
         reason = Reason.UNREACHABLE
@@ -57,15 +57,17 @@ class PlanBuilder:
         return self.motion.fk(self.q)
 
     def move(self, label: str, speed: Speed, stop_on_tension_n: float | None = None,
-             **waypoints: list[np.ndarray] | np.ndarray) -> TrajectoryStep:
+             **waypoints: list[np.ndarray] | np.ndarray) -> TrajectoryStep | None:
         """A synchronised Cartesian move; keyword per arm (``left=[T1, T2]``), a single 4x4 is one waypoint."""
         wps = {arm: tuple([w] if np.ndim(w) == 2 else list(w)) for arm, w in waypoints.items() if w is not None}
         seg = CartesianSegment(wps, speed, label, stop_on_tension_n)
         return self.add_segment(seg)
 
-    def add_segment(self, seg: CartesianSegment) -> TrajectoryStep:
+    def add_segment(self, seg: CartesianSegment) -> TrajectoryStep | None:
         try:
             traj = self.motion.plan_segment(seg, self.q)
+        except NothingToPlan:
+            return None
         except Exception as exc:  # the motion layer's errors become reasons here, nowhere else
             raise failure_from_exception(exc, seg.label) from exc
         step = TrajectoryStep(traj, seg, seg.label, seg.stop_on_tension_n)
@@ -73,9 +75,11 @@ class PlanBuilder:
         self.q = traj.q[-1].copy()
         return step
 
-    def joint(self, label: str, q_goal: np.ndarray, speed: Speed) -> TrajectoryStep:
+    def joint(self, label: str, q_goal: np.ndarray, speed: Speed) -> TrajectoryStep | None:
         try:
             traj = self.motion.plan_joint(np.asarray(q_goal, dtype=float), self.q, speed, label)
+        except NothingToPlan:
+            return None
         except Exception as exc:
             raise failure_from_exception(exc, label) from exc
         step = TrajectoryStep(traj, None, label)
@@ -109,3 +113,51 @@ class PlanBuilder:
         for arm in grasps:
             self.gripper(arm, True, require_hold=True, label=label)
         self.wait(p.close_wait_s, "after closing")
+
+
+class NothingToPlan(Exception):
+    """A segment whose waypoints all equal the current poses (skipped by the builder)."""
+
+
+class MotionLayerBackend:
+    """:class:`MotionBackend` over ``skills.motion.MotionPlanner``: one CartesianSegment becomes one planned
+    trajectory of straight-line Waypoints (the robot rests at each); an arm with fewer waypoints holds its last."""
+
+    def __init__(self, planner):
+        from skills.motion import planner as mp
+        from skills.motion import speeds as ms
+
+        self.planner, self._Waypoint, self._Speed = planner, mp.Waypoint, ms.Speed
+
+    def _speed(self, s: Speed):
+        return self._Speed(s.linear_mps, s.angular_radps, getattr(s, "name", ""))
+
+    def fk(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        return self.planner.fk(q)
+
+    def plan_segment(self, segment: CartesianSegment, q_start: np.ndarray) -> JointTrajectory:
+        n = max(len(w) for w in segment.waypoints.values())
+        speed = self._speed(segment.speed)
+        wps = [self._Waypoint(**{a: (w[i] if i < len(w) else None) for a, w in segment.waypoints.items()},
+                              speed=speed, label=f"{segment.label} [{i}]") for i in range(n)]
+        try:
+            return self.planner.plan_cartesian(wps, q_start, label=segment.label)
+        except Exception as e:
+            if "nothing to plan" in str(e):
+                raise NothingToPlan(str(e)) from e
+            raise
+
+    def plan_joint(self, q_goal: np.ndarray, q_start: np.ndarray, speed: Speed, label: str) -> JointTrajectory:
+        try:
+            return self.planner.plan_joint(q_goal, q_start, self._speed(speed), label=label)
+        except Exception as e:
+            if "nothing to plan" in str(e):
+                raise NothingToPlan(str(e)) from e
+            raise
+
+
+def make_motion_backend(dt_s: float = 0.004) -> MotionLayerBackend:
+    """The real motion layer (PlaCo + TOPP-RA), shared per process."""
+    from skills.motion.planner import planner_for
+
+    return MotionLayerBackend(planner_for(dt_s=dt_s))

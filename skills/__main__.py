@@ -1,0 +1,131 @@
+"""``python -m skills run PRIMITIVE --garment tshirt --seed 0 --out strip.png``: run one primitive in the simulator.
+
+Poses come from the ground-truth oracle (skills/oracle.py). The garment starts crumpled (the paper's reset) for
+fling, fling_to_fold and reset, flat otherwise (moved away from the robot for move). Writes a before/after strip
+(camera grey view, grasp poses drawn in the before image) and prints the SkillResult. Bad input: one message,
+exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+CRUMPLED = ("fling", "fling_to_fold", "reset")
+PRIMITIVES = ("fling", "fling_to_fold", "pick_and_place", "drag", "fold", "move", "two_second_fold", "reset", "home")
+
+
+def setup_scene(world, primitive: str, seed: int) -> None:
+    from world.garments import FlatPose
+
+    if primitive in CRUMPLED:
+        world.reset_scene(seed)
+    elif primitive == "move":
+        world.lay_flat(FlatPose(x_m=0.53, y_m=0.10))
+    else:
+        world.lay_flat()
+
+
+def oracle_action(world, primitive: str, rng, fold_index: int = 0):
+    from skills import oracle
+    from skills.home import HomeAction
+
+    if primitive == "home":
+        return HomeAction()
+    if primitive == "reset":
+        return oracle.reset(world, rng)
+    if primitive == "fold":
+        return oracle.fold(world, fold_index)
+    return oracle.ORACLES[primitive](world)
+
+
+def _poses(action) -> list:
+    from skills.geometry import PlanarPose
+
+    return [v for v in vars(action).values() if isinstance(v, PlanarPose)]
+
+
+def _panel(world, gray: np.ndarray, label: str, poses=()) -> np.ndarray:
+    import cv2
+
+    from perception.camera import world_to_pixel
+
+    img = cv2.cvtColor(cv2.resize(gray, None, fx=2, fy=2, interpolation=cv2.INTER_NEAREST), cv2.COLOR_GRAY2BGR)
+    K, T = world.camera.K, world.camera.T_world_camera
+    for k, p in enumerate(poses):
+        a = world_to_pixel(np.array([[p.x, p.y, p.z]]), K, T)[0] * 2
+        b = world_to_pixel(np.array([[p.x + 0.04 * np.cos(p.yaw), p.y + 0.04 * np.sin(p.yaw), p.z]]), K, T)[0] * 2
+        col = [(0, 0, 255), (255, 0, 0), (0, 200, 0), (0, 200, 255)][k % 4]
+        cv2.circle(img, tuple(int(round(c)) for c in a), 5, col, 2)
+        cv2.arrowedLine(img, tuple(int(round(c)) for c in a), tuple(int(round(c)) for c in b), col, 2, tipLength=0.3)
+    cv2.putText(img, label, (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
+    return img
+
+
+def run(args) -> int:
+    import cv2
+
+    from skills import SkillContext, make_skill
+    from skills.home import Home, HomeAction
+    from skills.oracle import coverage
+    from skills.planning import make_motion_backend
+    from world.sim import make_sim_world
+
+    world = make_sim_world(args.garment, seed=args.seed)
+    rng = np.random.default_rng(args.seed)
+    ctx = SkillContext(robot=world.robot, motion=make_motion_backend(), rng=rng, world=world, garment=args.garment)
+    setup_scene(world, args.primitive, args.seed)
+    cov0 = coverage(world)
+    obs0 = world.camera.capture()
+    action = oracle_action(world, args.primitive, rng, args.fold_index)
+    skill = make_skill(args.primitive)
+    w0 = time.perf_counter()
+    res = skill.run(action, ctx)
+    wall = time.perf_counter() - w0
+    if args.primitive != "home":
+        Home().run(HomeAction(), ctx)
+    cov1 = coverage(world)
+    obs1 = world.camera.capture()
+    status = "ok" if res.ok else f"FAILED {res.reason.value}"
+    strip = np.hstack([_panel(world, obs0.gray, f"before: coverage {cov0:.2f}", _poses(action)),
+                       _panel(world, obs1.gray, f"after {args.primitive} ({status}): coverage {cov1:.2f}")])
+    cv2.imwrite(args.out, strip)
+    print(f"{args.primitive} on {args.garment} seed {args.seed}: {status} {res.message}")
+    print("  robot time per phase: " + ", ".join(f"{k} {v:.2f} s" for k, v in res.phase_s.items())
+          + f" (total {res.robot_time_s:.2f} s); wall {wall:.1f} s")
+    print(f"  coverage {cov0:.3f} -> {cov1:.3f}; holding {res.holding}; strip {args.out}")
+    print(json.dumps({"primitive": args.primitive, "ok": res.ok, "reason": res.reason.value,
+                      "robot_s": round(res.robot_time_s, 3), "wall_s": round(wall, 2),
+                      "coverage_before": round(cov0, 4), "coverage_after": round(cov1, 4)}))
+    world.close()
+    return 0 if res.ok else 1
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m skills", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run", help="run one primitive in the simulator with oracle poses")
+    r.add_argument("primitive", help=f"one of: {', '.join(PRIMITIVES)}")
+    r.add_argument("--garment", default="tshirt")
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--fold-index", type=int, default=0, help="fold: which oracle folding line")
+    r.add_argument("--out", default="strip.png")
+    args = ap.parse_args(argv)
+    if args.primitive not in PRIMITIVES:
+        print(f"error: unknown primitive {args.primitive!r}; valid choices: {', '.join(PRIMITIVES)}", file=sys.stderr)
+        return 2
+    from world.garments import garment_names
+
+    if args.garment not in garment_names():
+        print(f"error: unknown garment {args.garment!r}; valid choices: {', '.join(garment_names())}",
+              file=sys.stderr)
+        return 2
+    return run(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

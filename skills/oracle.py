@@ -1,0 +1,193 @@
+"""Simulation-only oracle poses for each primitive, from ground truth (cloth nodes, keypoints, the camera's mask).
+
+Used by ``python -m skills run``, the benchmark and the simulator tests -- never by a policy. Every function
+returns the typed action of its primitive in world coordinates (yaw = push-in direction).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from skills.drag import DragAction
+from skills.fling import FlingAction
+from skills.fling_to_fold import FlingToFoldAction
+from skills.fold import FoldAction
+from skills.geometry import PlanarPose
+from skills.grasp import GraspParams
+from skills.move import MoveAction
+from skills.pick_and_place import PickAndPlaceAction
+from skills.reset import ResetAction
+from skills.two_second_fold import TwoSecondFoldAction
+from world.types import MATTRESS_TOP_Z_M
+
+MOVE_TARGET_XY = (0.41, -0.01)  # reference move heuristic's "centre before the robot" (derived)
+
+
+def cloth_mask(world) -> np.ndarray:
+    """(H, W) bool: cloth pixels of the overhead camera without the robot drawn (sim only)."""
+    from world import render
+    from world.sim.camera import render_scene
+
+    cam = world.camera
+    return render_scene(world.scene, cam.renderer, None).ids == render.ID_CLOTH
+
+
+def coverage(world) -> float:
+    """Seen cloth area / flat template area, robot not drawn (the paper's coverage)."""
+    cam = world.camera
+    tmpl = world.scene.model.template_mask(cam.K, cam.T_world_camera, world.scene.cloth.pose)
+    return float(cloth_mask(world).sum() / max(1, tmpl.sum()))
+
+
+def mask_centre_xy(world) -> np.ndarray:
+    """(2,) world centre of the cloth mask: mean of its pixels projected onto the mattress plane."""
+    from perception.camera import pixel_to_table
+
+    v, u = np.nonzero(cloth_mask(world))
+    p = pixel_to_table(np.stack([u, v], axis=1).astype(float), world.camera.K, world.camera.T_world_camera)
+    return p[:, :2].mean(axis=0)
+
+
+def _nodes(world) -> np.ndarray:
+    return world.ground_truth.node_positions()
+
+
+def grasp_at(point: np.ndarray, push_dir_xy: np.ndarray, g: GraspParams = GraspParams()) -> PlanarPose:
+    """A pose whose push-in ends at ``point``: start the push ``push_in_m`` before it."""
+    d = np.asarray(push_dir_xy, dtype=float)
+    d = d / max(np.linalg.norm(d), 1e-9)
+    xy = np.asarray(point[:2]) - g.push_in_m * d
+    return PlanarPose(float(xy[0]), float(xy[1]), float(np.arctan2(d[1], d[0])), float(max(point[2], MATTRESS_TOP_Z_M)))
+
+
+def _inward(world, p: np.ndarray) -> np.ndarray:
+    c = _nodes(world)[:, :2].mean(axis=0)
+    return c - p[:2]
+
+
+FLING_KEYPOINTS = {"tshirt": ("shoulder_left", "shoulder_right"), "towel": ("corner_top_left", "corner_top_right")}
+F2F_KEYPOINTS = ("sleeve_left", "bottom_left")
+
+
+def _kind(world) -> str:
+    return world.scene.model.spec.kind
+
+
+def fling(world) -> FlingAction:
+    kp = world.ground_truth.keypoints()
+    a, b = FLING_KEYPOINTS[_kind(world)]
+    return FlingAction(*(grasp_at(kp[k], _inward(world, kp[k])) for k in (a, b)))
+
+
+def fling_to_fold(world) -> FlingToFoldAction:
+    kp = world.ground_truth.keypoints()
+    return FlingToFoldAction(*(grasp_at(kp[k], _inward(world, kp[k])) for k in F2F_KEYPOINTS))
+
+
+def fold_line(world, index: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(point, unit direction, unit normal toward the moving side) of the index-th oracle fold line.
+
+    Towel: far half onto the near half, then the left half onto the right (quarters). T-shirt: left third, right
+    third, then the far half toward the robot.
+    """
+    X = _nodes(world)[:, :2]
+    c = mask_centre_xy(world)
+    lo, hi = X.min(axis=0), X.max(axis=0)
+    if _kind(world) == "towel":
+        lines = [(c, np.array([0.0, 1.0]), np.array([1.0, 0.0])), (c, np.array([1.0, 0.0]), np.array([0.0, 1.0]))]
+    else:
+        w = hi[1] - lo[1]
+        body = 0.39 * w / max(w, 1e-9)
+        lines = [(np.array([c[0], c[1] + body / 6]), np.array([1.0, 0.0]), np.array([0.0, 1.0])),
+                 (np.array([c[0], c[1] - body / 6]), np.array([1.0, 0.0]), np.array([0.0, -1.0])),
+                 (c, np.array([0.0, 1.0]), np.array([1.0, 0.0]))]
+    p, d, n = lines[index % len(lines)]
+    return p, d, n
+
+
+def fold(world, index: int = 0) -> FoldAction:
+    """Bimanual fold: the two moving-side nodes farthest from the line near its two ends, mirrored across it."""
+    X = _nodes(world)
+    p, d, n = fold_line(world, index)
+    rel = X[:, :2] - p
+    dist, along = rel @ n, rel @ d
+    side = dist > 0.0
+    picks = []
+    mid = np.median(along[side])
+    for half in (along > mid, along <= mid):
+        m = side & half
+        # the farthest point of that half, nudged toward the extreme end along the line
+        score = dist[m] + 0.5 * np.abs(along[m] - mid)
+        i = np.flatnonzero(m)[np.argmax(score)]
+        picks.append(X[i])
+    poses = []
+    for q in picks:
+        pick = grasp_at(q, -n)
+        mirrored = q[:2] - 2 * ((q[:2] - p) @ n) * n
+        poses.append((pick, PlanarPose(float(mirrored[0]), float(mirrored[1]), pick.yaw, MATTRESS_TOP_Z_M)))
+    (a, pa), (b, pb) = poses
+    return FoldAction(a, pa, b, pb, fold_index=index)
+
+
+def move(world, target_xy=MOVE_TARGET_XY) -> MoveAction:
+    """Grasp two nodes on the half facing the target (pushing back toward the centre) and shift by target - centre."""
+    X = _nodes(world)
+    c = mask_centre_xy(world)
+    shift = np.asarray(target_xy, dtype=float) - c
+    u = shift / max(np.linalg.norm(shift), 1e-9) if np.linalg.norm(shift) > 1e-3 else np.array([-1.0, 0.0])
+    n = np.array([-u[1], u[0]])
+    rel = X[:, :2] - c
+    a, b = rel @ u, rel @ n
+    picks = []
+    for s in (1.0, -1.0):
+        score = 0.6 * a + s * b * 0.8
+        picks.append(X[int(np.argmax(score))])
+    p1, p2 = (grasp_at(q, -u) for q in picks)
+    return MoveAction(p1, p2, (float(shift[0]), float(shift[1])))
+
+
+def drag(world) -> DragAction:
+    """Grasp near the two near-side corners (toward the robot) and drag away from the centre."""
+    X = _nodes(world)
+    c = mask_centre_xy(world)
+    rel = X[:, :2] - c
+    picks = [X[int(np.argmax(-rel[:, 0] + s * 0.8 * rel[:, 1]))] for s in (1.0, -1.0)]
+    p1, p2 = (grasp_at(q, c - q[:2]) for q in picks)
+    return DragAction(p1, p2, (float(c[0]), float(c[1])))
+
+
+def pick_and_place(world, offset_m: float = 0.10) -> PickAndPlaceAction:
+    """Fold the garment's far-left corner (towel) or left sleeve (t-shirt) inward by ``offset_m``; no hold
+    (the hold heuristic puts none behind a corner folded inward)."""
+    kp = world.ground_truth.keypoints()
+    name = "corner_top_left" if _kind(world) == "towel" else "sleeve_left"
+    q = kp[name]
+    inward = _inward(world, q)
+    inward /= np.linalg.norm(inward)
+    pick = grasp_at(q, inward)
+    place_xy = q[:2] + offset_m * inward
+    return PickAndPlaceAction(pick, PlanarPose(float(place_xy[0]), float(place_xy[1]), pick.yaw, MATTRESS_TOP_Z_M))
+
+
+def two_second_fold(world) -> TwoSecondFoldAction:
+    """The classic line at a third of the body width: p1 at the shoulder end (far), p2 at the hem (near)."""
+    X = _nodes(world)
+    c = mask_centre_xy(world)
+    y = c[1] + 0.39 / 6
+    near_line = np.abs(X[:, 1] - y) < 0.02
+    xs = X[near_line]
+    far, near = xs[np.argmax(xs[:, 0])], xs[np.argmin(xs[:, 0])]
+    return TwoSecondFoldAction(PlanarPose(float(far[0]) - 0.02, float(y), np.pi, float(far[2])),
+                               PlanarPose(float(near[0]) + 0.02, float(y), 0.0, float(near[2])))
+
+
+def reset(world, rng: np.random.Generator) -> ResetAction:
+    """A node near the mask centre (+- 3 cm), grasped from straight above."""
+    X = _nodes(world)
+    c = mask_centre_xy(world) + rng.uniform(-0.03, 0.03, 2)
+    q = X[int(np.argmin(np.linalg.norm(X[:, :2] - c, axis=1)))]
+    return ResetAction(PlanarPose(float(q[0]), float(q[1]), float(rng.uniform(-np.pi, np.pi)), float(q[2])))
+
+
+ORACLES = {"fling": fling, "fling_to_fold": fling_to_fold, "fold": fold, "move": move, "drag": drag,
+           "pick_and_place": pick_and_place, "two_second_fold": two_second_fold}
