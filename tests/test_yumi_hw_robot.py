@@ -212,3 +212,20 @@ def test_tension_stop_is_refused(rig):
     robot = rig.connect()
     res = robot.execute(_pretend_checked(min_jerk(HOME_Q, GOAL, 1.0)), stop_on_tension_n=3.0)
     assert res.reason == "refused" and "tension" in res.details["message"]
+
+
+def test_consecutive_trajectories_each_start_and_stop_egm(rig):
+    robot = rig.connect()
+    for q0, q1 in ((HOME_Q, GOAL), (GOAL, HOME_Q), (HOME_Q, GOAL)):
+        res = robot.execute(_pretend_checked(min_jerk(q0, q1, 0.3)))
+        assert res.ok, res.details
+    assert len(rig.arms["left"].session_tm0) == 3 and rig.rws.signal_sets("EGM_STOP") == ["0", "1"] * 3
+    assert np.max(np.abs(robot.joint_positions() - GOAL)) < 1e-3
+
+
+def test_gripper_after_a_fault_raises(rig):
+    robot = rig.connect()
+    rig.rws.egm_enabled = False
+    robot.execute(_pretend_checked(min_jerk(HOME_Q, GOAL, 0.3)))
+    with pytest.raises(ControllerError, match="reconnect"):
+        robot.set_gripper("left", True)

@@ -146,12 +146,12 @@ class YumiRobot(Robot):
                 ch.drain()  # forget feedback queued before this motion
             self.controller.egm_start()
             res = stream(self.channels, traj, self.cfg.egm, self.cfg.safety.speed_ratio, self.on_cycle)
+            if res.ok or res.reason == "refused":
+                self.controller.egm_stop()
         except BaseException as e:  # exceptions, Ctrl-C, SIGTERM: stop first, then let it propagate
             self.emergency_stop(f"{type(e).__name__} during the motion: {e}")
             raise
-        if res.ok or res.reason == "refused":
-            self.controller.egm_stop()
-        else:
+        if not (res.ok or res.reason == "refused"):
             self.emergency_stop(res.message)
         errors = []
         self._best_effort("read event log", lambda: errors.extend(self.controller.new_errors()))
@@ -164,8 +164,10 @@ class YumiRobot(Robot):
     def set_gripper(self, arm: str, closed: bool) -> bool:
         if arm not in ARMS:
             raise UnknownNameError("arm", arm, ARMS)
-        if self.dry_run or self.fault is not None:
-            log.warning("gripper %s not moved (%s)", arm, "dry run" if self.dry_run else f"fault: {self.fault}")
+        if self.fault is not None:
+            raise ControllerError(f"{arm} gripper", f"robot stopped earlier ({self.fault}); reconnect first")
+        if self.dry_run:
+            log.warning("dry run: %s gripper not moved", arm)
             return self.holding(arm)
         g = self.cfg.grippers
         before = self.controller.gripper_position_mm(arm)

@@ -103,7 +103,8 @@ def stream(channels: dict[str, EgmChannel], traj: JointTrajectory, cfg: EgmConfi
             q_cmd, qd_cmd = sample(traj, t_traj)
             qd_cmd = qd_cmd * speed_ratio
         for a, sl in (("left", slice(0, 7)), ("right", slice(7, 14))):
-            channels[a].send(q_cmd[sl], qd_cmd[sl])
+            if not channels[a].send(q_cmd[sl], qd_cmd[sl]):
+                return end(False, "hardware", f"{a} arm: could not send the EGM command", cycle)
         q_prev = q_cmd
         if on_cycle is not None:
             on_cycle(cycle, t_ctrl, q_cmd)
