@@ -67,8 +67,8 @@ class WorldJob(Leaf):
         return self.finish(self._result)
 
     def terminate(self, new_status: Status) -> None:
-        if new_status != Status.INVALID:
-            return
+        if new_status != Status.INVALID or self.status != Status.RUNNING:
+            return  # finished or never started: nothing in flight to cancel
         self.ctx.cancel_event.set()
         if self._gen is not None:
             self._gen.close()

@@ -1,0 +1,4 @@
+# expect: include cycle: include_cycle_a.yaml -> include_cycle_b.yaml -> include_cycle_a.yaml
+root:
+  type: Include
+  file: include_cycle_b.yaml

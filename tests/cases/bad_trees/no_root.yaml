@@ -1,0 +1,3 @@
+# expect: missing 'root:'
+tree: nothing
+params: {horizon: 10}

@@ -1,0 +1,6 @@
+# expect: unknown node type 'CaptureImage'.*valid: .*CaptureObservation
+root:
+  type: Sequence
+  memory: true
+  children:
+    - {type: CaptureImage, observation: "{obs}"}
