@@ -2,7 +2,7 @@
 
 Source of every number: ``shared/reference/yumi_kinematics.md`` (kinematic chain §3 with the 0.0405 m
 joint_7->joint_3 correction, arm mounts §2, smart gripper §4, primitive collision geometry §6). No mesh is used:
-links collide as capsules written as one cylinder plus two spheres (read the same way by PyBullet and by
+links (fingers included) collide as capsules written as one cylinder plus two spheres (read the same way by PyBullet and by
 pinocchio/hpp-fcl), the body as boxes. Masses/inertias are placeholders (the reference URDFs carry placeholders too).
 
 Run ``python -m world.yumi.generate`` after changing a number here; the generated files are committed.
@@ -58,7 +58,7 @@ CAPSULES = {
     "gripper": ((0.000, 0.003, 0.059), (-0.002, 0.003, 0.023), 0.044),
 }
 LINK_7_DISC = (0.0315, -0.011, 0.0125)  # cylinder radius, z from, z to
-FINGER_BOX = ((-0.0055, 0.006, 0.026), (0.011, 0.021, 0.052))  # centre, size (finger frame)
+FINGER_CAPSULE = ((0.000, 0.006, 0.000), (-0.007, 0.007, 0.044), 0.011)  # finger frame
 # Body boxes in base_link (§6); the lower block (z < 0) is below the mounting plane and left out.
 BODY_BOXES = [  # (x range, y range, z range)
     ((-0.358, 0.135), (-0.200, 0.200), (0.000, 0.050)),  # base incl. front feet (feet taper above z 0.05)
@@ -161,12 +161,10 @@ def build_urdf() -> str:
         parts.append(_link(tool0, [_inertial(MASS_KG["gripper"], _capsule_com("gripper"), 0.044),
                                    *_capsule_xml(*CAPSULES["gripper"])]))
         parts.append(_joint(f"{arm}_tool0_joint", "fixed", f"yumi_link_7_{s}", tool0, (0, 0, TOOL0_Z_M), (0, 0, PI)))
-        centre, size = FINGER_BOX
+        centre = tuple((a + b) / 2 for a, b in zip(*FINGER_CAPSULE[:2]))
         for jname, fname, y, yaw in ((f"gripper_{s}_joint", f"gripper_{s}_finger_r", -FINGER_Y_M, 0.0),
                                      (f"gripper_{s}_joint_m", f"gripper_{s}_finger_l", FINGER_Y_M, PI)):
-            parts.append(_link(fname, [_inertial(MASS_KG["finger"], centre, 0.02),
-                                       f'    <collision><origin xyz="{_f(centre)}"/>'
-                                       f'<geometry><box size="{_f(size)}"/></geometry></collision>']))
+            parts.append(_link(fname, [_inertial(MASS_KG["finger"], centre, 0.02), *_capsule_xml(*FINGER_CAPSULE)]))
             parts.append(_joint(jname, "prismatic", tool0, fname, (0, y, FINGER_Z_M), (0, 0, yaw), (-1, 0, 0),
                                 (0.0, FINGER_MAX_M, FINGER_EFFORT_N, FINGER_VEL_MPS)))
         tcp = f"{arm}_tcp"

@@ -114,8 +114,10 @@
     <origin xyz="0 0 0.007" rpy="0 0 3.141592654"/>
   </joint>
   <link name="gripper_l_finger_r">
-    <inertial><origin xyz="-0.0055 0.006 0.026"/><mass value="0.01"/><inertia ixx="1.6e-06" ixy="0" ixz="0" iyy="1.6e-06" iyz="0" izz="1.6e-06"/></inertial>
-    <collision><origin xyz="-0.0055 0.006 0.026"/><geometry><box size="0.011 0.021 0.052"/></geometry></collision>
+    <inertial><origin xyz="-0.0035 0.0065 0.022"/><mass value="0.01"/><inertia ixx="1.6e-06" ixy="0" ixz="0" iyy="1.6e-06" iyz="0" izz="1.6e-06"/></inertial>
+    <collision><origin xyz="0 0.006 0"/><geometry><sphere radius="0.011"/></geometry></collision>
+    <collision><origin xyz="-0.0035 0.0065 0.022" rpy="0 0.1593436483 2.999695599"/><geometry><cylinder radius="0.011" length="0.0445646"/></geometry></collision>
+    <collision><origin xyz="-0.007 0.007 0.044"/><geometry><sphere radius="0.011"/></geometry></collision>
   </link>
   <joint name="gripper_l_joint" type="prismatic">
     <parent link="left_tool0"/>
@@ -126,8 +128,10 @@
     <dynamics damping="0.5"/>
   </joint>
   <link name="gripper_l_finger_l">
-    <inertial><origin xyz="-0.0055 0.006 0.026"/><mass value="0.01"/><inertia ixx="1.6e-06" ixy="0" ixz="0" iyy="1.6e-06" iyz="0" izz="1.6e-06"/></inertial>
-    <collision><origin xyz="-0.0055 0.006 0.026"/><geometry><box size="0.011 0.021 0.052"/></geometry></collision>
+    <inertial><origin xyz="-0.0035 0.0065 0.022"/><mass value="0.01"/><inertia ixx="1.6e-06" ixy="0" ixz="0" iyy="1.6e-06" iyz="0" izz="1.6e-06"/></inertial>
+    <collision><origin xyz="0 0.006 0"/><geometry><sphere radius="0.011"/></geometry></collision>
+    <collision><origin xyz="-0.0035 0.0065 0.022" rpy="0 0.1593436483 2.999695599"/><geometry><cylinder radius="0.011" length="0.0445646"/></geometry></collision>
+    <collision><origin xyz="-0.007 0.007 0.044"/><geometry><sphere radius="0.011"/></geometry></collision>
   </link>
   <joint name="gripper_l_joint_m" type="prismatic">
     <parent link="left_tool0"/>
@@ -251,8 +255,10 @@
     <origin xyz="0 0 0.007" rpy="0 0 3.141592654"/>
   </joint>
   <link name="gripper_r_finger_r">
-    <inertial><origin xyz="-0.0055 0.006 0.026"/><mass value="0.01"/><inertia ixx="1.6e-06" ixy="0" ixz="0" iyy="1.6e-06" iyz="0" izz="1.6e-06"/></inertial>
-    <collision><origin xyz="-0.0055 0.006 0.026"/><geometry><box size="0.011 0.021 0.052"/></geometry></collision>
+    <inertial><origin xyz="-0.0035 0.0065 0.022"/><mass value="0.01"/><inertia ixx="1.6e-06" ixy="0" ixz="0" iyy="1.6e-06" iyz="0" izz="1.6e-06"/></inertial>
+    <collision><origin xyz="0 0.006 0"/><geometry><sphere radius="0.011"/></geometry></collision>
+    <collision><origin xyz="-0.0035 0.0065 0.022" rpy="0 0.1593436483 2.999695599"/><geometry><cylinder radius="0.011" length="0.0445646"/></geometry></collision>
+    <collision><origin xyz="-0.007 0.007 0.044"/><geometry><sphere radius="0.011"/></geometry></collision>
   </link>
   <joint name="gripper_r_joint" type="prismatic">
     <parent link="right_tool0"/>
@@ -263,8 +269,10 @@
     <dynamics damping="0.5"/>
   </joint>
   <link name="gripper_r_finger_l">
-    <inertial><origin xyz="-0.0055 0.006 0.026"/><mass value="0.01"/><inertia ixx="1.6e-06" ixy="0" ixz="0" iyy="1.6e-06" iyz="0" izz="1.6e-06"/></inertial>
-    <collision><origin xyz="-0.0055 0.006 0.026"/><geometry><box size="0.011 0.021 0.052"/></geometry></collision>
+    <inertial><origin xyz="-0.0035 0.0065 0.022"/><mass value="0.01"/><inertia ixx="1.6e-06" ixy="0" ixz="0" iyy="1.6e-06" iyz="0" izz="1.6e-06"/></inertial>
+    <collision><origin xyz="0 0.006 0"/><geometry><sphere radius="0.011"/></geometry></collision>
+    <collision><origin xyz="-0.0035 0.0065 0.022" rpy="0 0.1593436483 2.999695599"/><geometry><cylinder radius="0.011" length="0.0445646"/></geometry></collision>
+    <collision><origin xyz="-0.007 0.007 0.044"/><geometry><sphere radius="0.011"/></geometry></collision>
   </link>
   <joint name="gripper_r_joint_m" type="prismatic">
     <parent link="right_tool0"/>

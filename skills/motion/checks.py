@@ -1,0 +1,131 @@
+"""The limit check a trajectory must pass before any backend executes it.
+
+Checked at every sample: shape/finiteness, joint position limits, joint velocity limits (both the reported ``qd`` and
+the finite difference of ``q``, so an edited ``q`` cannot hide a jump), TCPs inside the workspace box, optional TCP
+speed limits, and no self-collision. The collision test evaluates the exact capsule/box distances
+(``collision.py``) at a subset of samples and certifies the rest with a Lipschitz bound: a joint moving by dq
+moves any geometry downstream of it by at most ``reach_j * |dq|`` (``reach_j`` = the farthest collision point
+beyond joint j, from the URDF), so between two evaluated samples i < j every sample m keeps
+``d_m >= (d_i + d_j - W_ij) / 2`` with ``W_ij`` the weighted joint motion; uncertified stretches are bisected.
+
+Workspace choice: x and y from ``WORKSPACE_M``; z from ``MATTRESS_TOP_Z_M - 5 mm`` (grasps put the TCP 3-4 mm below
+the cloth surface, i.e. into the soft mattress under thin cloth; the TCP sits 3.4 mm inside the fingertips) up to
+``WORKSPACE_M["z"][1]``. With the default scene that is 0.035 m, the reference's own lower bound.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from skills.motion.collision import CollisionModel
+from skills.motion.errors import LimitViolation
+from skills.motion.kinematics import BatchFK, rotation_angle
+from world.types import ARMS, JOINT_NAMES, MATTRESS_TOP_Z_M, WORKSPACE_M, JointTrajectory
+
+TCP_Z_MIN_M = MATTRESS_TOP_Z_M - 0.005
+_TOL = 1e-6  # relative slack for floating point
+
+
+def joint_reach(fk: BatchFK, collisions: CollisionModel) -> np.ndarray:
+    """(14,) upper bound (m) of the distance from joint j's origin to any collision point downstream of it."""
+    reach = np.zeros(len(JOINT_NAMES))
+    for k, link in enumerate(collisions._cap_link):
+        ext = max(np.linalg.norm(collisions._p0[k]), np.linalg.norm(collisions._p1[k])) + collisions._r[k]
+        acc = ext
+        for T, kind, axis, idx, val in reversed(fk.chain(link)):
+            if idx is not None:
+                reach[idx] = max(reach[idx], acc)
+            acc += np.linalg.norm(T[:3, 3]) + (abs(val) * np.linalg.norm(axis) if kind == "prismatic" else 0.0)
+    return reach
+
+
+@dataclasses.dataclass
+class TrajectoryChecker:
+    fk: BatchFK
+    collisions: CollisionModel
+    limits: np.ndarray  # (14, 2) rad
+    vmax: np.ndarray  # (14,) rad/s
+    collision_margin_m: float = 0.005
+    workspace: dict = dataclasses.field(default_factory=lambda: dict(WORKSPACE_M))
+    z_min_m: float = TCP_Z_MIN_M
+
+    def __post_init__(self):
+        self.reach = joint_reach(self.fk, self.collisions)
+
+    def check(self, traj: JointTrajectory, tcp_speed_limits: dict | None = None,
+              check_workspace: bool = True) -> JointTrajectory:
+        """Return ``traj`` with ``checked_fingerprint`` set, or raise :class:`LimitViolation`.
+
+        tcp_speed_limits: optional {arm: (T,) linear m/s limit per sample (inf = none)}.
+        """
+        t, q, qd = (np.asarray(a, dtype=float) for a in (traj.t_s, traj.q, traj.qd))
+        n = len(t)
+        if n < 2 or q.shape != (n, 14) or qd.shape != (n, 14) or not np.all(np.isfinite(q)) \
+                or not np.all(np.isfinite(qd)) or t[0] != 0.0 or np.any(np.diff(t) <= 0):
+            raise LimitViolation("shape", 0, f"t_s{t.shape} q{q.shape} qd{qd.shape}", float(n), 2.0)
+        self._joints(t, q, qd)
+        T = self.fk.tcp(q)
+        if check_workspace:
+            self._workspace(t, T)
+        if tcp_speed_limits:
+            self._tcp_speed(t, q, qd, T, tcp_speed_limits)
+        self._collisions(t, q)
+        return dataclasses.replace(traj, checked_fingerprint=traj.fingerprint())
+
+    def _joints(self, t, q, qd):
+        lo, hi = self.limits[:, 0], self.limits[:, 1]
+        bad = (q < lo - 1e-9) | (q > hi + 1e-9)
+        if bad.any():
+            i, j = np.argwhere(bad)[0]
+            raise LimitViolation("joint_position", int(i), JOINT_NAMES[j], q[i, j], lo[j] if q[i, j] < lo[j] else hi[j],
+                                 t[i])
+        fd = np.abs(np.diff(q, axis=0)) / np.diff(t)[:, None]
+        for vel, offset in ((np.abs(qd), 0), (fd, 1)):
+            ratio = vel / self.vmax
+            if ratio.max() > 1.0 + _TOL:
+                i, j = np.unravel_index(np.argmax(ratio), ratio.shape)
+                raise LimitViolation("joint_velocity", int(i + offset), JOINT_NAMES[j], vel[i, j], self.vmax[j],
+                                     t[i + offset])
+
+    def _workspace(self, t, T):
+        ws = self.workspace
+        lo = np.array([ws["x"][0], ws["y"][0], self.z_min_m])
+        hi = np.array([ws["x"][1], ws["y"][1], ws["z"][1]])
+        for arm in ARMS:
+            p = T[arm][:, :3, 3]
+            bad = (p < lo) | (p > hi)
+            if bad.any():
+                i, k = np.argwhere(bad)[0]
+                lim = lo[k] if p[i, k] < lo[k] else hi[k]
+                raise LimitViolation("workspace", int(i), f"{arm}_tcp {'xyz'[k]}", p[i, k], lim, t[i])
+
+    def _tcp_speed(self, t, q, qd, T, limits):
+        h = 1e-4 / np.maximum(np.abs(qd).max(axis=1, keepdims=True), 1e-9)
+        T1 = self.fk.tcp(q + h * qd)
+        for arm, lim in limits.items():
+            v = np.linalg.norm(T1[arm][:, :3, 3] - T[arm][:, :3, 3], axis=1) / h[:, 0]
+            v[np.abs(qd).max(axis=1) < 1e-12] = 0.0
+            ratio = v / np.asarray(lim)
+            if ratio.max() > 1.0 + 1e-3:
+                i = int(np.argmax(ratio))
+                raise LimitViolation("tcp_speed", i, f"{arm}_tcp", v[i], float(np.asarray(lim)[i]), t[i])
+
+    def _collisions(self, t, q):
+        n = len(q)
+        w = np.r_[0.0, np.cumsum(np.abs(np.diff(q, axis=0)) @ self.reach)]  # (n,) cumulative motion bound (m)
+        m = self.collision_margin_m
+        d = np.full(n, np.nan)
+        todo = np.unique(np.r_[np.linspace(0, n - 1, min(n, 17)).astype(int), n - 1])
+        while len(todo):
+            dist, pairs = self.collisions.min_distance(q[todo])
+            d[todo] = dist
+            bad = np.nonzero(dist < m)[0]
+            if len(bad):
+                k = todo[bad[0]]
+                raise LimitViolation("collision", int(k), " vs ".join(pairs[bad[0]]), float(dist[bad[0]]), m, t[k])
+            known = np.nonzero(~np.isnan(d))[0]
+            a, b = known[:-1], known[1:]
+            open_ = (b - a > 1) & (d[a] + d[b] - (w[b] - w[a]) < 2 * m)
+            todo = np.unique((a[open_] + b[open_]) // 2)

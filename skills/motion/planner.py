@@ -1,0 +1,190 @@
+"""MotionPlanner: IK, Cartesian and joint motions timed by TOPP-RA, limit-checked. The public face of the layer."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from skills.motion.cartesian import Line, track_line
+from skills.motion.checks import TrajectoryChecker
+from skills.motion.collision import CollisionModel
+from skills.motion.errors import PlanRefused
+from skills.motion.ik import IK, IKResult, shared_ik
+from skills.motion.kinematics import BatchFK
+from skills.motion.speeds import ACCEL_LIMITS, FULL_SPEED, TIMING_SAFETY, Speed
+from skills.motion.timing import time_path
+from world.types import ARMS, GRIPPER_MAX_OPENING_M, JointTrajectory, arm_slice
+from world.yumi import COLLISIONS_PATH, FINGER_JOINTS, URDF_PATH
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """One straight-line Cartesian segment: each given TCP moves from where it is to its 4x4 world pose.
+
+    An arm left ``None`` holds its joints. ``speed`` caps the TCP speed of the moving arms on this segment.
+    """
+
+    left: np.ndarray | None = None
+    right: np.ndarray | None = None
+    speed: Speed = FULL_SPEED
+    label: str = ""
+
+    def targets(self) -> dict[str, np.ndarray]:
+        return {a: np.asarray(getattr(self, a), dtype=float) for a in ARMS if getattr(self, a) is not None}
+
+
+@dataclass(frozen=True)
+class PlannedMotion:
+    """A checked trajectory plus where its waypoints are (sample indices; the robot is at rest there)."""
+
+    trajectory: JointTrajectory
+    waypoint_samples: np.ndarray  # (K+1,): start, then the end of every kept segment
+    knots: list = field(default_factory=list)  # per segment: (K_i, 14) joint knots (for inspection / plots)
+
+
+def _validate_pose(T, where: str) -> np.ndarray:
+    T = np.asarray(T, dtype=float)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)) or not np.allclose(T[:3, :3].T @ T[:3, :3], np.eye(3),
+                                                                           atol=1e-6) \
+            or np.linalg.det(T[:3, :3]) < 0 or not np.allclose(T[3], [0, 0, 0, 1]):
+        raise PlanRefused(f"{where}: target must be a 4x4 rigid transform (orthonormal rotation, last row 0 0 0 1)")
+    return T
+
+
+class MotionPlanner:
+    """Plans checked, timed joint trajectories for the YuMi from TCP waypoints or joint goals.
+
+    ``dt_s`` is the control period of the trajectories (the world's control rate; default 250 Hz). The PlaCo model,
+    batched FK and collision model are built once per (urdf, dt) and shared in the process (:func:`planner_for`).
+    """
+
+    def __init__(self, urdf: str | Path = URDF_PATH, collisions: str | Path | None = None, dt_s: float = 0.004,
+                 accel_limits: np.ndarray = ACCEL_LIMITS, collision_margin_m: float = 0.005,
+                 finger_opening_m: float = GRIPPER_MAX_OPENING_M):
+        if not dt_s > 0:
+            raise PlanRefused(f"dt_s must be > 0, got {dt_s!r}")
+        self.urdf = Path(urdf)
+        collisions = Path(collisions) if collisions is not None else self.urdf.parent / COLLISIONS_PATH.name
+        self.dt_s = float(dt_s)
+        self.ik_solver: IK = shared_ik(str(self.urdf))
+        fingers = {n: finger_opening_m for pair in FINGER_JOINTS.values() for n in pair}
+        self.batch_fk = BatchFK(self.urdf, fingers)  # fingers open: the widest gripper for collisions
+        self.collisions = CollisionModel(self.batch_fk, collisions)
+        self.limits, self.vmax = self.batch_fk.joint_limits()
+        self.amax = np.asarray(accel_limits, dtype=float)
+        self.checker = TrajectoryChecker(self.batch_fk, self.collisions, self.limits, self.vmax, collision_margin_m)
+
+    # -- kinematics --------------------------------------------------------------------------------------------
+    def fk(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """{"left": T, "right": T}: world 4x4 poses of left_tcp / right_tcp for one 14-vector."""
+        return self.ik_solver.fk(np.asarray(q, dtype=float))
+
+    def min_distance(self, q: np.ndarray) -> float:
+        """Smallest signed self-collision distance (m) of one configuration over the collision pairs."""
+        return float(self.collisions.min_distance(np.asarray(q, float)[None])[0][0])
+
+    def ik(self, targets: dict[str, np.ndarray], seed: np.ndarray, avoid_collisions: bool = True) -> IKResult:
+        """Joint configuration reaching ``targets`` ({"left"/"right": 4x4 TCP pose}) from ``seed`` (14,).
+
+        Arms without a target keep their seed. Raises :class:`IKError` (target, residual) when not reachable
+        within 0.1 mm / 1 mrad, or when only self-colliding solutions are found.
+        """
+        targets = {a: _validate_pose(T, f"ik target {a!r}") for a, T in targets.items()}
+        unknown = set(targets) - set(ARMS)
+        if unknown:
+            raise PlanRefused(f"unknown arm(s) {sorted(unknown)}; valid: {ARMS}")
+        check = self.min_distance if avoid_collisions else None
+        return self.ik_solver.solve(targets, seed, collision_check=check)
+
+    # -- motions -----------------------------------------------------------------------------------------------
+    def plan_cartesian(self, segments: list[Waypoint | dict], q_start: np.ndarray, label: str = "") -> JointTrajectory:
+        """Straight-line TCP segments -> one checked JointTrajectory (rest at the start, every waypoint, the end)."""
+        return self.plan_cartesian_detailed(segments, q_start, label).trajectory
+
+    def plan_cartesian_detailed(self, segments: list[Waypoint | dict], q_start: np.ndarray,
+                                label: str = "") -> PlannedMotion:
+        q0 = self._validate_q(q_start)
+        if not segments:
+            raise PlanRefused("no segments given")
+        T_cur = self.fk(q0)
+        q_cur = q0
+        knots_s, knots_q, speeds, arms = [], [], [], []
+        s_off = 0.0
+        for k, seg in enumerate(segments):
+            if isinstance(seg, dict):
+                seg = Waypoint(**seg)
+            targets = {a: _validate_pose(T, f"segment {k} {a}") for a, T in seg.targets().items()}
+            if not targets:
+                raise PlanRefused("segment has no target (give left and/or right)", k)
+            lines = {a: Line(T_cur[a], targets[a]) for a in targets}
+            lam, q = track_line(self.ik_solver, lines, q_cur, segment=k)
+            chord = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(q, axis=0), axis=1))]
+            keep = np.r_[True, np.diff(chord) > 1e-7]
+            q, chord = q[keep], chord[keep]
+            if len(q) < 2:  # already there
+                T_cur.update(targets)
+                continue
+            knots_s.append(s_off + chord)
+            knots_q.append(q)
+            speeds.append(seg.speed)
+            arms.append(tuple(targets))
+            s_off += chord[-1]
+            q_cur = q[-1]
+            T_cur = self.fk(q_cur)
+        if not knots_s:
+            raise PlanRefused("every segment ends where it starts; nothing to plan")
+        return self._finish(knots_s, knots_q, speeds, arms, label)
+
+    def plan_joint(self, q_goal: np.ndarray, q_start: np.ndarray, speed: Speed = FULL_SPEED,
+                   velocity_scale: float = 1.0, label: str = "", check_workspace: bool = True) -> JointTrajectory:
+        """Joint-space straight line q_start -> q_goal (e.g. go home), TCP speed capped by ``speed`` on both arms."""
+        q0, q1 = self._validate_q(q_start), self._validate_q(q_goal)
+        if not 0 < velocity_scale <= 1:
+            raise PlanRefused(f"velocity_scale must be in (0, 1], got {velocity_scale!r}")
+        length = float(np.linalg.norm(q1 - q0))
+        if length < 1e-9:
+            raise PlanRefused("q_goal equals q_start; nothing to plan")
+        moving = tuple(a for a in ARMS if np.abs(q1[arm_slice(a)] - q0[arm_slice(a)]).max() > 1e-9)
+        return self._finish([np.array([0.0, length])], [np.vstack([q0, q1])], [speed], [moving], label,
+                            velocity_scale, check_workspace).trajectory
+
+    def check(self, traj: JointTrajectory, check_workspace: bool = True) -> JointTrajectory:
+        """Run the limit check on any trajectory; returns it with ``checked_fingerprint`` set or raises."""
+        return self.checker.check(traj, check_workspace=check_workspace)
+
+    # -- internals ---------------------------------------------------------------------------------------------
+    def _validate_q(self, q) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        if q.shape != (14,) or not np.all(np.isfinite(q)):
+            raise PlanRefused(f"joint vector must be 14 finite values (JOINT_NAMES order), got shape {q.shape}")
+        lo, hi = self.limits[:, 0], self.limits[:, 1]
+        if np.any(q < lo - 1e-9) or np.any(q > hi + 1e-9):
+            j = int(np.argmax((q < lo - 1e-9) | (q > hi + 1e-9)))
+            raise PlanRefused(f"joint {j} = {q[j]:.4f} rad outside its limits [{lo[j]:.4f}, {hi[j]:.4f}]")
+        return q
+
+    def _finish(self, knots_s, knots_q, speeds, arms, label, velocity_scale=1.0, check_workspace=True):
+        timed = time_path(self.batch_fk, knots_s, knots_q, speeds, arms, self.vmax * velocity_scale, self.amax,
+                          self.dt_s, TIMING_SAFETY)
+        traj = JointTrajectory(timed.t_s, timed.q, timed.qd, label=label)
+        limits = {}
+        for arm in ARMS:
+            lim = np.full(len(timed.t_s), np.inf)
+            for k, (a, b) in enumerate(zip(timed.waypoint_samples[:-1], timed.waypoint_samples[1:])):
+                if arm in arms[k]:
+                    lim[a:b + 1] = speeds[k].linear_mps
+            limits[arm] = lim
+        checked = self.checker.check(traj, tcp_speed_limits=limits, check_workspace=check_workspace)
+        return PlannedMotion(checked, timed.waypoint_samples, list(knots_q))
+
+
+@lru_cache(maxsize=4)
+def planner_for(urdf: str = str(URDF_PATH), dt_s: float = 0.004) -> MotionPlanner:
+    """A process-wide MotionPlanner per (urdf, dt_s)."""
+    return MotionPlanner(urdf=urdf, dt_s=dt_s)

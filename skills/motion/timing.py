@@ -1,0 +1,211 @@
+"""Time a joint path with TOPP-RA: joint velocity/acceleration limits, a TCP speed limit per segment, rest at every
+waypoint; sample it at the control rate.
+
+The path is piecewise: segment k is a cubic spline through its joint knots (IK solutions along one Cartesian
+straight line), parametrised by joint-space chord length. Segments meet at waypoints with a corner (C0 only);
+TOPP-RA is run **once** for the whole path with x = sdot^2 pinned to 0 at every inner waypoint (an ``xbound``
+constraint), so the robot stops there, which makes the corner harmless. The TCP speed limit is first order in sdot:
+|dp/ds| sdot <= v (and the same for the angular speed), i.e. another ``xbound``, with dp/ds from batched FK by a
+finite difference along q'(s). Each segment's duration is then stretched (slower, limits still met) to a whole
+number of control periods, so every waypoint is an exact sample with zero velocity.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import toppra as ta
+import toppra.algorithm as algo
+import toppra.constraint as constraint
+
+from skills.motion.errors import PlanRefused
+from skills.motion.kinematics import BatchFK, rotation_angle
+from skills.motion.speeds import Speed
+
+ta.setup_logging("WARNING")
+logging.getLogger("toppra").setLevel(logging.ERROR)
+
+
+class NaturalSpline:
+    """Natural cubic spline q(s) through knots s (n,), q (n, dof); two knots give a straight line."""
+
+    def __init__(self, s: np.ndarray, q: np.ndarray):
+        s, q = np.asarray(s, float), np.asarray(q, float)
+        n = len(s)
+        h = np.diff(s)
+        M = np.zeros_like(q)
+        if n > 2:  # tridiagonal system for the inner second derivatives (Thomas algorithm)
+            slope = np.diff(q, axis=0) / h[:, None]
+            rhs = 6.0 * (slope[1:] - slope[:-1])  # (n-2, dof)
+            diag = 2.0 * (h[:-1] + h[1:])  # (n-2,)
+            m = n - 2
+            cp, dp = np.zeros(m), np.zeros_like(rhs)
+            cp[0], dp[0] = h[1] / diag[0], rhs[0] / diag[0]
+            for i in range(1, m):
+                den = diag[i] - h[i] * cp[i - 1]
+                cp[i] = h[i + 1] / den
+                dp[i] = (rhs[i] - h[i] * dp[i - 1]) / den
+            x = np.zeros_like(rhs)
+            x[-1] = dp[-1]
+            for i in range(m - 2, -1, -1):
+                x[i] = dp[i] - cp[i] * x[i + 1]
+            M[1:-1] = x
+        self.s, self.h = s, h
+        self.a = q[:-1]
+        self.c = M[:-1] / 2.0
+        self.d = (M[1:] - M[:-1]) / (6.0 * h[:, None])
+        self.b = np.diff(q, axis=0) / h[:, None] - h[:, None] * (2.0 * M[:-1] + M[1:]) / 6.0
+
+    def __call__(self, ss, order: int = 0) -> np.ndarray:
+        ss = np.atleast_1d(np.asarray(ss, float))
+        i = np.clip(np.searchsorted(self.s, ss, side="right") - 1, 0, len(self.h) - 1)
+        t = (ss - self.s[i])[:, None]
+        a, b, c, d = self.a[i], self.b[i], self.c[i], self.d[i]
+        if order == 0:
+            return a + t * (b + t * (c + t * d))
+        if order == 1:
+            return b + t * (2.0 * c + 3.0 * t * d)
+        if order == 2:
+            return 2.0 * c + 6.0 * t * d
+        return np.zeros_like(a)
+
+
+class PiecewisePath(ta.interpolator.AbstractGeometricPath):
+    """Concatenated per-segment natural splines q(s); s in [0, S_end]; right-continuous at the waypoints."""
+
+    def __init__(self, knots_s: list[np.ndarray], knots_q: list[np.ndarray]):
+        self.splines = [NaturalSpline(s, q) for s, q in zip(knots_s, knots_q)]
+        self.bounds = np.array([s[0] for s in knots_s] + [knots_s[-1][-1]])
+        self._dof = knots_q[0].shape[1]
+
+    def __call__(self, ss, order: int = 0):
+        ss = np.atleast_1d(np.asarray(ss, dtype=float))
+        seg = np.clip(np.searchsorted(self.bounds, ss, side="right") - 1, 0, len(self.splines) - 1)
+        out = np.empty((len(ss), self._dof))
+        for k in np.unique(seg):
+            m = seg == k
+            out[m] = self.splines[k](ss[m], order)
+        return out
+
+    @property
+    def dof(self) -> int:
+        return self._dof
+
+    @property
+    def path_interval(self):
+        return np.array([self.bounds[0], self.bounds[-1]])
+
+    @property
+    def waypoints(self):
+        return None
+
+
+STOP_X = 1e-8  # sdot^2 at an inner waypoint: sdot <= 1e-4, i.e. joint speeds < 1e-4 rad/s; sampled as exactly 0
+
+
+class TcpSpeedAndStops(constraint.LinearConstraint):
+    """xbound: TCP linear/angular speed per segment for the moving arms, and sdot = 0 at the inner waypoints."""
+
+    def __init__(self, fk: BatchFK, path: PiecewisePath, speeds: list[Speed], arms: list[tuple[str, ...]],
+                 safety: float):
+        super().__init__()
+        self.fk, self.pp, self.speeds, self.arms, self.safety = fk, path, speeds, arms, safety
+        self._format_string = "    TCP speed per segment + stops\n"
+
+    def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
+        q, dq = path(gridpoints), path(gridpoints, 1)
+        h = 1e-4 / np.maximum(np.abs(dq).max(axis=1, keepdims=True), 1e-9)  # a 1e-4 rad step along q'
+        T0, T1 = self.fk.tcp(q), self.fk.tcp(q + h * dq)
+        seg = np.clip(np.searchsorted(self.pp.bounds, gridpoints, side="right") - 1, 0, len(self.speeds) - 1)
+        vlin = np.array([self.speeds[k].linear_mps for k in seg]) * self.safety
+        vang = np.array([self.speeds[k].angular_radps for k in seg]) * self.safety
+        xmax = np.full(len(gridpoints), 1e8)
+        for arm in ("left", "right"):
+            moving = np.array([arm in self.arms[k] for k in seg])
+            dp = np.linalg.norm(T1[arm][:, :3, 3] - T0[arm][:, :3, 3], axis=1) / h[:, 0]
+            dr = rotation_angle(T0[arm][:, :3, :3], T1[arm][:, :3, :3]) / h[:, 0]
+            for rate, lim in ((dp, vlin), (dr, vang)):
+                bound = np.where(rate > 1e-9, (lim / np.maximum(rate, 1e-12)) ** 2, 1e8)
+                xmax = np.where(moving, np.minimum(xmax, bound), xmax)
+        inner = np.isin(gridpoints, self.pp.bounds[1:-1])
+        xmax[inner] = STOP_X  # rest at the waypoint (exact 0 trips the seidel solver's forward pass)
+        xb = np.c_[np.zeros(len(gridpoints)), xmax]
+        return None, None, None, None, None, None, xb
+
+
+@dataclass(frozen=True)
+class TimedPath:
+    t_s: np.ndarray  # (T,)
+    q: np.ndarray  # (T, 14)
+    qd: np.ndarray  # (T, 14)
+    waypoint_samples: np.ndarray  # (K+1,) sample index of every waypoint (start, segment ends)
+
+
+@lru_cache(maxsize=16)
+def _joint_constraints(vmax: tuple, amax: tuple) -> tuple:
+    # toppra formats its limits into strings on construction (~1 ms each): build them once
+    return (constraint.JointVelocityConstraint(np.array(vmax)), constraint.JointAccelerationConstraint(np.array(amax)))
+
+
+def time_path(fk: BatchFK, knots_s: list[np.ndarray], knots_q: list[np.ndarray], speeds: list[Speed],
+              arms: list[tuple[str, ...]], vmax: np.ndarray, amax: np.ndarray, dt_s: float,
+              safety: float, grid_per_rad: float = 12.0, min_grid: int = 6, max_grid: int = 60) -> TimedPath:
+    """TOPP-RA over the piecewise path; rest at every waypoint; samples every ``dt_s``."""
+    path = PiecewisePath(knots_s, knots_q)
+    for attempt in range(3):  # a denser grid when the solver trips over a numerical corner case
+        try:
+            return _time_path(fk, path, knots_s, speeds, arms, vmax, amax, dt_s, safety,
+                              grid_per_rad * (1.7 ** attempt), min_grid + 4 * attempt, max_grid * (attempt + 1))
+        except PlanRefused:
+            if attempt == 2:
+                raise
+    raise AssertionError("unreachable")
+
+
+def _time_path(fk, path, knots_s, speeds, arms, vmax, amax, dt_s, safety, grid_per_rad, min_grid, max_grid):
+    grid = []
+    for s in knots_s:
+        n = int(np.clip(np.ceil((s[-1] - s[0]) * grid_per_rad) + len(s), min_grid, max_grid))
+        grid.append(np.linspace(s[0], s[-1], n + 1)[:-1])
+    grid = np.r_[np.concatenate(grid), path.bounds[-1]]
+    cons = [*_joint_constraints(tuple(vmax * safety), tuple(amax * safety)),
+            TcpSpeedAndStops(fk, path, speeds, arms, safety)]
+    inst = algo.TOPPRA(cons, path, gridpoints=grid, solver_wrapper="seidel")
+    sdd, sd, _ = inst.compute_parameterization(0.0, 0.0)
+    if sdd is None or np.any(np.isnan(sd)):
+        raise PlanRefused("TOPP-RA found no feasible timing (limits too tight for the path?)")
+    x = np.maximum(np.asarray(sd) ** 2, 0.0)
+    sd = np.sqrt(x)
+    ds = np.diff(grid)
+    denom = sd[:-1] + sd[1:]
+    if np.any(denom <= 1e-12):
+        raise PlanRefused("TOPP-RA timing stalls (zero path velocity inside a segment)")
+    dt_int = 2.0 * ds / denom  # exact for constant sddot per interval
+    u = (x[1:] - x[:-1]) / (2.0 * ds)
+    seg_of_int = np.clip(np.searchsorted(path.bounds, grid[:-1], side="right") - 1, 0, len(knots_s) - 1)
+    ts, qs, qds, wp = [np.zeros(1)], [path(grid[:1])], [np.zeros((1, path.dof))], [0]
+    t_off = 0.0
+    for k in range(len(knots_s)):
+        idx = np.nonzero(seg_of_int == k)[0]
+        tau = np.r_[0.0, np.cumsum(dt_int[idx])]  # interval start times within the segment
+        n = max(1, int(np.ceil(tau[-1] / dt_s - 1e-9)))
+        alpha = n * dt_s / tau[-1]  # >= 1: slower, so every limit still holds
+        t_local = np.arange(1, n + 1) * dt_s / alpha  # sample times on the unstretched clock
+        j = np.clip(np.searchsorted(tau, t_local, side="right") - 1, 0, len(idx) - 1)
+        r = t_local - tau[j]
+        i = idx[j]
+        s = np.minimum(grid[i] + sd[i] * r + 0.5 * u[i] * r * r, grid[i + 1])
+        sdot = np.maximum(sd[i] + u[i] * r, 0.0)
+        s[-1], sdot[-1] = grid[idx[-1] + 1], 0.0
+        # Evaluate inside segment k (the right end belongs to it too).
+        q, dq = path.splines[k](s), path.splines[k](s, 1)
+        qs.append(q)
+        qds.append(dq * (sdot / alpha)[:, None])
+        ts.append(t_off + np.arange(1, n + 1) * dt_s)
+        t_off += n * dt_s
+        wp.append(wp[-1] + n)
+    q_all = np.vstack(qs)
+    return TimedPath(np.arange(len(q_all)) * dt_s, q_all, np.vstack(qds), np.array(wp))

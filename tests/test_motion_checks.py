@@ -1,0 +1,93 @@
+"""The limit check refuses trajectories that leave the workspace, break a joint limit, or collide the arms."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from skills.motion import LimitViolation, planner_for
+from world.types import HOME_Q, JointTrajectory
+
+
+@pytest.fixture(scope="module")
+def mp():
+    return planner_for()
+
+
+def linear_traj(q0, q1, duration_s=2.0, dt_s=0.004):
+    """A smooth (cosine) joint move, no planner involved."""
+    t = np.arange(int(round(duration_s / dt_s)) + 1) * dt_s
+    s = 0.5 - 0.5 * np.cos(np.pi * t / duration_s)
+    sd = 0.5 * np.pi / duration_s * np.sin(np.pi * t / duration_s)
+    q = q0 + s[:, None] * (q1 - q0)
+    qd = sd[:, None] * (q1 - q0)
+    return JointTrajectory(t, q, qd)
+
+
+def test_a_harmless_move_passes_and_gets_its_fingerprint(mp):
+    q1 = HOME_Q.copy()
+    q1[0] += 0.1
+    tr = mp.check(linear_traj(HOME_Q, q1))
+    assert tr.is_checked and tr.checked_fingerprint == tr.fingerprint()
+
+
+def test_edited_trajectory_is_no_longer_checked(mp):
+    q1 = HOME_Q.copy()
+    q1[0] += 0.1
+    tr = mp.check(linear_traj(HOME_Q, q1))
+    q = tr.q.copy()
+    q[10, 3] += 0.5
+    assert not dataclasses.replace(tr, q=q).is_checked
+
+
+def test_refuses_leaving_the_workspace(mp):
+    q1 = HOME_Q.copy()
+    q1[2] += 0.9  # left elbow roll: the TCP swings back to x = 0.08 m, behind the box's x >= 0.12
+    with pytest.raises(LimitViolation, match="workspace limit violated at sample") as ei:
+        mp.check(linear_traj(HOME_Q, q1))
+    assert ei.value.kind == "workspace" and ei.value.name == "left_tcp x" and ei.value.limit == 0.12
+
+
+def test_refuses_a_joint_limit(mp):
+    q1 = HOME_Q.copy()
+    q1[3] = mp.limits[3, 1] + 0.05  # yumi_joint_3_l beyond its upper limit
+    with pytest.raises(LimitViolation, match="joint_position .* yumi_joint_3_l") as ei:
+        mp.check(linear_traj(HOME_Q, q1, duration_s=3.0))
+    assert ei.value.limit == pytest.approx(mp.limits[3, 1])
+
+
+def test_refuses_a_velocity_limit(mp):
+    q1 = HOME_Q.copy()
+    q1[8] += 0.6  # right joint 2 in 0.25 s: peak 3.8 rad/s > 3.14
+    with pytest.raises(LimitViolation, match="joint_velocity .* yumi_joint_2_r"):
+        mp.check(linear_traj(HOME_Q, q1, duration_s=0.25))
+
+
+def test_refuses_a_jump_hidden_behind_small_qd(mp):
+    tr = linear_traj(HOME_Q, HOME_Q, duration_s=1.0)
+    q = tr.q.copy()
+    q[100:, 4] += 0.2  # a 0.2 rad step in one sample, qd says 0
+    with pytest.raises(LimitViolation, match="joint_velocity"):
+        mp.check(JointTrajectory(tr.t_s, q, tr.qd))
+
+
+def test_refuses_arm_collision(mp):
+    q_zero = np.zeros(14)  # kinematic zero: the two flanges 11 mm apart, grippers interpenetrate
+    assert mp.min_distance(q_zero) < 0
+    with pytest.raises(LimitViolation, match="collision limit violated") as ei:
+        mp.check(linear_traj(HOME_Q, q_zero, duration_s=4.0), check_workspace=False)
+    assert ei.value.kind == "collision" and ei.value.value < mp.checker.collision_margin_m
+    # the first colliding sample is reported, not the last: the one before it is still clear
+    assert ei.value.sample > 0
+
+
+def test_planner_refuses_a_colliding_joint_goal(mp):
+    with pytest.raises(LimitViolation, match="collision"):
+        mp.plan_joint(np.zeros(14), HOME_Q, check_workspace=False)
+
+
+def test_refuses_bad_shapes(mp):
+    with pytest.raises(LimitViolation, match="shape"):
+        mp.check(JointTrajectory(np.array([0.0, 0.1]), np.zeros((2, 7)), np.zeros((2, 7))))
