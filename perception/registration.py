@@ -9,7 +9,8 @@ random search over translation + rotation (facts 5.2). Here:
 * the score is a soft IoU: an anti-aliased template canvas is warped into the view (one cv2.warpAffine per particle,
   bilinear, so the score varies smoothly with sub-pixel motion) and compared with the mask; only the part of the
   template inside the view counts, so a garment cut by the image edge is not penalised for what cannot be seen;
-* stage 1 sweeps 36 rotations at the area-matched scale, stage 2 runs the PSO from the best rotations at half
+* stage 1 sweeps 36 rotations, each at the area-matched scale, the nominal scale and with the moment-matched
+  affine (re-centred on what is in view when the garment is cut by the image edge), stage 2 runs the PSO from the best rotations at half
   resolution, stage 3 polishes with a small swarm at full resolution. Seeded; about 530 evaluations.
 """
 
@@ -21,19 +22,21 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
-from perception.types import Alternative, FoldLine, Instruction, Registration, Segmentation
+from perception.types import Alternative, Instruction, Registration, Segmentation
 
-LO = np.array([-25.0, -25.0, -np.inf, np.log(0.6), np.log(0.6), -0.3])  # tx, ty (px), rot, log sx, log sy, shear
-HI = np.array([25.0, 25.0, np.inf, np.log(1.6), np.log(1.6), 0.3])
+LO = np.array([-60.0, -60.0, -np.inf, np.log(0.6), np.log(0.6), -0.3])  # tx, ty (px), rot, log sx, log sy, shear
+HI = np.array([60.0, 60.0, np.inf, np.log(1.6), np.log(1.6), 0.3])
 
 
 @dataclass(frozen=True)
 class RegisterParams:
     seed: int = 0
     n_rotations: int = 36  # stage 1 sweep
-    n_seeds: int = 3  # best sweep rotations the swarm starts from
+    n_seeds: int = 4  # best sweep candidates the swarm starts from
     particles: int = 24
     iterations: int = 16
+    local_particles: int = 12  # stage 2b: one swarm around the winning basin
+    local_iterations: int = 10
     coarse_scale: float = 0.5  # stages 1-2 run at half the network resolution
     refine_particles: int = 10
     refine_iterations: int = 8
@@ -48,6 +51,7 @@ class _Canvas:
     origin: np.ndarray  # (2,) net coordinates of canvas pixel (0, 0)
     centroid: np.ndarray  # (2,) template centroid in net coordinates (nominal placement)
     area: float  # template area in net px^2
+    cov: np.ndarray  # (2, 2) second moments of the template in net coordinates
 
 
 @lru_cache(maxsize=32)
@@ -61,7 +65,22 @@ def _canvas(instruction: Instruction, scale: float) -> _Canvas:
     img = cv2.warpAffine(instruction.template.astype(np.uint8) * 255, S[:2], (int(size[0]), int(size[1])),
                          flags=cv2.INTER_AREA)
     area = len(xs) * abs(np.linalg.det(T[:2, :2]))
-    return _Canvas(img, scale, lo, q.mean(axis=0), float(area))
+    return _Canvas(img, scale, lo, q.mean(axis=0), float(area), np.cov(q[::7].T))
+
+
+def _sqrtm(C: np.ndarray, inverse: bool = False) -> np.ndarray:
+    w, V = np.linalg.eigh(C)
+    w = np.maximum(w, 1e-9) ** (-0.5 if inverse else 0.5)
+    return (V * w) @ V.T
+
+
+def params_from_linear(L: np.ndarray) -> np.ndarray:
+    """(rot, log sx, log sy, shear) with L = R(rot) @ [[sx, k], [0, sy]] (QR with a positive diagonal)."""
+    Q, U = np.linalg.qr(L)
+    D = np.diag(np.sign(np.diag(U)))
+    Q, U = Q @ D, D @ U
+    rot = np.arctan2(Q[1, 0], Q[0, 0])
+    return np.array([rot, np.log(max(U[0, 0], 1e-9)), np.log(max(U[1, 1], 1e-9)), U[0, 1] / U[1, 1]])
 
 
 def affine_matrices(params: np.ndarray, c_t: np.ndarray, c_m: np.ndarray) -> np.ndarray:
@@ -95,6 +114,23 @@ class _Scorer:
         self.S = np.diag([scale, scale, 1.0])
         self.n = 0
 
+    def centre_in_view(self, A: np.ndarray, c_m: np.ndarray, rounds: int = 2) -> np.ndarray:
+        """Translations (P, 2) that put the centroid of each warped template's IN-VIEW part on the mask centroid
+        (a garment cut by the image edge has its visible centroid away from its true one)."""
+        shift = np.zeros((len(A), 2))
+        for i, a in enumerate(A):
+            a = a.copy()
+            for _ in range(rounds):
+                w = cv2.warpAffine(self.canvas.image, (self.S @ a @ self.C)[:2], self.size, flags=cv2.INTER_LINEAR)
+                m = cv2.moments(w)
+                if m["m00"] <= 0:
+                    break
+                d = c_m - np.array([m["m10"], m["m01"]]) / m["m00"] / self.scale
+                a[:2, 2] += d
+                shift[i] += d
+            self.n += rounds
+        return shift
+
     def __call__(self, A: np.ndarray) -> np.ndarray:
         out = np.empty(len(A))
         for i, a in enumerate(A):
@@ -113,16 +149,28 @@ def _clip(x: np.ndarray) -> np.ndarray:
     return x
 
 
-def _pso(x: np.ndarray, f, iters: int, rng: np.random.Generator, vmax: np.ndarray, tie) -> tuple[np.ndarray, float]:
-    """Global-best PSO (inertia 0.72, c1 = c2 = 1.49) maximising ``f``; the rotation difference wraps."""
+def _pso(x: np.ndarray, f, iters: int, rng: np.random.Generator, vmax: np.ndarray, tie,
+         groups: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    """PSO (inertia 0.72, c1 = c2 = 1.49) maximising ``f``; the rotation difference wraps. ``groups`` (P,) splits
+    the swarm into sub-swarms that each follow their own best (one per starting basin), so one early leader cannot
+    pull every particle into its basin."""
+    groups = np.zeros(len(x), int) if groups is None else groups
     v = rng.uniform(-1, 1, x.shape) * vmax * 0.5
     x = tie(_clip(x))
     fx = f(x)
     pbest, pval = x.copy(), fx.copy()
-    g = int(np.argmax(pval))
+
+    def leaders() -> np.ndarray:
+        lead = np.empty(len(x), int)
+        for g in np.unique(groups):
+            idx = np.nonzero(groups == g)[0]
+            lead[idx] = idx[np.argmax(pval[idx])]
+        return lead
+
+    lead = leaders()
     for _ in range(iters):
         r1, r2 = rng.random(x.shape), rng.random(x.shape)
-        gv = pbest[g] - x
+        gv = pbest[lead] - x
         gv[:, 2] = np.mod(gv[:, 2] + np.pi, 2 * np.pi) - np.pi
         pv = pbest - x
         pv[:, 2] = np.mod(pv[:, 2] + np.pi, 2 * np.pi) - np.pi
@@ -131,7 +179,8 @@ def _pso(x: np.ndarray, f, iters: int, rng: np.random.Generator, vmax: np.ndarra
         fx = f(x)
         better = fx > pval
         pbest[better], pval[better] = x[better], fx[better]
-        g = int(np.argmax(pval))
+        lead = leaders()
+    g = int(np.argmax(pval))
     return pbest[g], float(pval[g])
 
 
@@ -147,22 +196,39 @@ def register(seg: Segmentation, instruction: Instruction, params: RegisterParams
     tie = (lambda x: x) if params.affine else _similarity
     f_coarse = lambda x: coarse(affine_matrices(x, c_t, c_m))  # noqa: E731
 
-    # Stage 1: rotation sweep at the area-matched scale.
+    # Stage 1: rotation sweep, each rotation at the area-matched scale and with the affine that matches the mask's
+    # second moments (exact for an affine warp of a fully visible garment), and at the template's own scale.
     s0 = np.clip(0.5 * np.log(seg.area_px / coarse.canvas.area), LO[3], HI[3])
     rots = np.linspace(-np.pi, np.pi, params.n_rotations, endpoint=False)
-    sweep = np.zeros((len(rots), 6))
-    sweep[:, 2], sweep[:, 3], sweep[:, 4] = rots, s0, s0
+    iso = np.zeros((len(rots), 6))
+    iso[:, 2], iso[:, 3], iso[:, 4] = rots, s0, s0
+    ys, xs = np.nonzero(seg.mask[::2, ::2])
+    Cm = np.cov(np.c_[xs, ys].T * 2.0) if len(xs) > 3 else np.eye(2)
+    Lm, Lt = _sqrtm(Cm), _sqrtm(coarse.canvas.cov, inverse=True)
+    mom = np.zeros((len(rots), 6))
+    for i, r in enumerate(rots):
+        c, s_ = np.cos(r), np.sin(r)
+        mom[i, 2:] = params_from_linear(Lm @ np.array([[c, -s_], [s_, c]]) @ Lt)
+    nominal = iso.copy()
+    nominal[:, 3:5] = 0.0  # the template's own size: right when a cut-off or folded garment shrinks the mask area
+    sweep = tie(_clip(np.vstack([iso, mom, nominal])))
+    if seg.bbox[0] <= 0 or seg.bbox[1] <= 0 or seg.bbox[0] + seg.bbox[2] >= seg.mask.shape[1] or \
+            seg.bbox[1] + seg.bbox[3] >= seg.mask.shape[0]:  # cut by the image edge: re-centre what is in view
+        sweep[:, :2] = coarse.centre_in_view(affine_matrices(sweep, c_t, c_m), c_m)
+        sweep = _clip(sweep)
     order = np.argsort(-f_coarse(sweep))
-    best_rots = rots[order[:params.n_seeds]]
+    seeds = _diverse(sweep[order], params.n_seeds)
 
-    # Stage 2: PSO from the best rotations.
-    x0 = np.zeros((params.particles, 6))
-    x0[:, 2] = best_rots[np.arange(params.particles) % len(best_rots)]
-    x0[:, 3] = x0[:, 4] = s0
-    x0[len(best_rots):] += rng.normal(0, 1, (params.particles - len(best_rots), 6)) * np.array(
+    # Stage 2: PSO from the best sweep candidates.
+    x0 = seeds[np.arange(params.particles) % len(seeds)].copy()
+    x0[len(seeds):] += rng.normal(0, 1, (params.particles - len(seeds), 6)) * np.array(
         [3.0, 3.0, 0.1, 0.05, 0.05, 0.04])
     vmax = np.array([3.0, 3.0, 0.12, 0.05, 0.05, 0.04])
-    best, _ = _pso(x0, f_coarse, params.iterations, rng, vmax, tie)
+    best, _ = _pso(x0, f_coarse, params.iterations, rng, vmax, tie, np.arange(params.particles) % len(seeds))
+    # Stage 2b: one swarm around the winning basin.
+    xb = best + rng.normal(0, 1, (params.local_particles, 6)) * np.array([2.0, 2.0, 0.04, 0.03, 0.03, 0.03])
+    xb[0] = best
+    best, _ = _pso(xb, f_coarse, params.local_iterations, rng, vmax * 0.5, tie)
 
     # Stage 3: polish at full resolution.
     fine = _Scorer(_canvas(instruction, params.fine_scale), seg.mask, params.fine_scale)
@@ -175,6 +241,17 @@ def register(seg: Segmentation, instruction: Instruction, params: RegisterParams
     transform = A @ instruction.T_net_template
     return Registration(transform, warped_iou(seg.mask, instruction, transform), tuple(map(float, best)),
                         coarse.n + fine.n)
+
+
+def _diverse(cands: np.ndarray, n: int, min_rot: float = 0.5) -> np.ndarray:
+    """The first ``n`` candidates (best first) whose rotations differ by more than ``min_rot`` rad."""
+    out = []
+    for c in cands:
+        if all(abs(np.angle(np.exp(1j * (c[2] - o[2])))) > min_rot for o in out):
+            out.append(c)
+            if len(out) == n:
+                break
+    return np.array(out)
 
 
 def _similarity(x: np.ndarray) -> np.ndarray:
@@ -206,14 +283,13 @@ def transform_alternative(alt: Alternative, transform: np.ndarray) -> Alternativ
     return Alternative(tuple(ln.transformed(transform) for ln in alt.lines), gp, alt.name)
 
 
-def choose_alternative(instruction: Instruction, reg: Registration) -> tuple[int, Alternative]:
+def choose_alternative(instruction: Instruction, reg: Registration, tie_px: float = 2.0) -> tuple[int, Alternative]:
     """The alternative whose FIRST line is closest to the robot (largest v_start + v_end after the transform; the
-    robot is at the bottom of the image). Ties keep file order. Returns (index, alternative in network pixels)."""
+    robot is at the bottom of the image). Alternatives within ``tie_px`` of the best count as tied and the first in
+    file order wins (the reference used exact ties, so sub-pixel registration noise decided between the shirt's
+    two alternatives). Returns (index, alternative in network pixels)."""
     alts = [transform_alternative(a, reg.transform) for a in instruction.alternatives]
-    keys = [a.lines[0].start[1] + a.lines[0].end[1] for a in alts]
-    i = int(np.argmax(keys))  # argmax returns the first maximum: file order on ties
+    keys = np.array([a.lines[0].start[1] + a.lines[0].end[1] for a in alts])
+    i = int(np.nonzero(keys >= keys.max() - tie_px)[0][0])
     return i, alts[i]
 
-
-__all__ = ["RegisterParams", "register", "choose_alternative", "transform_alternative", "warp_template",
-           "warped_iou", "affine_matrices", "FoldLine"]
