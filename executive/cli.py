@@ -175,7 +175,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--garment", default="tshirt", help="garment (default: tshirt)")
     r.add_argument("--seed", type=int, default=0, help="seed of the first episode (then +1 per episode)")
     r.add_argument("--episodes", type=int, default=1)
-    r.add_argument("--backend", default="mock", choices=["sim", "mock", "hardware"], help="world backend")
+    r.add_argument("--backend", default="mock", help="world backend: sim | mock | yumi (world.backends)")
     r.add_argument("--record", metavar="FILE.rrd", help="write a rerun recording")
     r.add_argument("--policy", default="bimama", help="policy name in executive.components (default: bimama)")
     r.add_argument("--checkpoint", help="policy checkpoint (passed to the policy as checkpoint=)")
