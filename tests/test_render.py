@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-import world.render as render
+import world.render_raster as render_raster
 from perception.camera import pixel_to_world_with_depth, pixel_rays_world, world_to_pixel
 from world.render import (ID_CLOTH, ID_MATTRESS, ID_NONE, ID_ROBOT, Box, Capsule, Noise, Renderer, TriMesh,
                           render_overhead)
@@ -156,7 +156,7 @@ def test_side_view_sees_nothing_above_the_horizon():
 
 
 def test_huge_triangles_are_chunked(monkeypatch):
-    monkeypatch.setattr(render, "_MAX_CANDIDATES", 5000)
+    monkeypatch.setattr(render_raster, "_MAX_CANDIDATES", 5000)
     big = TriMesh(np.array([[-5, -5, 0.1], [5, -5, 0.1], [0, 5, 0.1]]), np.array([[0, 1, 2]]))
     small = grid_mesh(0.30, 0.50, -0.10, 0.10, 0.2, obj_id=7)
     frame = render_overhead([big, small])
