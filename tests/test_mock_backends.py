@@ -43,8 +43,10 @@ def test_mock_parameters_pass_through_and_are_checked():
 def test_yumi_backend_builds_without_connecting():
     from world.yumi_hw import EXAMPLE_CONFIG
 
-    w = make_world("yumi", config_path=EXAMPLE_CONFIG)
+    w = make_world("yumi", config_path=EXAMPLE_CONFIG, garment="tshirt", seed=0)
     assert isinstance(w, World)
+    with pytest.raises(ValueError, match="yumi backend needs config_path"):
+        make_world("yumi", garment="tshirt", seed=0)
     with pytest.raises(NotImplementedError):
         w.reset_scene(0)
 

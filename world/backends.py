@@ -6,7 +6,7 @@ garment="towel"); world.connect()``. Parameters go to the backend's own factory,
 
 - ``mock``: :func:`world.mock.make_mock_world` (``garment``, ``seed``, ``fk``, ``home_q``, MockParams fields)
 - ``sim``: :func:`world.sim.make_sim_world` (``garment``, ``seed``, SimParams fields, ``garment_<spec field>``)
-- ``yumi``: :func:`world.yumi_hw.make_yumi_world` (``config_path`` or ``config``)
+- ``yumi``: :func:`world.yumi_hw.make_yumi_world` (``config_path`` or ``config``; ``garment``/``seed`` ignored)
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from __future__ import annotations
 import importlib
 from typing import Callable
 
-from world.errors import UnknownNameError, WorldError
+from world.errors import InvalidParameterError, UnknownNameError, WorldError
 from world.interfaces import World
 
 _BACKENDS: dict[str, Callable[..., World]] = {}
@@ -70,6 +70,10 @@ def _sim(**params) -> World:
 
 
 @register_backend("yumi")
-def _yumi(**params) -> World:
+def _yumi(garment: str | None = None, seed: int | None = None, **params) -> World:
+    """``garment`` and ``seed`` (what a CLI passes to every backend) mean nothing on hardware and are dropped."""
+    if "config_path" not in params and "config" not in params:
+        raise InvalidParameterError("config_path", None, "the yumi backend needs config_path=<yaml> "
+                                    "(example: world/yumi_hw/yumi_example.yaml)")
     return _import("yumi", "world.yumi_hw", "make_yumi_world",
                    "the hardware backend needs its optional clients, see docs/real_robot.md")(**params)
