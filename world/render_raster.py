@@ -71,11 +71,15 @@ def triangle_candidates(u, v, iz, tris, W, H):
     for it, du, dv in _blocks(w, h):
         la = _col(la0, it) + _col(au, it) * du + _col(av, it) * dv
         lb = _col(lb0, it) + _col(bu, it) * du + _col(bv, it) * dv
-        inside = (la >= -1e-9) & (lb >= -1e-9) & (la + lb <= 1.0 + 1e-9) & (du < _col(w, it)) & (dv < _col(h, it))
+        inside = (la >= -1e-9) & (lb >= -1e-9) & (la + lb <= 1.0 + 1e-9)
         n, y, x = np.nonzero(inside)
         t = it[n]
+        u_px, v_px = u0[t] + x, v0[t] + y
+        ok = (u_px < W) & (v_px < H)  # a block can stick out of a box clipped at the image's right/bottom edge
+        if not ok.all():
+            n, y, x, t, u_px, v_px = n[ok], y[ok], x[ok], t[ok], u_px[ok], v_px[ok]
         depth = 1.0 / (iz0[t] + izu[t] * x + izv[t] * y)
-        out.append(((v0[t] + y) * W + u0[t] + x, t, depth, la[inside], lb[inside]))
+        out.append((v_px * W + u_px, t, depth, la[n, y, x], lb[n, y, x]))
     return out
 
 
