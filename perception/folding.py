@@ -32,7 +32,7 @@ class FoldParams:
     min_fold_area_px: int = 15  # a smaller fold-on-top part is "nothing_to_fold"
     line_margin_px: float = 2.0  # contour points this close to the line are the cut, not a garment edge
     max_candidates: int = 300  # contour points searched pairwise (O(n^2))
-    normal_span: int = 4  # contour neighbours either side used for the normal
+    normal_radius_px: int = 6  # disc around a pick whose garment centroid gives the inward normal
     snap_px: float = 10.0  # snap picks to the nearest outline corner within this distance (the reference mapped its
     #                       winners to the nearest CHAIN_APPROX_SIMPLE vertex, i.e. to corners; 0 = off)
     snap_epsilon_px: float = 1.5  # cv2.approxPolyDP tolerance that defines the corners
@@ -77,24 +77,24 @@ def apply_fold(mask: np.ndarray, line: FoldLine) -> np.ndarray:
     return base | warped
 
 
-def inward_normal_angles(contour: np.ndarray, idx: np.ndarray, mask: np.ndarray, span: int = 4) -> np.ndarray:
-    """Image angles of the inward normals at ``contour[idx]`` (tangent from the points ``span`` either side; the
-    side is the one where the mask is)."""
-    n_pts = len(contour)
-    t = contour[(idx + span) % n_pts] - contour[(idx - span) % n_pts]
-    t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-9)
-    nrm = np.c_[-t[:, 1], t[:, 0]]
+def inward_normal_angles(contour: np.ndarray, idx: np.ndarray, mask: np.ndarray, radius_px: int = 6) -> np.ndarray:
+    """Image angles of the inward normals at ``contour[idx]``: the direction from the point to the centroid of the
+    mask pixels within ``radius_px`` (the normal on a straight edge, the bisector at a corner or sleeve tip, never
+    pointing out of the garment; a tangent from contour neighbours turns sideways at sharp tips)."""
     h, w = mask.shape
-    score = np.zeros(len(idx))
-    for step in (1.5, 3.0, 4.5):
-        for sgn in (1.0, -1.0):
-            q = np.rint(contour[idx] + sgn * step * nrm).astype(int)
-            ok = (q[:, 0] >= 0) & (q[:, 0] < w) & (q[:, 1] >= 0) & (q[:, 1] < h)
-            inside = np.zeros(len(idx), bool)
-            inside[ok] = mask[q[ok, 1], q[ok, 0]]
-            score += sgn * inside
-    nrm[score < 0] *= -1
-    return direction_to_image_angle(nrm)
+    r = int(radius_px)
+    dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
+    disc = dx ** 2 + dy ** 2 <= r * r
+    out = np.zeros(len(idx))
+    for k, i in enumerate(np.atleast_1d(idx)):
+        u, v = np.rint(contour[i]).astype(int)
+        uu, vv = u + dx, v + dy
+        ok = disc & (uu >= 0) & (uu < w) & (vv >= 0) & (vv < h)
+        inside = np.zeros_like(ok)
+        inside[ok] = mask[vv[ok], uu[ok]]
+        d = np.array([dx[inside].mean(), dy[inside].mean()]) if inside.any() else np.array([0.0, -1.0])
+        out[k] = direction_to_image_angle(d)
+    return out
 
 
 def _inside_polygon(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
@@ -166,7 +166,7 @@ def plan_fold(seg: Segmentation, line: FoldLine, params: FoldParams = FoldParams
     if params.snap_px > 0:
         pick_idx = snap_to_corners(C, pick_idx, params.snap_px, params.snap_epsilon_px, line, params.line_margin_px)
     picks = C[pick_idx]
-    angles = inward_normal_angles(C, pick_idx, part.mask, params.normal_span)
+    angles = inward_normal_angles(C, pick_idx, part.mask, params.normal_radius_px)
     extra["quad_area_px"] = area
     if np.linalg.norm(picks[0] - picks[1]) < params.merge_px:
         p = picks.mean(axis=0)
