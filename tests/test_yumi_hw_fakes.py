@@ -271,8 +271,15 @@ def min_jerk(q0, q1, duration_s: float, dt_s: float = 0.004) -> JointTrajectory:
     return JointTrajectory(t_s=t, q=np.asarray(q0) + pos[:, None] * dq, qd=vel[:, None] * dq, label="min-jerk")
 
 
+def _checked(traj: JointTrajectory) -> JointTrajectory:
+    """The motion layer's real limit check (``skills.motion``), as every trajectory sent to the robot gets it."""
+    from skills.motion.planner import planner_for
+    return planner_for().check(traj)
+
+
 def _pretend_checked(traj: JointTrajectory) -> JointTrajectory:
-    """TEST ONLY: stamp a hand-made trajectory as limit-checked (stands in for the motion layer's check)."""
+    """TEST ONLY: stamp a trajectory as limit-checked WITHOUT checking it -- stands in for a motion-layer bug, to
+    show that the backend's own second look (ranges, speeds, start state) still refuses it."""
     return dataclasses.replace(traj, checked_fingerprint=traj.fingerprint())
 
 

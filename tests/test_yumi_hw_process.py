@@ -44,14 +44,14 @@ def test_cli_bad_config_exits_2_with_one_line(tmp_path, capsys):
 _CHILD = textwrap.dedent("""
     import sys
     sys.path.insert(0, {tests!r})
-    from test_yumi_hw_fakes import _pretend_checked, min_jerk
+    from test_yumi_hw_fakes import _checked, min_jerk
     from world.types import HOME_Q
     from world.yumi_hw import load_config, make_yumi_world
     world = make_yumi_world(config=load_config({cfg!r}))
     world.connect()
     print("ports", world.robot.egm_ports["left"], world.robot.egm_ports["right"], flush=True)
     sys.stdin.readline()
-    world.robot.execute(_pretend_checked(min_jerk(HOME_Q, HOME_Q + 0.3, 20.0)))
+    world.robot.execute(_checked(min_jerk(HOME_Q, HOME_Q + 0.3, 20.0)))
     print("finished without being stopped", flush=True)
 """)
 

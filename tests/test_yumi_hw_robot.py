@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from test_yumi_hw_fakes import FakeEgmArm, FakeRws, _pretend_checked, min_jerk, write_config
+from test_yumi_hw_fakes import FakeEgmArm, FakeRws, _checked, _pretend_checked, min_jerk, write_config
 from world.types import HOME_LEFT, HOME_Q, HOME_RIGHT
 from world.yumi_hw.errors import ControllerError
 from world.yumi_hw.robot import YumiRobot
@@ -63,7 +63,7 @@ def _matches_within_one_period(records, tm0, traj, speed_ratio=1.0, tol_rad=1e-6
 def test_trajectory_streams_to_both_arms_in_step(rig):
     robot = rig.connect()
     assert rig.rws.execstate == "running" and rig.rws.speedratio == 100
-    traj = _pretend_checked(min_jerk(HOME_Q, GOAL, 1.0))
+    traj = _checked(min_jerk(HOME_Q, GOAL, 1.0))
     res = robot.execute(traj)
     assert res.ok, res.details
     assert np.max(np.abs(robot.joint_positions() - GOAL)) < 1e-3
@@ -83,7 +83,7 @@ def test_speed_ratio_slows_the_stream(tmp_path):
     try:
         robot = r.connect()
         assert r.rws.speedratio == 50
-        traj = _pretend_checked(min_jerk(HOME_Q, GOAL, 0.4))
+        traj = _checked(min_jerk(HOME_Q, GOAL, 0.4))
         res = robot.execute(traj)
         assert res.ok and abs(res.duration_s - 0.8) < 0.1  # controller time doubles
         ok, worst = _matches_within_one_period(
@@ -99,7 +99,7 @@ def test_unchecked_trajectory_is_refused_before_anything_is_sent(rig):
     n_calls = len(rig.rws.calls)
     res = robot.execute(min_jerk(HOME_Q, GOAL, 0.5))  # never limit-checked
     assert not res.ok and res.reason == "refused" and "limit check" in res.details["message"]
-    edited = _pretend_checked(min_jerk(HOME_Q, GOAL, 0.5))
+    edited = _checked(min_jerk(HOME_Q, GOAL, 0.5))  # passed the real check, then edited
     edited.q[10, 0] += 0.01  # changed after the check: fingerprint no longer matches
     assert robot.execute(edited).reason == "refused"
     assert len(rig.rws.calls) == n_calls and not rig.rws.signal_sets("EGM_START_JOINT")
@@ -113,9 +113,13 @@ def test_trajectory_outside_limits_or_elsewhere_is_refused(rig):
     cases = {
         "above the axis range": _pretend_checked(min_jerk(HOME_Q, over, 1.0)),
         "faster than the axis speed": _pretend_checked(min_jerk(HOME_Q, HOME_Q + 1.0, 0.1)),
-        "away from the robot": _pretend_checked(min_jerk(HOME_Q + 0.01, GOAL, 1.0)),
+        "away from the robot": _checked(min_jerk(HOME_Q + 0.01, GOAL, 1.0)),
     }
-    for text, traj in cases.items():
+    from skills.motion.errors import LimitViolation
+    for text, traj in list(cases.items())[:2]:  # the real limit check refuses these already ...
+        with pytest.raises(LimitViolation):
+            _checked(traj)
+    for text, traj in cases.items():  # ... and the backend refuses them even if a buggy check had passed them
         res = robot.execute(traj)
         assert res.reason == "refused" and text in res.details["message"], res.details
     assert not rig.rws.signal_sets("EGM_START_JOINT") and all(not a.records for a in rig.arms.values())
@@ -124,17 +128,17 @@ def test_trajectory_outside_limits_or_elsewhere_is_refused(rig):
 def test_silent_controller_trips_the_watchdog_and_stops(rig):
     robot = rig.connect()
     rig.rws.egm_enabled = False  # RAPID never starts EGM: no feedback at all
-    res = robot.execute(_pretend_checked(min_jerk(HOME_Q, GOAL, 1.0)))
+    res = robot.execute(_checked(min_jerk(HOME_Q, GOAL, 1.0)))
     assert not res.ok and res.reason == "timeout" and "no EGM feedback" in res.details["message"]
     assert rig.stopped_cleanly() and rig.rws.execstate == "stopped"
-    again = robot.execute(_pretend_checked(min_jerk(HOME_Q, GOAL, 1.0)))
+    again = robot.execute(_checked(min_jerk(HOME_Q, GOAL, 1.0)))
     assert again.reason == "hardware" and "reconnect" in again.details["message"]
 
 
 def test_controller_going_silent_mid_motion_trips_the_watchdog(rig):
     robot = rig.connect()
     rig.arms["right"].silent_after = 60  # right arm's feedback stops after 60 cycles (0.24 s)
-    res = robot.execute(_pretend_checked(min_jerk(HOME_Q, GOAL, 1.0)))
+    res = robot.execute(_checked(min_jerk(HOME_Q, GOAL, 1.0)))
     assert not res.ok and res.reason == "timeout"
     assert "watchdog" in res.details["message"] and "right" in res.details["message"]
     left = rig.arms["left"].records
@@ -149,7 +153,7 @@ def test_motors_off_mid_motion_stops(rig):
         if cycle == 20:
             rig.arms["left"].motors_on = False
     robot.on_cycle = cut
-    res = robot.execute(_pretend_checked(min_jerk(HOME_Q, GOAL, 1.0)))
+    res = robot.execute(_checked(min_jerk(HOME_Q, GOAL, 1.0)))
     assert res.reason == "hardware" and "motors are off" in res.details["message"]
     assert rig.stopped_cleanly()
 
@@ -161,7 +165,7 @@ def test_ctrl_c_during_motion_stops_the_arms_then_propagates(rig):
             raise KeyboardInterrupt
     robot.on_cycle = interrupt
     with pytest.raises(KeyboardInterrupt):
-        robot.execute(_pretend_checked(min_jerk(HOME_Q, GOAL, 1.0)))
+        robot.execute(_checked(min_jerk(HOME_Q, GOAL, 1.0)))
     assert rig.stopped_cleanly() and robot.fault is not None
 
 
@@ -172,7 +176,7 @@ def test_dry_run_reads_state_and_moves_nothing(tmp_path):
         robot = r.connect()
         assert robot.status.ctrl_state == "motoroff" and robot.status.errors == []  # errors before connect are old
         assert np.allclose(robot.joint_positions(), HOME_Q, atol=1e-9)
-        res = robot.execute(_pretend_checked(min_jerk(HOME_Q, GOAL, 1.0)))
+        res = robot.execute(_checked(min_jerk(HOME_Q, GOAL, 1.0)))
         assert res.reason == "refused" and res.details["dry_run"]
         assert robot.set_gripper("left", True) is False
         assert not [c for c in r.rws.calls if c[0] == "POST"]  # nothing written to the controller
@@ -210,14 +214,14 @@ def test_event_log_errors_are_reported(rig):
 
 def test_tension_stop_is_refused(rig):
     robot = rig.connect()
-    res = robot.execute(_pretend_checked(min_jerk(HOME_Q, GOAL, 1.0)), stop_on_tension_n=3.0)
+    res = robot.execute(_checked(min_jerk(HOME_Q, GOAL, 1.0)), stop_on_tension_n=3.0)
     assert res.reason == "refused" and "tension" in res.details["message"]
 
 
 def test_consecutive_trajectories_each_start_and_stop_egm(rig):
     robot = rig.connect()
     for q0, q1 in ((HOME_Q, GOAL), (GOAL, HOME_Q), (HOME_Q, GOAL)):
-        res = robot.execute(_pretend_checked(min_jerk(q0, q1, 0.3)))
+        res = robot.execute(_checked(min_jerk(q0, q1, 0.3)))
         assert res.ok, res.details
     assert len(rig.arms["left"].session_tm0) == 3 and rig.rws.signal_sets("EGM_STOP") == ["0", "1"] * 3
     assert np.max(np.abs(robot.joint_positions() - GOAL)) < 1e-3
@@ -226,6 +230,6 @@ def test_consecutive_trajectories_each_start_and_stop_egm(rig):
 def test_gripper_after_a_fault_raises(rig):
     robot = rig.connect()
     rig.rws.egm_enabled = False
-    robot.execute(_pretend_checked(min_jerk(HOME_Q, GOAL, 0.3)))
+    robot.execute(_checked(min_jerk(HOME_Q, GOAL, 0.3)))
     with pytest.raises(ControllerError, match="reconnect"):
         robot.set_gripper("left", True)

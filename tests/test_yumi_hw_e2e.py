@@ -1,0 +1,57 @@
+"""End to end: a whole fold, planned by the real motion layer (PlaCo IK + TOPP-RA + limit check), runs through the
+hardware world against the loopback fake controller; the fake's recorded joint stream is the plan."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from test_yumi_hw_fakes import FakeEgmArm, FakeRws, write_config
+from test_yumi_hw_robot import DT, _matches_within_one_period
+from world.types import HOME_LEFT, HOME_RIGHT, JointTrajectory
+
+pytest.importorskip("skills.motion.planner")
+from skills import Fold, FoldAction  # noqa: E402
+from skills.base import SkillContext  # noqa: E402
+from skills.geometry import PlanarPose  # noqa: E402
+from skills.planning import make_motion_backend  # noqa: E402
+from skills.types import GripperStep, TrajectoryStep  # noqa: E402
+from world.yumi_hw import make_yumi_world  # noqa: E402
+
+P1, P2 = PlanarPose(0.45, 0.12, np.pi, 0.045), PlanarPose(0.45, -0.12, np.pi, 0.045)
+
+
+def test_fold_planned_by_the_motion_layer_runs_on_the_fake_controller(tmp_path):
+    arms = {"left": FakeEgmArm(HOME_LEFT), "right": FakeEgmArm(HOME_RIGHT)}
+    rws = FakeRws(arms, object_mm={"left": 2.0, "right": 2.0})  # cloth between the fingers when they close
+    cfg = write_config(tmp_path, rws.url)
+    try:
+        with make_yumi_world(config=cfg) as world:
+            for a, arm in arms.items():
+                arm.target = ("127.0.0.1", world.robot.egm_ports[a])
+            ctx = SkillContext(robot=world.robot, motion=make_motion_backend(dt_s=world.robot.control_dt_s),
+                               world=world)
+            res = Fold().run(FoldAction(P1, P1.moved(dx=-0.15), P2, P2.moved(dx=-0.15)), ctx)
+            assert res.ok, (res.reason, res.message)
+            q_end = world.robot.joint_positions()
+    finally:
+        rws.close()
+        for arm in arms.values():
+            arm.close()
+    steps = [s for s in res.plan.steps if isinstance(s, TrajectoryStep)]
+    assert len(steps) >= 3 and all(s.traj.is_checked for s in steps)  # the motion layer's own check
+    assert sum(isinstance(s, GripperStep) for s in res.plan.steps) >= 4  # close both, open both
+    assert np.max(np.abs(q_end - steps[-1].traj.q[-1])) < 1e-3
+    for name, sl in (("left", slice(0, 7)), ("right", slice(7, 14))):
+        arm = arms[name]
+        assert len(arm.session_tm0) == len(steps)  # one EGM session per trajectory
+        bounds = arm.session_tm0 + [10**12]
+        for i, step in enumerate(steps):
+            recs = [(tm, q) for tm, q in arm.records if bounds[i] <= tm < bounds[i + 1]]
+            assert len(recs) >= step.traj.duration_s / DT - 2
+            sub = JointTrajectory(step.traj.t_s, step.traj.q[:, sl], step.traj.qd[:, sl])
+            ok, worst = _matches_within_one_period(recs, arm.session_tm0[i], sub)
+            assert ok, f"{name} arm, step {i} ({step.label}): worst {worst:.2e} rad"
+    assert [tm for tm, _ in arms["left"].records] == [tm for tm, _ in arms["right"].records]
+    cmds = [c[2]["value"] for c in rws.calls if c[1].endswith("TRobSG/command_input")]
+    assert "4" in cmds and "3" in cmds  # grip in (hold force) and move-to-open were sent
