@@ -11,7 +11,7 @@ import numpy as np
 from skills.arms import assign_to_arm, require_in_workspace
 from skills.base import Skill, SkillContext
 from skills.geometry import as_planar, PlanarPose, top_down
-from skills.grasp import DRAG_GRASP, GraspParams, grasp_waypoints, gripper_yaw
+from skills.grasp import DRAG_GRASP, GraspParams, GraspWaypoints, grasp_waypoints, held_place
 from skills.types import FULL_SPEED, MotionPlan, Speed
 
 
@@ -36,6 +36,7 @@ class DragParams:
     speed: Speed = FULL_SPEED  # the reference drags at full speed, not drag_speed
     settle_after_release_s: float = 0.3
     retreat_up_m: float = 0.04
+    compensate_push_in: bool = True  # the pick point moves by distance_m (reference: the held point, 18 mm on)
 
 
 def drag_direction(p1: np.ndarray, p2: np.ndarray, centre: np.ndarray) -> np.ndarray:
@@ -62,18 +63,18 @@ class Drag(Skill):
         p = self.params
         b = self.builder(action, ctx, q_start)
         n = drag_direction(action.pose_1.xy, action.pose_2.xy, np.asarray(action.mask_centre_xy, dtype=float))
-        places = {}
-        for name, pose in (("pose_1", action.pose_1), ("pose_2", action.pose_2)):
-            require_in_workspace(name, pose)
-            place = pose.moved(*(n * p.distance_m))
-            require_in_workspace(f"{name} place", place)
-            places[pose] = place
         left, right, _ = assign_to_arm(action.pose_1, action.pose_2)
-        b.plan.notes.update(direction=n, places={"left": places[left], "right": places[right]})
-        b.grasp({"left": grasp_waypoints(left, p.grasp), "right": grasp_waypoints(right, p.grasp)}, p.grasp,
-                label="drag: grasp")
-        b.move("drag", p.speed, **{arm: _carry(pick, places[pick], p) for arm, pick in (("left", left),
-                                                                                         ("right", right))})
+        picks = {"left": left, "right": right}
+        grasps, places, goals = {}, {}, {}
+        for arm, pick in picks.items():
+            require_in_workspace(f"{arm} pick", pick)
+            places[arm] = pick.moved(*(n * p.distance_m))
+            grasps[arm] = grasp_waypoints(pick, p.grasp)
+            goals[arm] = held_place(pick, places[arm], grasps[arm], p.compensate_push_in)
+            require_in_workspace(f"{arm} place", goals[arm])
+        b.plan.notes.update(direction=n, places=places)
+        b.grasp(grasps, p.grasp, label="drag: grasp")
+        b.move("drag", p.speed, **{a: carry(grasps[a], goals[a], p.carry_height_m, p.place_min_z_m) for a in picks})
         for arm in ("left", "right"):
             b.gripper(arm, False, label="release")
         b.wait(p.settle_after_release_s, "cloth settles")
@@ -87,10 +88,10 @@ class Drag(Skill):
         return b.plan
 
 
-def _carry(pick: PlanarPose, place: PlanarPose, p) -> list[np.ndarray]:
-    """[carry height above the pick, carry height above the place, the place] with the grasp's yaw."""
-    yaw, _ = gripper_yaw(pick.yaw)
-    z_place = max(place.z, p.place_min_z_m)
-    return [top_down(pick.x, pick.y, pick.z + p.carry_height_m, yaw),
-            top_down(place.x, place.y, z_place + p.carry_height_m, yaw),
-            top_down(place.x, place.y, z_place, yaw)]
+def carry(g: GraspWaypoints, goal: PlanarPose, height_m: float, min_z_m: float) -> list[np.ndarray]:
+    """[``height_m`` above the grasp, ``height_m`` above the goal, the goal] keeping the grasp's yaw, tool vertical."""
+    yaw = float(np.arctan2(g.approach[1, 0], g.approach[0, 0]))
+    x, y, z = g.push[:3, 3]
+    z_goal = max(goal.z, min_z_m)
+    return [top_down(x, y, z + height_m, yaw), top_down(goal.x, goal.y, z_goal + height_m, yaw),
+            top_down(goal.x, goal.y, z_goal, yaw)]

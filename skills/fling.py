@@ -14,10 +14,11 @@ import numpy as np
 
 from skills.arms import assign_to_arm, crossed, require_in_workspace
 from skills.base import Skill, SkillContext
+from skills.errors import SkillFailure
 from skills.geometry import as_planar, PlanarPose, top_down
 from skills.grasp import GraspParams, grasp_waypoints
 from skills.planning import PlanBuilder
-from skills.types import DRAG_SPEED, FLING_SPEED, FULL_SPEED, STRETCH_SPEED, MotionPlan, Speed, Step
+from skills.types import DRAG_SPEED, FLING_SPEED, FULL_SPEED, STRETCH_SPEED, MotionPlan, Reason, Speed, Step
 
 Waypoint = tuple[float, float, float, Speed]  # (x m, z m, pitch b rad, speed)
 
@@ -50,12 +51,16 @@ class FlingParams:
     stretch_extra_m: float = 0.25  # each hand moves out to min(d/2 + extra, max_half) ...
     stretch_max_half_width_m: float = 0.35
     stretch_speed: Speed = STRETCH_SPEED  # 6 cm/s
-    tension_threshold_n: float = 2.0  # stop stretching at this hand-hand pull (reference: ContactL torque 0.025)
+    # stop stretching at this hand-hand pull. The reference's ContactL threshold (torque 0.025) has no newton value;
+    # 0.6 N is where the simulated t-shirt held by its shoulders reaches its flat width at 6 cm/s (measured).
+    tension_threshold_n: float = 0.6
     no_tension_half_width_m: float = 0.12  # no tension before the max width: reference goes back to +-0.12 m
     fling: tuple[Waypoint, ...] = field(default_factory=lambda: (
         (0.76, 0.60, 1.5, FLING_SPEED), (0.52, 0.38, 1.1, FLING_SPEED), (0.30, 0.07, 0.4, FLING_SPEED),
         (0.26, 0.07, 0.4, DRAG_SPEED), (0.15, 0.07, 0.0, DRAG_SPEED)))
     include_final_waypoint: bool = True  # the reference silently drops the 5th waypoint (see module doc)
+    reach_backoff_m: float = 0.03  # far stroke out of reach (wide stretch): cap its x this much closer per try
+    reach_backoff_tries: int = 3
     settle_after_release_s: float = 0.5  # let the cloth land before the next image
     retreat_up_m: float = 0.05  # lift the open grippers clear of the cloth
 
@@ -82,12 +87,26 @@ class Fling(Skill):
         return b.plan
 
     def fling_tail(self, b: PlanBuilder, y_left: float, y_right: float) -> None:
+        """Fling strokes at the stretched hand positions, then release. If a wide stretch puts the far stroke out of
+        reach, the far waypoints come back ``reach_backoff_m`` at a time (at most ``reach_backoff_tries``)."""
         p = self.params
         wps = list(p.fling if p.include_final_waypoint else p.fling[:-1])
-        for speed, group in _group_by_speed(wps):
-            b.move(f"fling @ {speed.linear_mps:.2f} m/s", speed,
-                   left=[hand_pose(x, y_left, z, pb) for x, z, pb in group],
-                   right=[hand_pose(x, y_right, z, pb) for x, z, pb in group])
+        for k in range(p.reach_backoff_tries + 1):
+            tail = PlanBuilder(b.plan.skill, b.motion, b.q)
+            shifted = [(min(x, p.fling[0][0] - k * p.reach_backoff_m), z, pb, v) for x, z, pb, v in wps]
+            try:
+                for speed, group in _group_by_speed(shifted):
+                    tail.move(f"fling @ {speed.linear_mps:.2f} m/s", speed,
+                              left=[hand_pose(x, y_left, z, pb) for x, z, pb in group],
+                              right=[hand_pose(x, y_right, z, pb) for x, z, pb in group])
+            except SkillFailure as f:
+                if f.reason not in (Reason.IK_FAILED, Reason.UNREACHABLE) or k == p.reach_backoff_tries:
+                    raise
+                continue
+            b.plan.steps.extend(tail.plan.steps)
+            b.q = tail.q
+            b.plan.notes["fling_backoff_m"] = k * p.reach_backoff_m
+            break
         release(b, p.settle_after_release_s, p.retreat_up_m)
 
     def replan_after_early_stop(self, plan: MotionPlan, index: int, q_now: np.ndarray,

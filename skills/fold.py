@@ -7,10 +7,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from skills.arms import assign_to_arm, require_in_workspace
 from skills.base import Skill, SkillContext
 from skills.geometry import as_planar, PlanarPose, top_down
-from skills.grasp import PLACE_GRASP, GraspParams, grasp_waypoints, gripper_yaw
+from skills.grasp import PLACE_GRASP, GraspParams, grasp_waypoints, gripper_yaw, held_place
 from skills.types import FULL_SPEED, MotionPlan, Speed
 
 
@@ -40,6 +42,7 @@ class FoldParams:
     carry_speed: Speed = FULL_SPEED
     settle_after_release_s: float = 0.3
     retreat_up_m: float = 0.10  # reference: 10 cm above the place
+    compensate_push_in: bool = True  # the pick point lands on the place (reference: the held point, 18 mm on)
 
 
 class Fold(Skill):
@@ -68,19 +71,20 @@ class Fold(Skill):
         h = self.approach_height(action.fold_index)
         grasps = {arm: grasp_waypoints(pick, p.grasp) for arm, (pick, _) in by_arm.items()}
         b.grasp(grasps, p.grasp, label="fold: grasp")
-        carry = {}
+        carry, goals = {}, {}
         for arm, (pick, place) in by_arm.items():
-            yaw_pick, _ = gripper_yaw(pick.yaw)
-            yaw_place = yaw_pick  # reference: place theta = pick theta (the wrist does not turn while carrying)
-            carry[arm] = [top_down(pick.x, pick.y, pick.z + h / 2, yaw_pick),
-                          top_down(place.x, place.y, place.z + h, yaw_place),
-                          top_down(place.x, place.y, place.z + h / 2, yaw_place)]
+            g = grasps[arm]
+            yaw = float(np.arctan2(g.approach[1, 0], g.approach[0, 0]))  # the wrist keeps its pick yaw (reference)
+            goal = goals[arm] = held_place(pick, place, g, p.compensate_push_in)
+            x, y, z = g.push[:3, 3]
+            carry[arm] = [top_down(x, y, z + h / 2, yaw), top_down(goal.x, goal.y, goal.z + h, yaw),
+                          top_down(goal.x, goal.y, goal.z + h / 2, yaw)]
         b.plan.notes.update(arms=tuple(by_arm), approach_height_m=h)
         b.move("fold: carry over the line", p.carry_speed, **carry)
         for arm in by_arm:
             b.gripper(arm, False, label="release")
         b.wait(p.settle_after_release_s, "cloth settles")
-        up = {arm: top_down(place.x, place.y, place.z + h / 2 + p.retreat_up_m, gripper_yaw(pick.yaw)[0])
-              for arm, (pick, place) in by_arm.items()}
+        up = {arm: top_down(g.x, g.y, g.z + h / 2 + p.retreat_up_m, gripper_yaw(by_arm[arm][0].yaw)[0])
+              for arm, g in goals.items()}
         b.move("retreat up", FULL_SPEED, **up)
         return b.plan

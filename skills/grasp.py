@@ -83,6 +83,19 @@ def grasp_waypoints(pose: PlanarPose, p: GraspParams = GraspParams()) -> GraspWa
     return GraspWaypoints(approach, tilt, push, sign)
 
 
+def held_place(pick: PlanarPose, place: PlanarPose, g: GraspWaypoints, compensate: bool = True) -> PlanarPose:
+    """Where the TCP must carry the cloth so the cloth point that lay at ``pick`` lands on ``place``.
+
+    The gripper holds the cloth at the end of its push-in, ``push_in_m`` past the pick; the reference carried that
+    point to the place, so the garment landed 18 mm beyond it. With ``compensate`` the TCP goal is shifted by the
+    same offset (place + (grasp TCP - pick)) and the pick point itself lands on the place.
+    """
+    if not compensate:
+        return place
+    d = g.push[:2, 3] - pick.xy
+    return place.moved(float(d[0]), float(d[1]))
+
+
 def above(T: np.ndarray, height_m: float) -> np.ndarray:
     """``T`` raised by ``height_m`` in the world frame, tool made vertical again (a = pi, b = 0, same yaw)."""
     yaw = float(np.arctan2(T[1, 0], T[0, 0]))

@@ -15,9 +15,9 @@ import numpy as np
 
 from skills.arms import assign_to_arm, require_in_workspace
 from skills.base import Skill, SkillContext
-from skills.drag import _carry
+from skills.drag import carry
 from skills.geometry import as_planar, PlanarPose
-from skills.grasp import DRAG_GRASP, GraspParams, grasp_waypoints
+from skills.grasp import DRAG_GRASP, GraspParams, grasp_waypoints, held_place
 from skills.types import FULL_SPEED, MotionPlan, Speed
 
 
@@ -41,6 +41,7 @@ class MoveParams:
     speed: Speed = FULL_SPEED
     settle_after_release_s: float = 0.3
     retreat_up_m: float = 0.04
+    compensate_push_in: bool = True  # the pick points move by exactly shift_xy (reference: 18 mm more)
 
 
 class Move(Skill):
@@ -54,14 +55,17 @@ class Move(Skill):
         shift = np.asarray(action.shift_xy, dtype=float)
         left, right, _ = assign_to_arm(action.pose_1, action.pose_2)
         picks = {"left": left, "right": right}
-        places = {}
+        grasps, places, goals = {}, {}, {}
         for arm, pick in picks.items():
             require_in_workspace(f"{arm} pick", pick)
             places[arm] = pick.moved(*shift)
-            require_in_workspace(f"{arm} place", places[arm])
+            grasps[arm] = grasp_waypoints(pick, p.grasp)
+            goals[arm] = held_place(pick, places[arm], grasps[arm], p.compensate_push_in)
+            require_in_workspace(f"{arm} place", goals[arm])
         b.plan.notes.update(shift_xy=shift, places=places)
-        b.grasp({a: grasp_waypoints(pk, p.grasp) for a, pk in picks.items()}, p.grasp, label="move: grasp")
-        b.move("move: drag to target", p.speed, **{a: _carry(picks[a], places[a], p) for a in picks})
+        b.grasp(grasps, p.grasp, label="move: grasp")
+        b.move("move: drag to target", p.speed,
+               **{a: carry(grasps[a], goals[a], p.carry_height_m, p.place_min_z_m) for a in picks})
         for arm in picks:
             b.gripper(arm, False, label="release")
         b.wait(p.settle_after_release_s, "cloth settles")

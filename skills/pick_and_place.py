@@ -13,7 +13,7 @@ import numpy as np
 from skills.arms import assign_to_arm, require_in_workspace
 from skills.base import Skill, SkillContext
 from skills.geometry import as_planar, PlanarPose, top_down, tool
-from skills.grasp import HOLD_PICK_GRASP, GraspParams, grasp_waypoints, gripper_yaw
+from skills.grasp import HOLD_PICK_GRASP, GraspParams, grasp_waypoints, gripper_yaw, held_place
 from skills.types import FULL_SPEED, HALF_SPEED, MOVE_CLOTHES_SPEED, MotionPlan, Speed
 
 OTHER = {"left": "right", "right": "left"}
@@ -43,6 +43,7 @@ class PickAndPlaceParams:
     hold_speed: Speed = HALF_SPEED
     settle_after_release_s: float = 0.3
     retreat_up_m: float = 0.05
+    compensate_push_in: bool = True  # the pick point lands on the place (reference: the held point, 18 mm on)
 
 
 class PickAndPlace(Skill):
@@ -64,7 +65,9 @@ class PickAndPlace(Skill):
         hold_arm = OTHER[pick_arm]
         g = grasp_waypoints(action.pick, p.grasp)
         yaw_pick = float(np.arctan2(g.approach[1, 0], g.approach[0, 0]))
-        place_T = top_down(action.place.x, action.place.y, action.place.z + p.carry_height_m, yaw_pick)
+        goal = held_place(action.pick, action.place, g, p.compensate_push_in)
+        require_in_workspace("place (held point)", goal)
+        place_T = top_down(goal.x, goal.y, goal.z + p.carry_height_m, yaw_pick)
         b.plan.notes.update(pick_arm=pick_arm, hold_arm=hold_arm if hold else None, place=place_T)
         b.plan.grasp_poses[pick_arm] = [g.push]
         approach, press = {pick_arm: g.approach}, {pick_arm: [g.tilt, g.push]}
@@ -82,7 +85,7 @@ class PickAndPlace(Skill):
         b.move("pick: tilt + push in (+ hold press)", p.grasp.grasp_speed, **press)
         b.gripper(pick_arm, True, require_hold=True, label="pick")
         b.wait(p.grasp.close_wait_s, "after closing")
-        lift = top_down(action.pick.x, action.pick.y, action.pick.z + p.carry_height_m, yaw_pick)
+        lift = top_down(g.push[0, 3], g.push[1, 3], action.pick.z + p.carry_height_m, yaw_pick)
         b.move("carry", p.carry_speed, **{pick_arm: [lift, place_T]})
         b.gripper(pick_arm, False, label="place")
         if hold is not None:
