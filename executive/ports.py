@@ -74,6 +74,7 @@ class SkillResult:
     phase_times_s: dict = field(default_factory=dict)  # phase name -> robot seconds
     trajectories: tuple = ()  # world.types.JointTrajectory or (N, 3) TCP polylines, for the recording
     details: dict = field(default_factory=dict)
+    primitive: str = ""  # set by the executive: the primitive that produced this result
 
     @property
     def ok(self) -> bool:

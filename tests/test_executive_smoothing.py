@@ -128,3 +128,10 @@ def test_action_timeout_on_the_world_clock_preempts_the_skill():
     assert "timed out after 60.00 s robot time" in nodes["ActionTimeout"].feedback_message
     assert nodes["Execute"].feedback_message == "preempted" and ctx.cancelled()
     assert ctx.now() == pytest.approx(60.0)
+
+
+def test_exit_after_checks_the_primitive_that_ran_not_the_one_proposed():
+    tree, ctx, nodes, skills = setup_tree({"exit_after": "fling_to_fold"}, script=["fling_to_fold"] * 3,
+                                          too_far=[True])
+    assert run_to_end(tree) == S
+    assert [a.primitive for a in ctx.metrics.actions] == ["move", "fling_to_fold"]

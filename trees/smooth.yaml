@@ -98,7 +98,8 @@ root:
                                    mask: "{mask}", action: "{move_action}"}
                                 - {type: RunPrimitive, name: RunMoveToCentre, action: "{move_action}",
                                    primitive: move, result: "{result}"}
-                  - {type: ActionIs, name: IsExitPrimitive, action: "{action}", primitives: $exit_after}
+                  - {type: IsOutcome, name: IsExitPrimitive, result: "{result}", outcomes: ok,
+                     primitives: $exit_after}
     - type: Sequence
       name: LastLook
       doc: after the horizon, one more observation may still say Sufficiently Smoothed (as the reference does)

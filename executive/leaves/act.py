@@ -7,6 +7,7 @@ skill's blocking ``run`` goes to a worker thread and the leaf polls it. ``termin
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import threading
 from concurrent.futures import Future
@@ -114,6 +115,7 @@ class RunPrimitive(WorldJob):
         res = as_skill_result(result)
         if self.ctx.cancelled() and res.ok:
             res = SkillResult(CANCELLED, "cancelled")
+        res = dataclasses.replace(res, primitive=self.primitive)
         self.out("result", res)
         m = self.ctx.metrics
         m.add_action(ActionRecord(self.primitive, res.status, res.reason, self._t0,

@@ -97,17 +97,25 @@ class NextCandidate(Leaf):
 
 @leaf
 class IsOutcome(Leaf):
-    """SUCCESS when the last skill result's status is one of ``outcomes`` (comma separated)."""
+    """SUCCESS when the last skill result's status is one of ``outcomes`` (and, if given, its primitive one of
+    ``primitives``; 'none' matches nothing). Comma-separated lists."""
 
     PORT_CHOICES = {"outcomes": OUTCOMES}
     INPUT_PORTS = {"result": port(SkillResult, "the last skill result"),
-                   "outcomes": port(str, "comma-separated outcomes: " + ", ".join(OUTCOMES))}
+                   "outcomes": port(str, "comma-separated outcomes: " + ", ".join(OUTCOMES)),
+                   "primitives": port(str, "comma-separated primitives the result must come from ('' = any)",
+                                      default="")}
     OUTPUT_PORTS: dict = {}
 
     def step(self) -> Status:
         wanted = {o.strip() for o in self.inp("outcomes").split(",")}
-        status = self.inp("result").status
-        return Status.SUCCESS if status in wanted else self.fail(f"outcome {status}, not {'/'.join(sorted(wanted))}")
+        res = self.inp("result")
+        if res.status not in wanted:
+            return self.fail(f"outcome {res.status}, not {'/'.join(sorted(wanted))}")
+        prims = {p.strip() for p in self.inp("primitives").split(",") if p.strip()}
+        if prims and res.primitive not in prims:
+            return self.fail(f"last primitive was {res.primitive or '?'}, not {'/'.join(sorted(prims))}")
+        return Status.SUCCESS
 
 
 @leaf
