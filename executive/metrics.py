@@ -39,6 +39,7 @@ class EpisodeMetrics:
     failure: str = ""  # why the episode failed (the feedback of the deepest failing node)
     ticks: int = 0
     samples_saved: int = 0
+    reset_s: float = 0.0  # robot time of the scene reset before the episode (part of the cycle time)
     _pending_coverage: bool = False
 
     def add_action(self, rec: ActionRecord) -> None:
@@ -64,18 +65,23 @@ class EpisodeMetrics:
     def duration_s(self) -> float:
         return max(0.0, self.end_s - self.start_s)
 
+    @property
+    def cycle_time_s(self) -> float:
+        return self.duration_s + self.reset_s
+
     def to_dict(self) -> dict:
         d = asdict(self)
         d.pop("_pending_coverage", None)
-        d.update(smoothing_actions=self.smoothing_actions, duration_s=self.duration_s,
+        d.update(smoothing_actions=self.smoothing_actions, duration_s=self.duration_s, cycle_time_s=self.cycle_time_s,
                  grasp_failures=self.grasp_failures)
         return d
 
 
 def summarise(episodes: list[EpisodeMetrics]) -> dict:
-    """Aggregates: cycle time = robot time per episode over all; FPH = successful folds per robot hour."""
+    """Aggregates over all episodes (the paper's): cycle time = (reset + episode) robot time per episode;
+    FPH = folds per hour of that time; duration = mean episode time of the folded ones."""
     n = len(episodes)
-    total_s = sum(e.duration_s for e in episodes)
+    total_s = sum(e.cycle_time_s for e in episodes)
     folds = [e for e in episodes if e.folded]
     success = sum(1 for e in episodes if e.status == "SUCCESS")
     return {
@@ -91,13 +97,15 @@ def summarise(episodes: list[EpisodeMetrics]) -> dict:
 
 
 def format_table(episodes: list[EpisodeMetrics]) -> str:
-    rows = ["ep  seed  status   actions  coverage after each action        smoothed folded  duration_s  failure",
-            "--  ----  -------  -------  --------------------------------  -------- ------  ----------  -------"]
+    rows = ["ep  seed  status   actions  coverage after each action        smoothed folded  duration_s  cycle_s  "
+            "failure",
+            "--  ----  -------  -------  --------------------------------  -------- ------  ----------  -------  "
+            "-------"]
     for e in episodes:
         cov = " ".join(f"{c:.2f}" for c in e.coverage_after_action) or "-"
         rows.append(f"{e.episode:<3} {e.seed:<5} {e.status:<8} {e.smoothing_actions:<8} {cov[:32]:<33} "
                     f"{'yes' if e.sufficiently_smoothed else 'no':<8} {'yes' if e.folded else 'no':<7} "
-                    f"{e.duration_s:<11.1f} {e.failure[:60]}")
+                    f"{e.duration_s:<11.1f} {e.cycle_time_s:<8.1f} {e.failure[:60]}")
     s = summarise(episodes)
     dur = "-" if s["mean_duration_folded_s"] is None else f"{s['mean_duration_folded_s']:.1f} s"
     rows.append(f"success {s['success_rate']:.0%}  folds {s['folds']}/{s['episodes']}  mean smoothing actions "

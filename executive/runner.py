@@ -137,11 +137,13 @@ def run_episodes(tree_spec: TreeSpec, world, policy, perception, cfg: RunConfig,
     out = []
     for i in range(cfg.episodes):
         seed = cfg.seed + i
+        t0 = world.robot.now()
         if cfg.reset_before_episode:
             try:
                 world.reset_scene(seed)
             except NotImplementedError:
                 log.info("backend cannot reset the scene; episode %d starts from the current state", i)
         ctx = make_context(world, policy, skills, perception, recorder, seed, i, cfg.garment, tree_spec.name, motion)
+        ctx.metrics.reset_s = world.robot.now() - t0
         out.append(run_episode(tree_spec, ctx, cfg))
     return out
