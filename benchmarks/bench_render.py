@@ -4,7 +4,7 @@
 
 Scenes: a 400-node / 722-triangle crumpled cloth alone, with the YuMi as 20 capsules (joint chain of the URDF at
 the home pose and at a pose reaching over the cloth), the mock's crumpled t-shirt, and the empty mattress. Prints a
-table of median / p90 milliseconds and, last, one JSON line. ``numpy_ns_per_elem`` (a 100k-element multiply) says
+table of min / median / p90 milliseconds and, last, one JSON line. ``numpy_ns_per_elem`` (a 100k-element multiply) says
 how busy the shared machine was.
 """
 
@@ -55,14 +55,15 @@ def robot_capsules(q: np.ndarray) -> list[Capsule]:
     return caps
 
 
-def timeit(fn, repeats: int) -> tuple[float, float]:
+def timeit(fn, repeats: int) -> tuple[float, float, float]:
+    """min, median, p90 in milliseconds (min is the least disturbed by other processes on a shared machine)."""
     fn()
     ts = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         fn()
         ts.append(time.perf_counter() - t0)
-    return float(np.median(ts) * 1e3), float(np.percentile(ts, 90) * 1e3)
+    return tuple(float(x) * 1e3 for x in (np.min(ts), np.median(ts), np.percentile(ts, 90)))
 
 
 def main() -> None:
@@ -93,12 +94,12 @@ def main() -> None:
         x * x
     ns_per_elem = (time.perf_counter() - t0) / 200 / len(x) * 1e9
     out = {"numpy_ns_per_elem": round(ns_per_elem, 3)}
-    print(f"{'scene':42s} {'median ms':>10s} {'p90 ms':>8s} {'robot px':>9s}")
+    print(f"{'scene':40s} {'min ms':>7s} {'median ms':>10s} {'p90 ms':>7s} {'robot px':>9s}")
     for name, fn in scenes.items():
-        med, p90 = timeit(fn, args.repeats)
+        lo, med, p90 = timeit(fn, args.repeats)
         robot_px = int((fn().ids == 2).sum())
-        print(f"{name:42s} {med:10.2f} {p90:8.2f} {robot_px:9d}")
-        out[name] = round(med, 3)
+        print(f"{name:40s} {lo:7.2f} {med:10.2f} {p90:7.2f} {robot_px:9d}")
+        out[name + " median_ms"], out[name + " min_ms"] = round(med, 3), round(lo, 3)
     print(f"(numpy 100k multiply: {ns_per_elem:.2f} ns/element; machine shared)")
     print(json.dumps(out))
 

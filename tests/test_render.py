@@ -188,3 +188,24 @@ def test_to_observation_carries_calibration():
     obs = frame.to_observation(1.5)
     assert obs.stamp_s == 1.5 and obs.gray.shape == (K.height, K.width)
     assert np.array_equal(obs.T_world_camera, T) and obs.intrinsics == K
+
+
+def test_capsule_row_spans_miss_no_pixel(monkeypatch):
+    # The renderer tests only pixels inside a conservative silhouette bound; a much wider bound must give the same.
+    rng = np.random.default_rng(1)
+    p0 = np.c_[rng.uniform(0.1, 0.7, 12), rng.uniform(-0.4, 0.4, 12), rng.uniform(0.05, 0.8, 12)]
+    p1 = p0 + rng.normal(0, 0.2, (12, 3))
+    p1[:3] = p0[:3] + [0.1, 0, 0]  # along image v, along image u, towards the camera
+    p1[3:6] = p0[3:6] + [0, 0.1, 0]
+    p1[6:8] = p0[6:8] + [0, 0, 0.2]
+    p1[:, 2] = np.clip(p1[:, 2], 0.05, 0.85)
+    caps = [Capsule(a, b, r) for a, b, r in zip(p0, p1, rng.uniform(0.01, 0.08, 12))]
+    seen = 0
+    for c in caps:
+        tight = render_overhead(capsules=[c])
+        monkeypatch.setattr(render_raster, "_RHO_MARGIN_PX", 40.0)
+        wide = render_overhead(capsules=[c])
+        monkeypatch.setattr(render_raster, "_RHO_MARGIN_PX", 0.5)
+        assert np.array_equal(tight.ids, wide.ids)
+        seen += (tight.ids == ID_ROBOT).any()
+    assert seen >= 8  # not a vacuous test: most of them are in view

@@ -83,34 +83,58 @@ def triangle_candidates(u, v, iz, tris, W, H):
     return out
 
 
-def _split_capsules(P0, P1, r, K, max_pieces: int = 8):
-    """Cut capsules into n equal pieces (their union is the capsule), n chosen to minimise the summed screen-box
-    area, so a long slanted capsule is not tested over its whole bounding box. Camera frame; returns pieces + owner."""
-    z = np.maximum(np.minimum(P0[:, 2], P1[:, 2]) - r, 1e-3)
-    rho = K.fx * r / z  # screen radius bound (roughly)
+_RHO_MARGIN_PX = 0.5  # added to the spans (tests inflate it to check that nothing is missed)
+
+
+def _sphere_image_radius(P, r, f):
+    """Largest distance from the image of a sphere's centre P (C, 3) to its silhouette: f (tan(theta + alpha) -
+    tan(theta)) with theta the centre's angle off the optical axis and alpha = asin(r / |P|) (the far radial end
+    of the silhouette ellipse is its farthest point from the centre's image)."""
+    D = np.linalg.norm(P, axis=1)
+    theta = np.arccos(np.clip(P[:, 2] / D, -1, 1))
+    alpha = np.arcsin(np.clip(r / D, 0, 1))
+    return np.where(theta + alpha < 1.5, f * (np.tan(np.minimum(theta + alpha, 1.5)) - np.tan(theta)), 1e4)
+
+
+def _capsule_rows(P0, P1, r, K, W, H, near_m):
+    """Per capsule and image row, a conservative u-span of its silhouette: the 2-D stadium around the projected axis
+    whose radius bounds both end spheres' images. Returns capsule index, row v, first u and pixel count per row."""
+    ok = np.minimum(P0[:, 2], P1[:, 2]) - r > near_m
+    f = max(K.fx, K.fy)
+    (ua, va), (ub, vb) = ((K.fx * P[:, 0] / P[:, 2] + K.cx, K.fy * P[:, 1] / P[:, 2] + K.cy) for P in (P0, P1))
+    rho = np.maximum(_sphere_image_radius(P0, r, f), _sphere_image_radius(P1, r, f)) + _RHO_MARGIN_PX
+    v_first = np.maximum(np.ceil(np.minimum(va, vb) - rho), 0).astype(np.int64)
+    n_rows = np.where(ok, np.minimum(np.floor(np.maximum(va, vb) + rho), H - 1) - v_first + 1, 0).astype(np.int64)
+    n_rows = np.maximum(n_rows, 0)
+    k = np.repeat(np.arange(len(r)), n_rows)
+    v = (v_first[k] + np.arange(int(n_rows.sum())) - np.repeat(np.cumsum(n_rows) - n_rows, n_rows)).astype(float)
+    ua, va, ub, vb, rho = ua[k], va[k], ub[k], vb[k], rho[k]
+    lo, hi = np.full(len(k), np.inf), np.full(len(k), -np.inf)
+    for cu, cv in ((ua, va), (ub, vb)):  # the end discs
+        m = rho ** 2 - (v - cv) ** 2
+        half = np.sqrt(np.maximum(m, 0.0))
+        lo, hi = np.where(m >= 0, np.minimum(lo, cu - half), lo), np.where(m >= 0, np.maximum(hi, cu + half), hi)
+    ex, ey, dv = ub - ua, vb - va, v - va  # the band: |signed distance to the axis| <= rho and 0 <= t <= 1
+    L2 = ex * ex + ey * ey
+    L = np.sqrt(L2)
     with np.errstate(divide="ignore", invalid="ignore"):
-        lu = np.abs(K.fx * (P1[:, 0] / P1[:, 2] - P0[:, 0] / P0[:, 2]))
-        lv = np.abs(K.fy * (P1[:, 1] / P1[:, 2] - P0[:, 1] / P0[:, 2]))
-    n_try = np.arange(1, max_pieces + 1)[:, None]
-    area = n_try * (np.nan_to_num(lu) / n_try + 2 * rho) * (np.nan_to_num(lv) / n_try + 2 * rho)
-    n = 1 + np.argmin(area, axis=0)
-    k = np.repeat(np.arange(len(r)), n)
-    j = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
-    a, b = (j / n[k])[:, None], ((j + 1) / n[k])[:, None]
-    return P0[k] + a * (P1 - P0)[k], P0[k] + b * (P1 - P0)[k], r[k], k
+        s1, s2 = ua + (ex * dv - rho * L) / ey, ua + (ex * dv + rho * L) / ey
+        t1, t2 = ua - dv * ey / ex, ua + (L2 - dv * ey) / ex
+        flat_s = np.abs(ex * dv) <= rho * L  # a horizontal axis: the distance does not depend on u
+        flat_t = (dv * ey >= 0) & (dv * ey <= L2)  # a vertical axis: t does not depend on u
+    big = np.abs(ey) > 1e-9
+    s_lo = np.where(big, np.minimum(s1, s2), np.where(flat_s, -np.inf, np.inf))
+    s_hi = np.where(big, np.maximum(s1, s2), np.where(flat_s, np.inf, -np.inf))
+    big = np.abs(ex) > 1e-9
+    t_lo = np.where(big, np.minimum(t1, t2), np.where(flat_t, -np.inf, np.inf))
+    t_hi = np.where(big, np.maximum(t1, t2), np.where(flat_t, np.inf, -np.inf))
+    b_lo, b_hi = np.maximum(s_lo, t_lo), np.minimum(s_hi, t_hi)
+    band = (b_lo <= b_hi) & (L2 > 1e-12)
+    lo, hi = np.where(band, np.minimum(lo, b_lo), lo), np.where(band, np.maximum(hi, b_hi), hi)
+    u_first = np.maximum(np.ceil(np.nan_to_num(lo, posinf=W, neginf=0)), 0)
+    count = np.minimum(np.floor(np.nan_to_num(hi, posinf=W - 1, neginf=-1)), W - 1) - u_first + 1
+    return k, v.astype(np.int64), u_first.astype(np.int64), np.maximum(count, 0).astype(np.int64)
 
-
-def _ragged(u0, v0, w, h):
-    """Flat pixel list of boxes; rows are padded to a power of two so offsets come from bit operations."""
-    sh = np.ceil(np.log2(np.maximum(w, 1))).astype(np.int64)
-    counts = np.where((w > 0) & (h > 0), h << sh, 0)
-    k = np.repeat(np.arange(len(w)), counts)
-    local = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-    s = sh[k]
-    du = local & ((1 << s) - 1)
-    keep = du < w[k]
-    k, du, local, s = k[keep], du[keep], local[keep], s[keep]
-    return k, du, local >> s
 
 def capsule_hits(P0, P1, r, K, W, H, near_m):
     """Analytic ray-capsule intersections in the camera frame. P0, P1: (C, 3), r: (C,).
@@ -119,22 +143,15 @@ def capsule_hits(P0, P1, r, K, W, H, near_m):
     cylinder (a quadratic); a hit beyond either end of the axis falls back to that end's sphere. Returns pix,
     capsule index, depth and unit normals (camera frame, (P, 3)) of every hit pixel.
     """
-    P0, P1, r, owner = _split_capsules(P0, P1, r, K)
-    cube = 2.0 * np.array(list(np.ndindex(2, 2, 2))) - 1.0
-    corners = np.concatenate([P0[:, None] + r[:, None, None] * cube, P1[:, None] + r[:, None, None] * cube], axis=1)
-    zc = corners[..., 2]
-    ok = (zc > near_m).all(axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        uc, vc = K.fx * corners[..., 0] / zc + K.cx, K.fy * corners[..., 1] / zc + K.cy
-    u0, v0, w, h = _screen_boxes(uc.min(1), uc.max(1), vc.min(1), vc.max(1), W, H)
-    w = np.where(ok, w, 0)
-    k, du, dv = _ragged(u0, v0, w, h)
+    k_row, v_row, u_row, count = _capsule_rows(P0, P1, r, K, W, H, near_m)
+    k = np.repeat(k_row, count)
+    du = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+    u_px, v_px = np.repeat(u_row, count) + du, np.repeat(v_row, count)
     ba = P1 - P0
     baba, bap0 = (ba * ba).sum(1), (ba * P0).sum(1)
     c_body = baba * (P0 * P0).sum(1) - bap0 ** 2 - r ** 2 * baba
     g = lambda a: np.take(a, k)  # noqa: E731  per-piece value for every candidate pixel
-    dx = g((u0 - K.cx) / K.fx) + du * (1.0 / K.fx)
-    dy = g((v0 - K.cy) / K.fy) + dv * (1.0 / K.fy)
+    dx, dy = (u_px - K.cx) * (1.0 / K.fx), (v_px - K.cy) * (1.0 / K.fy)
     bard = dx * g(ba[:, 0].copy()) + dy * g(ba[:, 1].copy()) + g(ba[:, 2].copy())
     rdp0 = dx * g(P0[:, 0].copy()) + dy * g(P0[:, 1].copy()) + g(P0[:, 2].copy())
     dd = dx * dx + dy * dy + 1.0
@@ -143,8 +160,8 @@ def capsule_hits(P0, P1, r, K, W, H, near_m):
     qb = bp * bard - bb * rdp0
     disc = qb * qb - qa * g(c_body)
     c = np.nonzero(disc >= 0)[0]
-    k, du, dv, dx, dy, dd, bard, qa, qb, disc, bb, bp = (a[c] for a in (k, du, dv, dx, dy, dd, bard, qa, qb, disc,
-                                                                         bb, bp))
+    k, u_px, v_px, dx, dy, dd, bard, qa, qb, disc, bb, bp = (a[c] for a in (k, u_px, v_px, dx, dy, dd, bard, qa, qb,
+                                                                             disc, bb, bp))
     with np.errstate(divide="ignore", invalid="ignore"):
         s_body = (-qb - np.sqrt(disc)) / qa
     y = s_body * bard - bp
@@ -159,11 +176,11 @@ def capsule_hits(P0, P1, r, K, W, H, near_m):
     with np.errstate(invalid="ignore"):
         s = np.where(body, s_body, (sb - np.sqrt(sdisc)) / dd)
     hit = np.nonzero((body | (sdisc >= 0)) & (s > near_m))[0]
-    k, du, dv, dx, dy, s, body, y, cx, cy, cz = (a[hit] for a in (k, du, dv, dx, dy, s, body, y, cx, cy, cz))
+    k, u_px, v_px, dx, dy, s, body, y, cx, cy, cz = (a[hit] for a in (k, u_px, v_px, dx, dy, s, body, y, cx, cy, cz))
     t = np.clip(y / baba[k], 0, 1)  # normal = hit point minus its nearest axis point, or minus the cap centre
     ax = np.where(body, P0[k, 0] + t * ba[k, 0], cx)
     ay = np.where(body, P0[k, 1] + t * ba[k, 1], cy)
     az = np.where(body, P0[k, 2] + t * ba[k, 2], cz)
     rinv = 1.0 / r[k]
     nrm = np.stack([(s * dx - ax) * rinv, (s * dy - ay) * rinv, (s - az) * rinv], axis=1)
-    return (v0[k] + dv) * W + u0[k] + du, owner[k], s, nrm
+    return v_px * W + u_px, k, s, nrm
