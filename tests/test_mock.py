@@ -87,6 +87,9 @@ def test_unchecked_or_misaligned_trajectories_are_refused(world):
     assert np.array_equal(world.robot.joint_positions(), HOME)
     res = world.robot.execute(traj(HOME + 0.01, goal))
     assert (res.ok, res.reason) == (False, "refused") and "tolerance" in res.details["why"]
+    empty = JointTrajectory(np.zeros(0), np.zeros((0, 14)), np.zeros((0, 14)))
+    empty = JointTrajectory(empty.t_s, empty.q, empty.qd, checked_fingerprint=empty.fingerprint())
+    assert world.robot.execute(empty).details["why"] == "empty trajectory"
     edited = traj(HOME, goal)
     edited.q[-1, 0] += 0.1  # changed after its check: the fingerprint no longer matches
     assert world.robot.execute(edited).reason == "refused"

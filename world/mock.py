@@ -229,7 +229,9 @@ class MockRobot(Robot):
         self._need()
         if not traj.is_checked:
             return ExecutionResult(False, "refused", 0.0, self._q.copy(), {"why": "trajectory not limit-checked"})
-        start_err = float(np.abs(np.asarray(traj.q[0]) - self._q).max()) if len(traj.t_s) else 0.0
+        if len(traj.t_s) == 0:
+            return ExecutionResult(False, "refused", 0.0, self._q.copy(), {"why": "empty trajectory"})
+        start_err = float(np.abs(np.asarray(traj.q[0]) - self._q).max())
         if start_err > 1e-3:
             return ExecutionResult(False, "refused", 0.0, self._q.copy(),
                                    {"why": f"starts {start_err:.4g} rad from the joint state (tolerance 1e-3)"})
