@@ -98,8 +98,13 @@ def inward_normal_angles(contour: np.ndarray, idx: np.ndarray, mask: np.ndarray,
 
 
 def _inside_polygon(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    poly32 = poly.astype(np.float32).reshape(-1, 1, 2)
-    return np.array([cv2.pointPolygonTest(poly32, (float(x), float(y)), False) >= 0 for x, y in pts], bool)
+    """Even-odd ray casting, vectorised: (N, 2) points in the closed polygon (M, 2)."""
+    x, y = pts[:, 0:1], pts[:, 1:2]
+    a, b = poly, np.roll(poly, -1, axis=0)
+    crosses = (a[:, 1] > y) != (b[:, 1] > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xi = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+    return (np.count_nonzero(crosses & (x < xi), axis=1) % 2) == 1
 
 
 def max_quadrilateral(a: np.ndarray, b: np.ndarray, cand: np.ndarray) -> tuple[int, int, float]:

@@ -37,7 +37,8 @@ class RegisterParams:
     iterations: int = 16
     local_particles: int = 12  # stage 2b: one swarm around the winning basin
     local_iterations: int = 10
-    coarse_scale: float = 0.5  # stages 1-2 run at half the network resolution
+    sweep_scale: float = 0.25  # stage 1 runs at a quarter of the network resolution
+    coarse_scale: float = 0.5  # stage 2 at half
     refine_particles: int = 10
     refine_iterations: int = 8
     fine_scale: float = 1.0
@@ -107,7 +108,8 @@ class _Scorer:
         self.size = (int(round(w * scale)), int(round(h * scale)))
         small = cv2.resize(mask.astype(np.uint8) * 255, self.size, interpolation=cv2.INTER_AREA)
         self.mask = (small > 127).astype(np.uint8)
-        self.mask_area = float(np.count_nonzero(self.mask)) * 255.0
+        self.mask_count = float(np.count_nonzero(self.mask))
+        self.mask_area = self.mask_count * 255.0
         # canvas px -> net: q = c / canvas.scale + origin; net -> output px: x * scale
         self.C = np.array([[1 / canvas.scale, 0, canvas.origin[0]], [0, 1 / canvas.scale, canvas.origin[1]],
                            [0, 0, 1.0]])
@@ -133,10 +135,10 @@ class _Scorer:
 
     def __call__(self, A: np.ndarray) -> np.ndarray:
         out = np.empty(len(A))
-        for i, a in enumerate(A):
-            W = (self.S @ a @ self.C)[:2]
-            w = cv2.warpAffine(self.canvas.image, W, self.size, flags=cv2.INTER_LINEAR)
-            inter = cv2.sumElems(cv2.bitwise_and(w, w, mask=self.mask))[0]
+        W = np.einsum("ij,pjk,kl->pil", self.S, A, self.C)[:, :2]
+        for i in range(len(A)):
+            w = cv2.warpAffine(self.canvas.image, W[i], self.size, flags=cv2.INTER_LINEAR)
+            inter = cv2.mean(w, mask=self.mask)[0] * self.mask_count
             area = cv2.sumElems(w)[0]
             out[i] = inter / max(self.mask_area + area - inter, 1e-9)
         self.n += len(A)
@@ -192,6 +194,7 @@ def register(seg: Segmentation, instruction: Instruction, params: RegisterParams
     rng = np.random.default_rng(params.seed)
     c_m = np.asarray(seg.centroid)
     coarse = _Scorer(_canvas(instruction, params.coarse_scale), seg.mask, params.coarse_scale)
+    sweeper = _Scorer(_canvas(instruction, params.sweep_scale), seg.mask, params.sweep_scale)
     c_t = coarse.canvas.centroid
     tie = (lambda x: x) if params.affine else _similarity
     f_coarse = lambda x: coarse(affine_matrices(x, c_t, c_m))  # noqa: E731
@@ -214,9 +217,9 @@ def register(seg: Segmentation, instruction: Instruction, params: RegisterParams
     sweep = tie(_clip(np.vstack([iso, mom, nominal])))
     if seg.bbox[0] <= 0 or seg.bbox[1] <= 0 or seg.bbox[0] + seg.bbox[2] >= seg.mask.shape[1] or \
             seg.bbox[1] + seg.bbox[3] >= seg.mask.shape[0]:  # cut by the image edge: re-centre what is in view
-        sweep[:, :2] = coarse.centre_in_view(affine_matrices(sweep, c_t, c_m), c_m)
+        sweep[:, :2] = sweeper.centre_in_view(affine_matrices(sweep, c_t, c_m), c_m)
         sweep = _clip(sweep)
-    order = np.argsort(-f_coarse(sweep))
+    order = np.argsort(-sweeper(affine_matrices(sweep, c_t, c_m)))
     seeds = _diverse(sweep[order], params.n_seeds)
 
     # Stage 2: PSO from the best sweep candidates.
@@ -240,7 +243,7 @@ def register(seg: Segmentation, instruction: Instruction, params: RegisterParams
     A = affine_matrices(best[None], c_t, c_m)[0]
     transform = A @ instruction.T_net_template
     return Registration(transform, warped_iou(seg.mask, instruction, transform), tuple(map(float, best)),
-                        coarse.n + fine.n)
+                        sweeper.n + coarse.n + fine.n)
 
 
 def _diverse(cands: np.ndarray, n: int, min_rot: float = 0.5) -> np.ndarray:
