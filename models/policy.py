@@ -9,16 +9,20 @@ from __future__ import annotations
 
 import abc
 import contextlib
+import copy
 import random
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
 import torch
+from torch import nn
+from torch.nn import functional as F
+from torch.nn.utils.fusion import fuse_conv_bn_eval
 
 from models.action import PRIMITIVE_DECODERS, PRIMITIVES, Action, PixelPose, Primitive
 from models.errors import ConfigError
-from models.network import BiMaMaNet
+from models.network import BiMaMaNet, Bottleneck
 from models.sampling import descriptors, sample_without_replacement, unravel
 from world.types import Observation
 
@@ -49,8 +53,17 @@ def full_masks(num_rotations: int, height: int, width: int) -> np.ndarray:
 class Max:
     """Best first (the reference's demo mode)."""
 
+    head: int = 64  # sort only the best few first; the full sort runs only if the caller needs more
+
     def order(self, scores: np.ndarray) -> Iterator[int]:
-        yield from (int(i) for i in np.argsort(-scores, kind="stable"))
+        if len(scores) > self.head:
+            top = np.argpartition(-scores, self.head)[:self.head]
+            top = top[np.argsort(-scores[top])]
+            yield from (int(i) for i in top)
+            seen = set(top.tolist())
+            yield from (int(i) for i in np.argsort(-scores, kind="stable") if int(i) not in seen)
+        else:
+            yield from (int(i) for i in np.argsort(-scores, kind="stable"))
 
 
 @dataclass(frozen=True)
@@ -106,18 +119,41 @@ def done_proposal(probs: np.ndarray | None) -> Proposal:
     return Proposal(Primitive.DONE, probs, iter([Action(Primitive.DONE, None, None, score)]), 1)
 
 
+def fold_batchnorm(net: BiMaMaNet) -> BiMaMaNet:
+    """An eval-mode copy of ``net`` with every Conv2d -> BatchNorm2d pair fused into one biased Conv2d."""
+    net = copy.deepcopy(net).eval()
+    for module in net.modules():
+        if isinstance(module, Bottleneck):
+            for i in (1, 2, 3):
+                conv, bn = getattr(module, f"conv{i}"), getattr(module, f"bn{i}")
+                setattr(module, f"conv{i}", fuse_conv_bn_eval(conv, bn))
+                setattr(module, f"bn{i}", nn.Identity())
+        elif isinstance(module, nn.Sequential):
+            for i in range(len(module) - 1):
+                if isinstance(module[i], nn.Conv2d) and isinstance(module[i + 1], nn.BatchNorm2d):
+                    module[i] = fuse_conv_bn_eval(module[i], module[i + 1])
+                    module[i + 1] = nn.Identity()
+    return net
+
+
 class NetRunner:
     """Runs BiMaMa-Net for inference: fp32 or bf16 autocast, optional torch.compile, decoders on demand."""
 
     PRECISIONS = ("fp32", "bf16")
 
-    def __init__(self, net: BiMaMaNet, precision: str = "fp32", compile: bool = False):
+    def __init__(self, net: BiMaMaNet, precision: str = "fp32", compile: bool = False, fold_bn: bool = True):
         if precision not in self.PRECISIONS:
             raise ConfigError("precision", precision, f"valid choices: {', '.join(self.PRECISIONS)}")
-        self.net, self.precision, self.cfg = net.eval(), precision, net.cfg
+        self.precision, self.cfg = precision, net.cfg
+        # A private inference copy: BatchNorm folded into the convolutions (exact in eval mode), so later
+        # changes to ``net`` (training) are not seen -- build a new runner/policy after loading new weights.
+        self.net = fold_batchnorm(net) if fold_bn else net.eval()
         self.channels_last = precision == "bf16" or compile
         if self.channels_last:
             self.net = self.net.to(memory_format=torch.channels_last)
+        if compile:
+            import torch._inductor.config as inductor_config
+            inductor_config.freezing = True  # constant-fold weights, pre-pack them for oneDNN (inference only)
         wrap = torch.compile if compile else (lambda m: m)
         self.encoder = wrap(self.net.encoder)
         self.decoders = {name: wrap(d) for name, d in self.net.decoders.items()}
@@ -144,8 +180,27 @@ class NetRunner:
         return out.float().contiguous()
 
     @torch.inference_mode()
-    def pair_scores(self, d1: torch.Tensor, d2: torch.Tensor) -> torch.Tensor:  # (N,) in [0, 1], fp32
-        return torch.sigmoid(self.net.pair_head(d1, d2))
+    def pair_grid(self, da: torch.Tensor, db: torch.Tensor) -> torch.Tensor:
+        """Pair-head values (sigmoid) of every (a, b) pair, a-major: (Na, D), (Nb, D) -> (Na * Nb,).
+
+        Same function as ``net.pair_head`` in eval mode, evaluated cheaply: the first layer is split into
+        W_a d_a + W_b d_b (computed once per descriptor, then broadcast), and each eval-mode BatchNorm is folded
+        into the following linear layer. With bf16 the two big matmuls run in bfloat16.
+        """
+        l1, _, bn1, l2, _, bn2, l3 = self.net.pair_head.mlp
+        D = da.shape[1]
+        s1 = bn1.weight / torch.sqrt(bn1.running_var + bn1.eps)
+        s2 = bn2.weight / torch.sqrt(bn2.running_var + bn2.eps)
+        w2, b2 = l2.weight * s1[None], l2.bias + l2.weight @ (bn1.bias - bn1.running_mean * s1)
+        w3, b3 = l3.weight * s2[None], l3.bias + l3.weight @ (bn2.bias - bn2.running_mean * s2)
+        a = da @ l1.weight[:, :D].T + l1.bias
+        b = db @ l1.weight[:, D:].T
+        h = F.leaky_relu_((a[:, None, :] + b[None, :, :]).reshape(-1, a.shape[1]))  # (Na * Nb, hidden) fp32
+        if self.precision == "bf16":
+            z = torch.addmm(b2.to(torch.bfloat16), h.to(torch.bfloat16), w2.T.to(torch.bfloat16)).float()
+        else:
+            z = torch.addmm(b2, h, w2.T)
+        return torch.sigmoid(F.leaky_relu_(z) @ w3[0] + b3)
 
 
 class BiMaMaPolicy(Policy):
@@ -158,8 +213,7 @@ class BiMaMaPolicy(Policy):
         self.runner = NetRunner(net, precision, compile)
         self.cfg = net.cfg
         self.samples_per_map, self.selection = samples_per_map, selection
-        self.generator = torch.Generator()
-        self.generator.manual_seed(seed if seed is not None else random.SystemRandom().randrange(2**63))
+        self.rng = np.random.default_rng(seed)
 
     def choose_primitive(self, probs: np.ndarray) -> Primitive:
         return PRIMITIVES[int(np.argmax(probs))]
@@ -181,21 +235,22 @@ class BiMaMaPolicy(Policy):
         reach = full_masks(R, H, W) if reach is None else np.asarray(reach)
         if reach.shape[0] != 2 or reach.shape[-2:] != (H, W):
             raise ConfigError("reach", reach.shape, f"masks must be (2, {R}, {H}, {W}) or (2, {H}, {W}) bool")
-        m_left, m_right = (torch.from_numpy(np.broadcast_to(reach[i], (R, H, W)).astype(np.float32)) for i in (0, 1))
-        heat1, heat2 = torch.sigmoid(out1[:R]), torch.sigmoid(out2[:R])
-        k, g = self.samples_per_map, self.generator
-        i1l = sample_without_replacement((heat1 * m_left) ** 2, k, g)
-        i2r = sample_without_replacement((heat2 * m_right) ** 2, k, g)
-        i1r = sample_without_replacement((heat1 * m_right) ** 2, k, g)
-        i2l = sample_without_replacement((heat2 * m_left) ** 2, k, g)
+        m_left, m_right = (np.broadcast_to(reach[i], (R, H, W)) for i in (0, 1))
+        w1 = torch.sigmoid(out1[:R]).square_().numpy()  # (sigmoid x mask)^2 = sigmoid^2 x mask (binary mask)
+        w2 = w1 if out2 is out1 else torch.sigmoid(out2[:R]).square_().numpy()
+        k, g = self.samples_per_map, self.rng
+        i1l, i2r, i1r, i2l = (torch.from_numpy(sample_without_replacement(w * m, k, g, copy=False))
+                              for w, m in ((w1, m_left), (w2, m_right), (w1, m_right), (w2, m_left)))
         first = torch.cat([i1l.repeat_interleave(len(i2r)), i1r.repeat_interleave(len(i2l))])
         second = torch.cat([i2r.repeat(len(i1l)), i2l.repeat(len(i1r))])
         n_a = len(i1l) * len(i2r)
         if len(first) == 0:
             return Proposal(prim, probs, iter(()), 0, {"reason": "no reachable non-zero value-map entry"})
         with torch.inference_mode():
-            scores = self.runner.pair_scores(descriptors(out1, first, R), descriptors(out2, second, R)).numpy()
-        return Proposal(prim, probs, self._candidates(prim, scores, first, second, n_a, (R, H, W)), len(scores))
+            scores = torch.cat([self.runner.pair_grid(descriptors(out1, i1l, R), descriptors(out2, i2r, R)),
+                                self.runner.pair_grid(descriptors(out1, i1r, R), descriptors(out2, i2l, R))])
+        return Proposal(prim, probs, self._candidates(prim, scores.numpy(), first, second, n_a, (R, H, W)),
+                        len(scores))
 
     def _candidates(self, prim, scores, first, second, n_a, shape) -> Iterator[Action]:
         h1, v1, u1 = (t.numpy() for t in unravel(first, shape))

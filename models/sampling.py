@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import torch
 
 
@@ -35,21 +36,50 @@ def unravel(idx: torch.Tensor, shape: tuple[int, int, int]) -> tuple[torch.Tenso
     return idx // (H * W), (idx % (H * W)) // W, idx % W
 
 
-def sample_without_replacement(weights: torch.Tensor, k: int, generator: torch.Generator | None = None
-                               ) -> torch.Tensor:
-    """Up to ``k`` flat indices drawn without replacement with probability proportional to ``weights`` (>= 0).
+def sample_without_replacement(weights, k: int, rng: np.random.Generator, copy: bool = True) -> np.ndarray:
+    """Up to ``k`` distinct flat indices, drawn one after another with probability proportional to ``weights``
+    among the entries not drawn yet (what ``np.random.choice(replace=False, p=w/sum(w))`` does).
 
-    Gumbel-top-k: the k largest of log(w) + Gumbel noise are a draw without replacement. Entries with weight 0 are
-    never drawn; if fewer than k entries are positive, all positive entries are returned.
+    Entries with weight 0 are never drawn; if fewer than k are positive, all positive entries are returned.
+    Method (exact, and several times cheaper than a Gumbel top-k over a 1M-entry map): draw with replacement by a
+    two-level inverse CDF (row sums, then the chosen rows) and keep first occurrences -- the next *new* index is
+    then proportional to w over the undrawn entries; drawn entries get weight 0 and more rounds follow if needed.
+    ``copy=False`` lets it zero drawn entries of ``weights`` in place (a float32 temporary of the caller).
     """
-    w = weights.reshape(-1).float()
-    n_pos = int((w > 0).sum())
-    k = min(k, n_pos)
-    if k == 0:
-        return torch.empty(0, dtype=torch.long)
-    u = torch.rand(w.shape, generator=generator).clamp_(1e-20, 1.0)
-    keys = torch.log(w) - torch.log(-torch.log(u))  # -inf where w == 0
-    return torch.topk(keys, k).indices
+    w = np.asarray(weights)
+    B = w.shape[-1] if w.ndim > 1 else 1
+    w = (np.array(w, dtype=np.float32) if copy or w.dtype != np.float32 else w).reshape(-1, B)
+    if int(np.count_nonzero(w)) <= k:
+        return rng.permutation(np.flatnonzero(w.reshape(-1) > 0))
+    row = w.sum(axis=1, dtype=np.float64)
+    chosen: list[np.ndarray] = []
+    n = 0
+    for _ in range(_MAX_ROUNDS):
+        crow = np.cumsum(row)
+        need = k - n
+        u = rng.random(max(4 * need, 256)) * crow[-1]
+        r = np.minimum(np.searchsorted(crow, u, side="right"), len(row) - 1)
+        resid = u - (crow[r] - row[r])
+        j = np.minimum((np.cumsum(w[r], axis=1, dtype=np.float64) <= resid[:, None]).sum(axis=1), B - 1)
+        draws = r * B + j
+        uniq, first = np.unique(draws, return_index=True)
+        uniq = uniq[np.argsort(first)]
+        uniq = uniq[w.reshape(-1)[uniq] > 0][:need]
+        chosen.append(uniq)
+        n += len(uniq)
+        w.reshape(-1)[uniq] = 0.0
+        rows = np.unique(uniq // B)
+        row[rows] = w[rows].sum(axis=1, dtype=np.float64)
+        if n == k:
+            break
+    else:  # a very peaked map: finish exactly with the exponential race (top-k of w / Exp(1))
+        flat = w.reshape(-1)
+        keys = np.where(flat > 0, flat / rng.exponential(size=len(flat)), -1.0)
+        chosen.append(np.argpartition(-keys, k - n)[:k - n])
+    return np.concatenate(chosen)
+
+
+_MAX_ROUNDS = 6
 
 
 def sample_with_replacement(weights: torch.Tensor, k: int, generator: torch.Generator | None = None

@@ -28,25 +28,57 @@ def image():
 
 
 def test_sampling_without_replacement_never_draws_zero_weights():
-    g = torch.Generator().manual_seed(0)
-    w = torch.rand(20, 8, 8)
+    rng = np.random.default_rng(0)
+    w = rng.random((20, 8, 8))
     w[:, :, :4] = 0
     for _ in range(20):
-        idx = sample_without_replacement(w, 150, g)
+        idx = sample_without_replacement(w, 150, rng)
         assert len(idx) == 150 and len(set(idx.tolist())) == 150
-        assert torch.all(w.reshape(-1)[idx] > 0)
-    sparse = torch.zeros(20, 8, 8)
+        assert np.all(w.reshape(-1)[idx] > 0)
+    sparse = np.zeros((20, 8, 8))
     sparse[3, 2, 1] = sparse[5, 0, 0] = 0.1
-    assert sorted(sample_without_replacement(sparse, 150, g).tolist()) == [3 * 64 + 2 * 8 + 1, 5 * 64]
-    assert len(sample_without_replacement(torch.zeros(5), 3, g)) == 0
+    assert sorted(sample_without_replacement(sparse, 150, rng).tolist()) == [3 * 64 + 2 * 8 + 1, 5 * 64]
+    assert len(sample_without_replacement(np.zeros(5), 3, rng)) == 0
+    peaked = np.full(100_000, 1e-12)
+    peaked[:3] = 1.0  # the inverse-CDF rounds find only the peaks; the exact fallback completes the draw
+    idx = sample_without_replacement(peaked, 150, rng)
+    assert len(set(idx.tolist())) == 150 and set(idx[:3].tolist()) == {0, 1, 2}
+
+
+def test_sampling_matches_successive_sampling_probabilities():
+    rng = np.random.default_rng(1)
+    w = np.array([0.5, 0.3, 0.2, 0.0])
+    counts = {}
+    for _ in range(4000):
+        key = tuple(sorted(sample_without_replacement(w, 2, rng).tolist()))
+        counts[key] = counts.get(key, 0) + 1
+    # P({0,1}) = .5*.3/.5 + .3*.5/.7, P({0,2}) = .5*.2/.5 + .2*.5/.8, P({1,2}) = the rest
+    expected = {(0, 1): 0.3 + 0.15 / 0.7, (0, 2): 0.2 + 0.125}
+    expected[(1, 2)] = 1 - sum(expected.values())
+    assert set(counts) == set(expected)
+    for key, p in expected.items():
+        assert counts[key] / 4000 == pytest.approx(p, abs=0.03)
 
 
 def test_sampling_prefers_high_weights():
-    g = torch.Generator().manual_seed(0)
-    w = torch.full((1000,), 1e-3)
+    rng = np.random.default_rng(0)
+    w = np.full(1000, 1e-3)
     w[:10] = 1.0
-    hits = sum(int((sample_without_replacement(w, 10, g) < 10).sum()) for _ in range(50))
+    hits = sum(int((sample_without_replacement(w, 10, rng) < 10).sum()) for _ in range(50))
     assert hits > 0.8 * 500
+
+
+def test_pair_grid_equals_the_pair_head(net):
+    for m in net.pair_head.modules():  # non-trivial BatchNorm statistics, so the folding is exercised
+        if isinstance(m, torch.nn.BatchNorm1d):
+            m.running_mean.normal_()
+            m.running_var.uniform_(0.5, 2.0)
+    da, db = torch.randn(7, 13), torch.randn(5, 13)
+    with torch.inference_mode():
+        ref = torch.sigmoid(net.pair_head(da.repeat_interleave(5, 0), db.repeat(7, 1)))
+        torch.testing.assert_close(NetRunner(net, "fp32").pair_grid(da, db), ref, atol=1e-5, rtol=1e-5)
+        assert float((NetRunner(net, "bf16").pair_grid(da, db) - ref).abs().max()) < 0.02
+    net.to(memory_format=torch.contiguous_format)
 
 
 def test_all_cross_pairs_scored_and_max_order(net, image):
@@ -139,3 +171,21 @@ def test_compiled_agrees_with_eager(net, image):
     a = eager.decode(eager.encode(x)[0], "pick")
     b = comp.decode(comp.encode(x)[0], "pick")
     assert float((a - b).abs().max()) < 1e-3
+
+
+def test_batchnorm_folding_is_exact(net, image):
+    torch.manual_seed(3)
+    for m in net.modules():
+        if isinstance(m, torch.nn.BatchNorm2d):
+            m.running_mean.normal_(0, 0.1)
+            m.running_var.uniform_(0.5, 2.0)
+            m.weight.data.uniform_(0.5, 1.5)
+            m.bias.data.normal_(0, 0.1)
+    x = torch.from_numpy(image)[None]
+    runner = NetRunner(net, "fp32")
+    assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in runner.net.modules())
+    with torch.inference_mode():
+        logits, outs = net(x, ("place",))
+    feats, probs = runner.encode(x)
+    torch.testing.assert_close(runner.decode(feats, "place"), outs["place"], atol=1e-4, rtol=1e-4)
+    np.testing.assert_allclose(probs, torch.softmax(logits, 1).numpy(), atol=1e-5)
