@@ -10,7 +10,10 @@ Two file formats are read:
     template:
       mask: shirt-template.png        # PNG path relative to this file; garment pixels > 127
       frame: full                     # full (1032x772 camera frame) | net (256x192 network view)
+      # or, for a simulated garment:  garment: tshirt   (world.garments model, rendered flat in the net view)
     units: px                         # px (template pixels) | normalized (0..1 of the template width / height)
+                                      # | garment_m (metres in the garment frame: x right, y to the collar;
+                                      #   only with template.garment)
     alternatives:                     # one is chosen after registration: first line closest to the robot
       - name: left-sleeve-first       # optional
         lines:                        # folded in this order
@@ -37,7 +40,7 @@ from perception.types import Alternative, FoldLine, Instruction
 from world.types import NET_H, NET_W, PHOXI_FULL
 
 FRAMES = {"full": (PHOXI_FULL.width, PHOXI_FULL.height), "net": (NET_W, NET_H)}
-UNITS = ("px", "normalized")
+UNITS = ("px", "normalized", "garment_m")
 TOP_KEYS = {"name", "template", "units", "alternatives"}
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SEARCH_DIRS = (REPO_ROOT / "trees" / "instructions", REPO_ROOT / "tests" / "data" / "speedfolding")
@@ -165,22 +168,65 @@ def load_yaml_instruction(path: str | Path) -> Instruction:
         if k not in raw:
             raise ctx.error("<root>", f"missing key '{k}'", ", ".join(sorted(TOP_KEYS)))
     t = raw["template"]
-    if not isinstance(t, dict) or "mask" not in t:
-        raise ctx.error("template", "expected a mapping with 'mask' (PNG path) and 'frame'", "mask, frame")
-    if set(t) - {"mask", "frame"}:
-        raise ctx.error(f"template.{sorted(set(t) - {'mask', 'frame'})[0]}", "unknown key", "mask, frame")
-    frame = t.get("frame", "full")
+    keys = {"mask", "frame", "garment"}
+    if not isinstance(t, dict) or len({"mask", "garment"} & set(t)) != 1:
+        raise ctx.error("template", "expected a mapping with exactly one of 'mask' (PNG path) or 'garment' "
+                                    "(simulated garment name), and 'frame'", "mask, garment, frame")
+    if set(t) - keys:
+        raise ctx.error(f"template.{sorted(set(t) - keys)[0]}", "unknown key", ", ".join(sorted(keys)))
+    frame = t.get("frame", "net" if "garment" in t else "full")
     if frame not in FRAMES:
         raise ctx.error("template.frame", f"unknown frame {frame!r}", ", ".join(FRAMES))
     units = raw.get("units", "px")
     if units not in UNITS:
         raise ctx.error("units", f"unknown units {units!r}", ", ".join(UNITS))
-    template = _read_template(ctx, "template.mask", (path.parent / str(t["mask"])).resolve(), frame)
+    to_px = None
+    if "garment" in t:
+        if frame != "net":
+            raise ctx.error("template.frame", f"a garment template is rendered in the network view, not {frame!r}",
+                            "net")
+        template, to_px = _garment_template(ctx, str(t["garment"]))
+    else:
+        if units == "garment_m":
+            raise ctx.error("units", "garment_m needs template.garment", "px, normalized")
+        template = _read_template(ctx, "template.mask", (path.parent / str(t["mask"])).resolve(), frame)
     w, h = FRAMES[frame]
     scale = (float(w), float(h)) if units == "normalized" else (1.0, 1.0)
     alts = _alternatives(ctx, raw["alternatives"], scale, "lines", "grasp_points", "alternatives")
+    if units == "garment_m":
+        alts = tuple(_map_alternative(a, to_px) for a in alts)
     T = full_to_net_affine() if frame == "full" else np.eye(3)
     return Instruction(str(raw.get("name", path.stem)), template, alts, T, str(path))
+
+
+def _garment_template(ctx: _Ctx, name: str):
+    """The flat mask of a simulated garment (world.garments) in the network view at its default pose, and the
+    garment-frame metres -> network pixel mapping."""
+    from perception.camera import world_to_pixel
+    from world.errors import UnknownNameError
+    from world.garments import FlatPose, garment_names, get_garment
+    from world.types import PHOXI_T_WORLD_CAMERA, network_intrinsics
+
+    try:
+        model = get_garment(name)
+    except UnknownNameError:
+        raise ctx.error("template.garment", f"unknown garment {name!r}", ", ".join(garment_names())) from None
+    K, pose = network_intrinsics(), FlatPose()
+    mask = segmentation_from_mask(model.template_mask(K, PHOXI_T_WORLD_CAMERA, pose)).mask
+
+    def to_px(xy):
+        return world_to_pixel(pose.to_world(np.atleast_2d(np.asarray(xy, float))), K, PHOXI_T_WORLD_CAMERA)
+
+    return mask, to_px
+
+
+def _map_alternative(alt: Alternative, to_px) -> Alternative:
+    lines = []
+    for ln in alt.lines:
+        a, b = to_px([ln.start, ln.end])
+        lines.append(FoldLine((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))))
+    gp = None if alt.grasp_points is None else tuple((float(p[0]), float(p[1])) for p in to_px(alt.grasp_points))
+    return Alternative(tuple(lines), gp, alt.name)
 
 
 def load_instruction(name_or_path: str | Path, search_dirs=SEARCH_DIRS) -> Instruction:

@@ -8,6 +8,8 @@ import pytest
 from perception.errors import InstructionError
 from perception.instructions import load_instruction, load_json_instruction, load_yaml_instruction
 from perception.types import FoldLine
+from world.garments import get_garment
+from world.types import PHOXI_T_WORLD_CAMERA, network_intrinsics
 
 DATA = Path(__file__).parent / "data"
 SF = DATA / "speedfolding"
@@ -99,3 +101,27 @@ def test_json_errors(tmp_path):
     p.write_text('{"instructions": [{"folding-lines": [[[1, 2], [3, 4]]]}]}')
     with pytest.raises(InstructionError, match=r"template: template image .*towel-template.png is missing"):
         load_json_instruction(p)
+
+
+def test_yaml_sim_garment_template_in_garment_metres():
+    ins = load_instruction(DATA / "instructions" / "tshirt-sim.yaml")
+    assert ins.template.shape == (192, 256) and np.allclose(ins.T_net_template, np.eye(3))
+    line = ins.alternatives[0].lines[0]  # x = -0.11 m, travelling to the collar = image up, left of the centre
+    assert line.end[1] < line.start[1] and line.start[0] < 128
+    flat = get_garment("tshirt").template_mask(network_intrinsics(), PHOXI_T_WORLD_CAMERA)
+    assert abs(ins.flat_area_net_px - flat.sum()) < 50
+
+
+@pytest.mark.parametrize("text, match", [
+    ("template: {garment: sock}\nalternatives: [{lines: [[[0, 0], [1, 1]]]}]\n",
+     r"bad.yaml:1: template.garment: unknown garment 'sock'; valid: tshirt"),
+    ("template: {garment: towel, frame: full}\nalternatives: [{lines: [[[0, 0], [1, 1]]]}]\n",
+     r"template.frame: a garment template is rendered in the network view"),
+    ("template: {mask: t.png}\nunits: garment_m\nalternatives: [{lines: [[[0, 0], [1, 1]]]}]\n",
+     r"units: garment_m needs template.garment"),
+    ("template: {mask: t.png, garment: towel}\nalternatives: [{lines: [[[0, 0], [1, 1]]]}]\n",
+     r"template: expected a mapping with exactly one of 'mask'"),
+])
+def test_yaml_garment_template_errors(tmp_path, text, match):
+    with pytest.raises(InstructionError, match=match):
+        load_yaml_instruction(_write(tmp_path, text))
