@@ -18,7 +18,23 @@ from skills.planning import make_motion_backend  # noqa: E402
 from skills.types import GripperStep, TrajectoryStep  # noqa: E402
 from world.yumi_hw import make_yumi_world  # noqa: E402
 
-P1, P2 = PlanarPose(0.45, 0.12, np.pi, 0.045), PlanarPose(0.45, -0.12, np.pi, 0.045)
+# Candidate folds (both arms: pick at (x, +-y), place dx closer to the robot). The first one the motion layer can
+# plan from home is run, so the test follows the motion layer's reach without depending on one exact pose.
+CANDIDATES = [(0.45, 0.12, -0.10), (0.50, 0.12, -0.10), (0.45, 0.15, -0.10), (0.50, 0.15, -0.15)]
+
+
+def _fold_action(ctx, q_home):
+    from skills.errors import SkillFailure
+    failures = []
+    for x, y, dx in CANDIDATES:
+        p1, p2 = PlanarPose(x, y, np.pi, 0.045), PlanarPose(x, -y, np.pi, 0.045)
+        action = FoldAction(p1, p1.moved(dx=dx), p2, p2.moved(dx=dx))
+        try:
+            Fold().plan(action, ctx, q_start=q_home)
+            return action
+        except SkillFailure as e:
+            failures.append(str(e))
+    pytest.fail("the motion layer plans none of the candidate folds: " + " | ".join(failures))
 
 
 def test_fold_planned_by_the_motion_layer_runs_on_the_fake_controller(tmp_path):
@@ -31,7 +47,7 @@ def test_fold_planned_by_the_motion_layer_runs_on_the_fake_controller(tmp_path):
                 arm.target = ("127.0.0.1", world.robot.egm_ports[a])
             ctx = SkillContext(robot=world.robot, motion=make_motion_backend(dt_s=world.robot.control_dt_s),
                                world=world)
-            res = Fold().run(FoldAction(P1, P1.moved(dx=-0.15), P2, P2.moved(dx=-0.15)), ctx)
+            res = Fold().run(_fold_action(ctx, world.robot.joint_positions()), ctx)
             assert res.ok, (res.reason, res.message)
             q_end = world.robot.joint_positions()
     finally:

@@ -10,11 +10,12 @@ import textwrap
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from test_yumi_hw_fakes import FakeEgmArm, FakeRws, write_config
+from test_yumi_hw_fakes import FakeEgmArm, FakeRws, _checked, min_jerk, write_config
 from test_yumi_hw_robot import Rig
-from world.types import HOME_LEFT, HOME_RIGHT
+from world.types import HOME_LEFT, HOME_Q, HOME_RIGHT
 from world.yumi_hw.__main__ import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -42,16 +43,19 @@ def test_cli_bad_config_exits_2_with_one_line(tmp_path, capsys):
 
 
 _CHILD = textwrap.dedent("""
-    import sys
-    sys.path.insert(0, {tests!r})
-    from test_yumi_hw_fakes import _checked, min_jerk
-    from world.types import HOME_Q
+    import faulthandler, signal, sys
+    faulthandler.register(signal.SIGUSR1)  # the parent asks for the stacks if the child hangs
+    import numpy as np
+    from world.types import JointTrajectory
     from world.yumi_hw import load_config, make_yumi_world
+    z = np.load({traj!r})
+    traj = JointTrajectory(z["t_s"], z["q"], z["qd"], checked_fingerprint=str(z["fp"]))  # checked by the parent
+    assert traj.is_checked
     world = make_yumi_world(config=load_config({cfg!r}))
     world.connect()
     print("ports", world.robot.egm_ports["left"], world.robot.egm_ports["right"], flush=True)
     sys.stdin.readline()
-    world.robot.execute(_checked(min_jerk(HOME_Q, HOME_Q + 0.3, 20.0)))
+    world.robot.execute(traj)
     print("finished without being stopped", flush=True)
 """)
 
@@ -61,7 +65,9 @@ def test_sigterm_mid_motion_stops_egm_and_rapid_before_exit(tmp_path):
     arms = {"left": FakeEgmArm(HOME_LEFT), "right": FakeEgmArm(HOME_RIGHT)}
     rws = FakeRws(arms)
     cfg = write_config(tmp_path, rws.url, **{"safety.speed_ratio": 0.2})
-    script = _CHILD.format(tests=str(ROOT / "tests"), cfg=cfg.source_path)
+    traj = _checked(min_jerk(HOME_Q, HOME_Q + 0.3, 20.0))  # the motion layer's check, here in the parent
+    np.savez(tmp_path / "traj.npz", t_s=traj.t_s, q=traj.q, qd=traj.qd, fp=traj.checked_fingerprint)
+    script = _CHILD.format(traj=str(tmp_path / "traj.npz"), cfg=cfg.source_path)
     child = subprocess.Popen([sys.executable, "-c", script], cwd=ROOT, stdin=subprocess.PIPE,
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -76,7 +82,13 @@ def test_sigterm_mid_motion_stops_egm_and_rapid_before_exit(tmp_path):
             time.sleep(0.01)
         assert len(arms["left"].records) >= 50
         child.send_signal(signal.SIGTERM)
-        out, err = child.communicate(timeout=10)
+        try:
+            out, err = child.communicate(timeout=15)
+        except subprocess.TimeoutExpired:
+            child.send_signal(signal.SIGUSR1)
+            time.sleep(1.0)
+            child.kill()
+            pytest.fail("child still running 15 s after SIGTERM:\n" + child.communicate()[1])
     finally:
         if child.poll() is None:
             child.kill()

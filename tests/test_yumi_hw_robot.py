@@ -233,3 +233,23 @@ def test_gripper_after_a_fault_raises(rig):
     robot.execute(_checked(min_jerk(HOME_Q, GOAL, 0.3)))
     with pytest.raises(ControllerError, match="reconnect"):
         robot.set_gripper("left", True)
+
+
+def test_signal_swallowed_by_a_library_still_stops_the_motion(rig):
+    """abb-robot-client's EGM socket calls have a bare ``except:``; a SIGINT landing there must not be lost."""
+    import signal
+    from world.yumi_hw import safety
+    robot = rig.connect()
+    seen = []
+
+    def swallow(cycle, t, q):
+        seen.append(cycle)
+        if cycle == 20:
+            try:
+                safety._unwind(signal.SIGINT, None)  # what the handler does ...
+            except BaseException:  # ... and what a bare except does with it
+                pass
+    robot.on_cycle = swallow
+    with pytest.raises(KeyboardInterrupt):
+        robot.execute(_checked(min_jerk(HOME_Q, GOAL, 1.0)))
+    assert seen[-1] == 20 and rig.stopped_cleanly()

@@ -24,6 +24,7 @@ from world.yumi_hw.controller import SG_GRIP_IN, SG_MOVE_TO, Controller, Control
 from world.yumi_hw.egm_channel import EgmChannel
 from world.yumi_hw.errors import ControllerError
 from world.yumi_hw.joints import trajectory_problems
+from world.yumi_hw import safety
 from world.yumi_hw.safety import StopGuard
 from world.yumi_hw.streaming import hold, stream
 
@@ -141,14 +142,16 @@ class YumiRobot(Robot):
             return self._refuse("; ".join(problems))
         if self.dry_run:
             return self._refuse("dry run: trajectory checked, nothing sent", dry_run=True)
+        safety.clear_pending()
         try:
             for ch in self.channels.values():
                 ch.drain()  # forget feedback queued before this motion
             self.controller.egm_start()
-            res = stream(self.channels, traj, self.cfg.egm, self.cfg.safety.speed_ratio, self.on_cycle)
+            res = stream(self.channels, traj, self.cfg.egm, self.cfg.safety.speed_ratio, self._cycle)
             if res.ok or res.reason == "refused":
                 self.controller.egm_stop()
         except BaseException as e:  # exceptions, Ctrl-C, SIGTERM: stop first, then let it propagate
+            safety.clear_pending()
             self.emergency_stop(f"{type(e).__name__} during the motion: {e}")
             raise
         if not (res.ok or res.reason == "refused"):
@@ -159,6 +162,11 @@ class YumiRobot(Robot):
                                details={"message": res.message, "cycles": res.cycles, "controller_errors": errors,
                                         "max_tracking_error_rad": res.max_tracking_error_rad,
                                         "speed_ratio": self.cfg.safety.speed_ratio})
+
+    def _cycle(self, cycle: int, t_s: float, q_cmd: np.ndarray) -> None:
+        safety.raise_pending()  # a Ctrl-C / SIGTERM that a library swallowed still ends the motion
+        if self.on_cycle is not None:
+            self.on_cycle(cycle, t_s, q_cmd)
 
     # -- grippers -------------------------------------------------------------------------------------------------
     def set_gripper(self, arm: str, closed: bool) -> bool:

@@ -3,7 +3,8 @@
 Signal handlers never talk to the controller themselves (they may interrupt an RWS call half-way); they raise
 ``KeyboardInterrupt`` (SIGINT) or ``SystemExit`` (SIGTERM, SIGHUP) so that the ``except``/``finally`` blocks of
 :meth:`YumiRobot.execute` and the world's context manager stop EGM and RAPID on the way out, and ``atexit`` closes
-whatever is still connected.
+whatever is still connected. The exception is also remembered, so one swallowed by a library's bare ``except:``
+is raised again at the next streaming cycle (:func:`raise_pending`).
 """
 
 from __future__ import annotations
@@ -19,10 +20,25 @@ _SIGNALS = tuple(s for s in (getattr(signal, "SIGINT", None), getattr(signal, "S
                              getattr(signal, "SIGHUP", None)) if s is not None)
 
 
+_pending: list[BaseException] = []  # a signal's exception until it is known to have been delivered
+
+
 def _unwind(signum, frame):
-    if signum == signal.SIGINT:
-        raise KeyboardInterrupt
-    raise SystemExit(128 + signum)
+    exc = KeyboardInterrupt() if signum == signal.SIGINT else SystemExit(128 + signum)
+    _pending[:] = [exc]
+    raise exc
+
+
+def raise_pending() -> None:
+    """Raise again a signal's exception that a bare ``except:`` swallowed (abb-robot-client 0.4.0 wraps its EGM
+    ``recvfrom``/``sendto`` in one). The streaming loop calls this every cycle."""
+    if _pending:
+        raise _pending.pop()
+
+
+def clear_pending() -> None:
+    """The signal's exception is being handled (or is stale): forget it."""
+    _pending.clear()
 
 
 class StopGuard:
