@@ -14,10 +14,9 @@ from executive.errors import ComponentUnavailableError
 
 TARGETS: dict[str, dict[str, str]] = {
     "policy": {
-        "bimama": "models.policy:BiMaMaPolicy",
-        "max_value_map": "models.baselines:MaxValueMapPolicy",
-        "heuristic": "models.baselines:HeuristicPolicy",
-        "oracle": "models.baselines:OraclePolicy",
+        "bimama": "executive.adapters.policy:bimama_policy",  # models.policy.BiMaMaPolicy + --checkpoint
+        "max_value_map": "executive.adapters.policy:max_value_map_policy",  # models.baselines.MaxValueMapPolicy
+        "oracle": "executive.adapters.policy:OraclePolicy",  # ground truth via skills.oracle (sim/mock only)
     },
     "skill": {
         "fling": "skills.fling:Fling",
@@ -27,15 +26,15 @@ TARGETS: dict[str, dict[str, str]] = {
         "move": "skills.move:Move",
         "fold": "skills.fold:Fold",
         "two_second_fold": "skills.two_second_fold:TwoSecondFold",
-        "reset": "skills.reset:RandomDrop",
+        "reset": "skills.reset:Reset",
         "home": "skills.home:Home",
     },
     "perception": {
-        "default": "perception.pipeline:Perception",
+        "default": "executive.adapters.perception:PerceptionFacade",
     },
     "backend": {},  # worlds come from world.backends.make_world unless a backend is registered here (tests)
     "motion": {
-        "default": "skills.planning:motion_backend",  # a function: motion_backend(world) -> MotionBackend
+        "default": "executive.adapters.skills:motion_backend",  # skills.planning.make_motion_backend
     },
 }
 _FACTORIES: dict[tuple[str, str], Callable[..., Any]] = {}

@@ -115,8 +115,9 @@ class RerunRecorder(Recorder):
         if world:
             from world.types import MATTRESS_TOP_Z_M
 
-            o = np.array([[p[0], p[1], MATTRESS_TOP_Z_M] for p in world], dtype=float)
-            v = np.array([[0.05 * np.cos(p[2]), 0.05 * np.sin(p[2]), 0.0] for p in world])
+            xyy = [(p.x, p.y, p.yaw) if hasattr(p, "yaw") else tuple(p[:3]) for p in world]
+            o = np.array([[x, y, MATTRESS_TOP_Z_M] for x, y, _ in xyy], dtype=float)
+            v = np.array([[0.05 * np.cos(a), 0.05 * np.sin(a), 0.0] for _, _, a in xyy])
             self.rec.log("world/poses", rr.Arrows3D(origins=o, vectors=v, labels=[prim] * len(o)))
         maps = getattr(action, "value_maps", None)
         if maps is not None:

@@ -35,7 +35,9 @@ class LazySkills(Mapping):
 
     def __getitem__(self, primitive: str):
         if primitive not in self.cache:
-            self.cache[primitive] = components.resolve("skill", primitive, world=self.world)
+            from executive.adapters.skills import wrap
+
+            self.cache[primitive] = wrap(components.resolve("skill", primitive, world=self.world))
         return self.cache[primitive]
 
     def __iter__(self):
@@ -76,6 +78,9 @@ def run_episode(tree_spec: TreeSpec, ctx: EpisodeContext, cfg: RunConfig) -> Epi
     snapshot = py_trees.visitors.SnapshotVisitor()
     tree.add_visitor(snapshot)
     ctx.recorder.bind(ctx)
+    for part in (ctx.policy, ctx.perception):
+        if hasattr(part, "bind"):
+            part.bind(ctx)
     tree.setup(timeout=py_trees.common.Duration.INFINITE, context=ctx)
     m = ctx.metrics
     m.start_s = ctx.now()

@@ -1,0 +1,134 @@
+"""The Perception facade the leaves call, over ``perception`` (segmentation, checks, heuristics, registration,
+folding, 2-second fold) and the pixel->world conversion of ``skills.pixels``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from executive.ports import Action
+
+
+@dataclass
+class FacadeRegistration:
+    instruction: Any  # perception.types.Instruction
+    registration: Any  # perception.types.Registration
+    alternative: int
+    fold_lines: list = field(default_factory=list)  # perception.types.FoldLine in network pixels
+
+
+class PerceptionFacade:
+    """``flat_area_px``: coverage denominator; default: the garment's flat layout (ground truth, projected once)
+    or, without ground truth, the instruction template of the episode's garment."""
+
+    def __init__(self, world: Any = None, flat_area_px: float | None = None, garment: str = ""):
+        self.world, self.flat_area_px, self.garment = world, flat_area_px, garment
+        self._seg_cache: tuple[int, Any] | None = None
+
+    @classmethod
+    def from_world(cls, world: Any, **kw) -> "PerceptionFacade":
+        return cls(world, **kw)
+
+    def bind(self, ctx) -> None:
+        self.garment = self.garment or ctx.garment
+
+    # ---- segmentation -------------------------------------------------------------------------------------------
+    def seg(self, obs):
+        from perception.segmentation import segment_observation
+
+        if self._seg_cache is None or self._seg_cache[0] != id(obs):
+            self._seg_cache = (id(obs), segment_observation(obs))
+        return self._seg_cache[1]
+
+    def _seg_of(self, mask, obs):
+        from perception.segmentation import segmentation_from_mask
+
+        s = self.seg(obs)
+        return s if np.array_equal(s.mask, mask) else segmentation_from_mask(np.asarray(mask, bool))
+
+    def segment(self, obs) -> np.ndarray:
+        return self.seg(obs).mask
+
+    def _flat_area(self, obs) -> float:
+        if self.flat_area_px:
+            return self.flat_area_px
+        gt = getattr(self.world, "ground_truth", None)
+        if gt is not None:
+            import cv2
+
+            from perception.camera import world_to_pixel
+
+            uv = world_to_pixel(gt.flat_node_positions(), obs.intrinsics, obs.T_world_camera)
+            img = np.zeros(obs.gray.shape, np.uint8)
+            for tri in np.asarray(gt.triangles()):
+                cv2.fillConvexPoly(img, np.round(uv[tri]).astype(np.int32), 1)
+            self.flat_area_px = float(img.sum())
+        else:
+            from perception.instructions import load_instruction
+
+            self.flat_area_px = float(load_instruction(self.garment).template_net().sum())
+        return self.flat_area_px
+
+    def coverage(self, mask, obs) -> float:
+        from perception.segmentation import coverage
+
+        return coverage(np.asarray(mask, bool), self._flat_area(obs))
+
+    def too_far(self, mask, obs) -> bool:
+        from perception.checks import too_far_for_action
+
+        return bool(too_far_for_action(self._seg_of(mask, obs)))
+
+    # ---- actions ------------------------------------------------------------------------------------------------
+    def move_closer_action(self, mask, obs) -> Action:
+        from perception.heuristics import plan_move
+        from skills.pixels import pose_from_pixel, xy_from_pixel
+
+        seg = self._seg_of(mask, obs)
+        plan = plan_move(seg)
+        if not plan.ok:
+            raise ValueError(f"no move plan: {plan.reason}")
+        (u1, v1), (u2, v2) = plan.picks[0], plan.picks[-1]
+        p1 = pose_from_pixel(u1, v1, None, obs, theta=plan.angles[0])
+        p2 = pose_from_pixel(u2, v2, None, obs, theta=plan.angles[-1])
+        c = np.array(xy_from_pixel(*seg.centroid, obs))
+        t = np.array(xy_from_pixel(*plan.extra["target"], obs))
+        return Action("move", p1, p2, 1.0, pixel_poses=(plan.picks[0], plan.picks[-1]),
+                      details={"shift_xy": tuple(map(float, t - c))})
+
+    def register_instruction(self, mask, obs, instruction: str) -> FacadeRegistration:
+        from perception.instructions import load_instruction
+        from perception.registration import choose_alternative, register
+
+        inst = load_instruction(instruction or self.garment)
+        reg = register(self._seg_of(mask, obs), inst)
+        idx, alt = choose_alternative(inst, reg)
+        return FacadeRegistration(inst, reg, idx, list(alt.lines))
+
+    def fold_action(self, registration: FacadeRegistration, index: int, mask, obs) -> Action:
+        from perception.folding import plan_fold
+        from skills.pixels import pose_from_pixel
+
+        seg = self._seg_of(mask, obs)
+        line = registration.fold_lines[index]
+        if registration.instruction.name.startswith("2s"):
+            from perception.two_second import two_second_grasps
+
+            g = two_second_grasps(seg, line)
+            if not g.ok:
+                raise ValueError(f"no 2-second-fold grasps: {g.reason}")
+            p1 = pose_from_pixel(*g.pick_left, None, obs, theta=g.angle)
+            p2 = pose_from_pixel(*g.regrasp_left, None, obs, theta=g.angle)
+            return Action("two_second_fold", p1, p2, 1.0, pixel_poses=(g.pick_left, g.regrasp_left))
+        plan = plan_fold(seg, line)
+        if not plan.ok:
+            raise ValueError(f"no fold plan for line {index}: {plan.reason}")
+        picks = [pose_from_pixel(u, v, None, obs, theta=a) for (u, v), a in zip(plan.picks, plan.angles)]
+        places = [pose_from_pixel(u, v, None, obs, theta=a) for (u, v), a in zip(plan.places, plan.angles)]
+        details = {"place_1": places[0], "fold_index": index}
+        if len(picks) > 1:
+            details["place_2"] = places[1]
+        return Action("fold", picks[0], picks[1] if len(picks) > 1 else None, 1.0,
+                      pixel_poses=tuple(plan.picks), details=details)

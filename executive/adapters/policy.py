@@ -1,0 +1,99 @@
+"""Policies behind the executive's Policy port: ``models`` policies and a ground-truth oracle."""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+from executive.ports import SMOOTHED, Action
+
+SMOOTHING = ("fling", "pick_and_place", "drag", "fling_to_fold")
+
+
+def _name(p: Any) -> str:
+    return str(getattr(p, "value", p))
+
+
+class ModelPolicy:
+    """A ``models.policy.Policy`` (``propose(obs, reach) -> Proposal`` of pixel-pose candidates, best first).
+
+    ``act`` converts the first ``max_candidates`` candidates to world poses (``skills.pixels``, which goes through
+    ``perception.camera``) and returns the best with the others as ``alternatives`` (next-best on IK failures).
+    """
+
+    def __init__(self, policy: Any, max_candidates: int = 20, reach: Any = None):
+        self.policy, self.max_candidates, self.reach = policy, max_candidates, reach
+
+    def act(self, observation, ctx) -> Action:
+        from skills.pixels import pose_from_pixel_pose
+
+        prop = self.policy.propose(observation, self.reach)
+        prim = _name(prop.primitive)
+        cands = list(itertools.islice(iter(prop), self.max_candidates))
+        if prim == SMOOTHED or not cands:
+            score = float(cands[0].score) if cands else 1.0
+            return Action(SMOOTHED, score=score, details={"probs": getattr(prop, "primitive_probs", None)})
+        actions = []
+        for c in cands:
+            p1 = None if c.pose1 is None else pose_from_pixel_pose(c.pose1, observation)
+            p2 = None if c.pose2 is None else pose_from_pixel_pose(c.pose2, observation)
+            px = tuple(tuple(p) for p in (c.pose1, c.pose2) if p is not None)
+            actions.append(Action(_name(c.primitive), p1, p2, float(c.score), pixel_poses=px,
+                                  value_maps=(getattr(prop, "info", None) or {}).get("value_maps"),
+                                  details={"arms": getattr(c, "arms", None), "rank": getattr(c, "rank", 0)}))
+        first = actions[0]
+        return Action(first.primitive, first.pose_1, first.pose_2, first.score, first.pixel_poses, first.value_maps,
+                      tuple(actions[1:]), first.details)
+
+
+def _load_net(checkpoint: str | None, name: str):
+    if not checkpoint:
+        raise ValueError(f"policy {name!r} needs a trained network: pass --checkpoint PATH")
+    from models.checkpoint import load_checkpoint
+
+    net, _ = load_checkpoint(checkpoint)
+    return net
+
+
+def bimama_policy(world: Any = None, checkpoint: str | None = None, **kw) -> ModelPolicy:
+    from models.policy import BiMaMaPolicy
+
+    return ModelPolicy(BiMaMaPolicy(_load_net(checkpoint, "bimama"), **kw))
+
+
+def max_value_map_policy(world: Any = None, checkpoint: str | None = None, **kw) -> ModelPolicy:
+    from models.baselines import MaxValueMapPolicy
+
+    return ModelPolicy(MaxValueMapPolicy(_load_net(checkpoint, "max_value_map"), **kw))
+
+
+class OraclePolicy:
+    """Simulation/mock only: flings at the garment's ground-truth keypoints (``skills.oracle.FLING_KEYPOINTS``) until
+    the perceived coverage reaches ``smoothed_coverage``, then answers Sufficiently Smoothed. A baseline and a
+    smoke test of the product path, never a learned policy."""
+
+    def __init__(self, world: Any, smoothed_coverage: float = 0.85):
+        if getattr(world, "ground_truth", None) is None:
+            raise ValueError("the oracle policy needs a world with ground truth (sim or mock)")
+        self.world, self.smoothed_coverage = world, smoothed_coverage
+
+    @classmethod
+    def from_world(cls, world: Any, **kw) -> "OraclePolicy":
+        return cls(world, **kw)
+
+    def act(self, observation, ctx) -> Action:
+        import numpy as np
+
+        from skills.oracle import FLING_KEYPOINTS, grasp_at
+
+        cov = float(ctx.perception.coverage(ctx.perception.segment(observation), observation))
+        if cov >= self.smoothed_coverage:
+            return Action(SMOOTHED, score=cov)
+        gt = self.world.ground_truth
+        names = FLING_KEYPOINTS.get(ctx.garment)
+        if names is None:
+            raise ValueError(f"no oracle fling keypoints for garment {ctx.garment!r}; known: "
+                             f"{', '.join(FLING_KEYPOINTS)}")
+        kp, centre = gt.keypoints(), gt.node_positions()[:, :2].mean(axis=0)
+        p1, p2 = (grasp_at(kp[k], centre - kp[k][:2]) for k in names)
+        return Action("fling", p1, p2, 1.0 - cov, details={"coverage": cov})

@@ -1,0 +1,45 @@
+"""``skills`` primitives behind the executive's Skill port, and the motion backend they need."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class SkillAdapter:
+    """Builds the primitive's own action type from the executive's generic action, then runs it.
+
+    The generic action is used as is when it already has the right type, or via ``details["skill_action"]`` when a
+    policy supplied a typed action, else through ``action_type.from_generic(action)``. The episode context serves as
+    the skill's ``SkillContext`` (it has ``robot``, ``motion``, ``rng``, ``world``, ``garment``).
+    """
+
+    def __init__(self, skill: Any):
+        self.skill = skill
+        self.name = getattr(skill, "name", type(skill).__name__)
+
+    def typed_action(self, action: Any) -> Any:
+        at = self.skill.action_type
+        if isinstance(action, at):
+            return action
+        typed = (getattr(action, "details", None) or {}).get("skill_action")
+        if isinstance(typed, at):
+            return typed
+        return at.from_generic(action)
+
+    def run(self, action: Any, ctx: Any):
+        if getattr(ctx, "motion", None) is None:
+            raise RuntimeError(f"skill {self.name!r} needs a motion backend (ctx.motion); none was resolved")
+        return self.skill.run(self.typed_action(action), ctx)
+
+
+def wrap(skill: Any) -> Any:
+    """Wrap a ``skills.base.Skill`` (it has ``action_type``); anything else already speaks the port."""
+    return SkillAdapter(skill) if hasattr(skill, "action_type") and hasattr(skill, "plan") else skill
+
+
+def motion_backend(world: Any):
+    """``skills.planning.make_motion_backend`` at the world's control rate."""
+    from skills.planning import make_motion_backend
+
+    dt = float(getattr(getattr(world, "robot", None), "control_dt_s", 0.004))
+    return make_motion_backend(dt_s=dt)

@@ -1,0 +1,114 @@
+"""Adapters from models/skills/perception to the executive's ports."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from executive import components
+from executive.adapters.perception import PerceptionFacade
+from executive.adapters.policy import ModelPolicy
+from executive.adapters.skills import SkillAdapter, wrap
+from executive.ports import SMOOTHED, Action, as_skill_result
+from executive_fakes import clear_blackboard, make_ctx  # noqa: F401
+
+
+@pytest.fixture(scope="module")
+def mock_world():
+    from world.backends import make_world
+
+    w = make_world("mock", garment="towel", seed=0)
+    w.connect()
+    w.reset_scene(1)
+    yield w
+    w.close()
+
+
+def test_skill_adapter_builds_the_typed_action():
+    from skills import Fling, FlingAction, PlanarPose
+
+    adapter = wrap(Fling())
+    assert isinstance(adapter, SkillAdapter)
+    typed = adapter.typed_action(Action("fling", (0.4, 0.2, 0.0), (0.4, -0.2, 3.1), 0.9))
+    assert isinstance(typed, FlingAction) and typed.pose_2 == PlanarPose(0.4, -0.2, 3.1)
+    given = FlingAction(PlanarPose(0.5, 0.1, 0.0), PlanarPose(0.5, -0.1, 0.0))
+    assert adapter.typed_action(Action("fling", None, None, 1.0, details={"skill_action": given})) is given
+
+
+def test_skills_result_is_normalised():
+    from skills.types import Reason, SkillResult
+
+    r = as_skill_result(SkillResult("fling", False, Reason.IK_FAILED, "no IK", phase_s={"plan": 0.5, "motion": 0.0}))
+    assert (r.status, r.robot_time_s) == ("unreachable", 0.5) and "no IK" in r.reason
+    g = as_skill_result(SkillResult("fling", False, Reason.GRASP_FAILED, "", holding={"left": True, "right": False}))
+    assert g.status == "grasp_failed" and g.holding == (True, False)
+    assert as_skill_result(SkillResult("fling", True)).ok
+
+
+class _Proposal:
+    def __init__(self, primitive, cands):
+        self.primitive, self.cands, self.primitive_probs, self.info = primitive, iter(cands), None, {}
+
+    def __iter__(self):
+        return self.cands
+
+
+def test_model_policy_converts_pixels_and_keeps_next_best(mock_world):
+    from models.action import Action as PixAction
+    from models.action import PixelPose, Primitive
+    from skills.pixels import pose_from_pixel_pose
+
+    obs = mock_world.camera.capture()
+    cands = [PixAction(Primitive.FLING, PixelPose(100 + i, 90, 3), PixelPose(160, 95 + i, 12), 0.9 - 0.1 * i)
+             for i in range(4)]
+
+    class P:
+        def propose(self, obs, reach=None):
+            return _Proposal(Primitive.FLING, cands)
+
+    a = ModelPolicy(P(), max_candidates=3).act(obs, None)
+    assert a.primitive == "fling" and a.score == pytest.approx(0.9)
+    assert a.pose_1 == pose_from_pixel_pose(cands[0].pose1, obs)
+    assert [x.score for x in a.alternatives] == pytest.approx([0.8, 0.7])
+    assert a.pixel_poses == ((100, 90, 3), (160, 95, 12))
+
+    class Done:
+        def propose(self, obs, reach=None):
+            return _Proposal(Primitive.DONE, [PixAction(Primitive.DONE, None, None, 0.97)])
+
+    d = ModelPolicy(Done()).act(obs, None)
+    assert d.primitive == SMOOTHED and d.score == pytest.approx(0.97)
+
+
+def test_perception_facade_on_the_mock(mock_world):
+    ctx = make_ctx(world=mock_world, garment="towel")
+    f = PerceptionFacade.from_world(mock_world)
+    f.bind(ctx)
+    obs = mock_world.camera.capture()
+    mask = f.segment(obs)
+    assert mask.dtype == bool and mask.shape == (192, 256) and mask.any()
+    cov = f.coverage(mask, obs)
+    assert 0.0 < cov <= 1.0 and f.flat_area_px > mask.sum() * 0.5
+    assert isinstance(f.too_far(mask, obs), bool)
+
+
+def test_bimama_without_checkpoint_names_the_flag():
+    from executive.errors import ComponentUnavailableError
+
+    with pytest.raises(ComponentUnavailableError, match="needs a trained network: pass --checkpoint"):
+        components.resolve("policy", "bimama")
+
+
+@pytest.mark.slow
+def test_product_path_on_the_mock_runs_real_skills(mock_world):
+    """Oracle policy + perception facade + real skills and motion layer, one action."""
+    from executive.loader import load_tree
+    from executive.runner import RunConfig, run_episodes
+
+    policy = components.resolve("policy", "oracle", world=mock_world)
+    perception = components.resolve("perception", "default", world=mock_world)
+    motion = components.resolve("motion", "default", world=mock_world)
+    [m] = run_episodes(load_tree("trees/smooth.yaml", {"horizon": 1}), mock_world, policy, perception,
+                       RunConfig(garment="towel", seed=2), motion=motion)
+    assert m.status in ("SUCCESS", "FAILURE") and m.actions  # skills ran; their outcome is the skills' business
+    assert all(a.status in ("ok", "grasp_failed", "unreachable", "collision", "error") for a in m.actions)
