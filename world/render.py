@@ -5,13 +5,14 @@ horizontal plane (the mattress). Output :class:`Frame`: ``gray`` uint8 (H, W) wi
 PhoXi-like gamma, ``depth_m`` float32 optical-axis depth (0 = no return) and ``ids`` int16 (which object:
 :data:`ID_MATTRESS`, :data:`ID_CLOTH`, :data:`ID_ROBOT`, :data:`ID_NONE`).
 
-Method: project the vertices; test the pixel centres of every triangle's screen box with affine barycentrics, boxes
-grouped by power-of-two size so each test is one broadcast; depth is perspective-correct (1/z is affine in screen
-space). Capsules are ray-cast exactly over their (split) screen boxes. The nearest candidate per pixel wins
-(``np.minimum.at`` z-buffer), so overlapping layers are each counted once (no even-odd cancellation). Shading
-interpolates per-vertex intensities ``albedo * (ambient + (1 - ambient) * |n . l|)`` perspective-correctly; the
-light is directional, by default 25 degrees off the optical axis (the PhoXi's projector sits beside its camera), so
-the two flanks of a wrinkle differ. No clipping: triangles with a vertex nearer than ``near_m`` are dropped.
+Method (world/render_raster.py): project the vertices; test the pixel centres of every triangle's screen box with
+affine barycentrics, boxes grouped by block size so each test is one broadcast; depth is perspective-correct (1/z is
+affine in screen space). Capsules are ray-cast exactly over per-row spans that bound their silhouette. The nearest
+candidate per pixel wins (``np.minimum.at`` z-buffer), so overlapping layers are each counted once (no even-odd
+cancellation). Shading interpolates per-vertex intensities ``albedo * (ambient + (1 - ambient) * |n . l|)``
+perspective-correctly; the light is directional, by default 25 degrees off the optical axis (the PhoXi's projector
+sits beside its camera), so the two flanks of a wrinkle differ. No clipping: triangles with a vertex nearer than
+``near_m`` are dropped.
 """
 
 from __future__ import annotations

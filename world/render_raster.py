@@ -1,8 +1,9 @@
 """Low-level rasterisation for world/render.py, all in the camera frame / pixel coordinates of one image.
 
 ``triangle_candidates``: pixel centres inside projected triangles, with affine barycentrics and perspective-correct
-depth; boxes are grouped by block size so each group is one broadcast. ``capsule_hits``: exact ray-capsule
-intersections over the capsules' screen boxes (a flat ragged pixel list). Both bound their memory per chunk.
+depth; boxes are grouped by block size so each group is one broadcast, in chunks of at most _MAX_CANDIDATES tests.
+``capsule_hits``: exact ray-capsule intersections over per-row spans that bound each capsule's silhouette (a flat
+pixel list, at most one image per capsule).
 """
 
 from __future__ import annotations
