@@ -20,6 +20,14 @@ from perception.synthetic import synthetic_frame, warp_params
 DATA = Path(__file__).parent / "data" / "speedfolding"
 BEFORE = sorted(DATA.glob("*-before-color.jpeg"))
 REAL = SegmentParams(exclude_bottom_rows=8)
+# Mask areas (network px) of the before-frames, checked visually once (the masks cover the shirt, prints included,
+# and none of the mattress, overlays or arms): a regression table, +-3 %.
+AREAS = {
+    "2021-12-21-17-52-37-900": 11016, "2021-12-28-11-44-54-592": 20869, "2021-12-29-14-36-38-653": 11778,
+    "2021-12-29-14-37-48-278": 14750, "2022-01-05-10-14-10-154": 18748, "2022-01-31-15-23-42-223": 19279,
+    "2022-02-04-15-00-19-830": 20462, "2022-02-04-16-05-11-145": 21291, "2022-02-06-13-20-32-986": 17373,
+    "2022-02-11-15-25-22-509": 20496, "2022-02-11-15-38-43-497": 5791, "2022-02-14-09-39-29-655": 12540,
+}
 # Website rewards of the self-supervised examples (data README), reproduced with the reference rule.
 REWARDS = {"2022-02-14-09-39-29-655": 0.857, "2022-02-11-15-38-43-497": 0.783, "2021-12-29-14-36-38-653": 0.198,
            "2021-12-29-14-37-48-278": -0.371, "2022-02-11-15-25-22-509": 0.220, "2022-01-31-15-23-42-223": 0.123}
@@ -95,7 +103,7 @@ def test_real_before_frames_cover_garment_not_mattress(path):
     obs = load_frame(path)
     seg = segment_observation(obs, REAL)
     # Checked visually once (docs/perception.md); here: a garment-sized mask, bright inside, dark outside.
-    assert 4000 < seg.area_px < 23000
+    assert abs(seg.area_px / AREAS[path.name[:23]] - 1) < 0.03
     assert obs.gray[seg.mask].mean() > 150
     outside = ~cv2.dilate(seg.mask.astype(np.uint8), np.ones((7, 7), np.uint8)).astype(bool)
     outside[-REAL.exclude_bottom_rows:] = False  # the robot arms live there
