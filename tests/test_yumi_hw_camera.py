@@ -47,12 +47,15 @@ def test_recorded_frame_becomes_a_network_observation(tmp_path):
         cam.capture()
 
 
-def test_recorded_camera_plays_the_dataset_in_order_and_loops():
-    cam = RecordedCamera(DATASET, load_calibration(), loop=True)
+def test_recorded_camera_lists_the_dataset_in_order_and_loops(tmp_path):
+    cam = RecordedCamera(DATASET, load_calibration())
     cam.connect()
-    assert len(cam.pairs) == 24 and cam.pairs[0][0].name < cam.pairs[1][0].name
-    for _ in range(25):
-        cam.capture()
+    names = [c.name for c, _ in cam.pairs]
+    assert len(names) == 24 and names == sorted(names) and all(n.endswith("-color.jpeg") for n in names)
+    looping = RecordedCamera(_one_frame_dir(tmp_path), load_calibration(), loop=True)
+    looping.connect()
+    first, again = looping.capture(), looping.capture()
+    assert np.array_equal(first.gray, again.gray)
 
 
 def test_depth_decoding():

@@ -244,7 +244,7 @@ def write_config(tmp_path, rws_url: str, **overrides) -> "object":
         "controller": {"rws_url": rws_url, "http_timeout_s": 1.0},
         "safety": {"speed_ratio": 1.0, "dry_run": False},
         "egm": {"bind_host": LOOPBACK, "ports": {"left": 0, "right": 0}, "watchdog_timeout_s": 0.2,
-                "start_timeout_s": 1.0, "settle_timeout_s": 0.5},
+                "start_timeout_s": 0.5, "settle_timeout_s": 0.5},
         "grippers": {"settle_s": 0.05, "poll_s": 0.01, "settle_timeout_s": 1.0},
         "camera": {"source": "recorded", "recorded_dir": "/work/shared/reference/speedfolding_data/dataset",
                    "calibration": str(PHOXI_CALIBRATION)},
