@@ -77,6 +77,9 @@ def run_episode(tree_spec: TreeSpec, ctx: EpisodeContext, cfg: RunConfig) -> Epi
     tree = py_trees.trees.BehaviourTree(root)
     snapshot = py_trees.visitors.SnapshotVisitor()
     tree.add_visitor(snapshot)
+    # the recording hooks in as tick handlers: time stamps before a tick, statuses/blackboard/state after it
+    tree.add_pre_tick_handler(lambda t: ctx.recorder.set_tick(t.count, ctx.now()))
+    tree.add_post_tick_handler(lambda t: ctx.recorder.log_tree(t, snapshot))
     ctx.recorder.bind(ctx)
     for part in (ctx.policy, ctx.perception):
         if hasattr(part, "bind"):
@@ -86,10 +89,8 @@ def run_episode(tree_spec: TreeSpec, ctx: EpisodeContext, cfg: RunConfig) -> Epi
     m.start_s = ctx.now()
     try:
         for tick in range(cfg.max_ticks):
-            ctx.recorder.set_tick(tick, ctx.now())
             tree.tick()
             m.ticks = tick + 1
-            ctx.recorder.log_tree(tree, snapshot)
             if cfg.progress is not None:
                 tip = tree.tip()
                 cfg.progress(f"tick {tick + 1:5d}  robot {ctx.now() - m.start_s:7.1f} s  actions "
