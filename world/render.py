@@ -173,6 +173,7 @@ class Renderer:
             self._plane_depth = np.where(np.isfinite(depth) & (depth > params.near_m), depth, np.inf)
             self._plane_intensity = self._intensity(plane.albedo, np.array([[0.0, 0.0, 1.0]]))[0]
             self._plane_ids[np.isfinite(self._plane_depth)] = plane.obj_id
+        self._plane_intensities = np.full(H * W, self._plane_intensity)
 
     def _intensity(self, albedo, normals_world: np.ndarray) -> np.ndarray:
         a = self.params.ambient
@@ -183,7 +184,7 @@ class Renderer:
         K, p, R, t = self.K, self.params, self.T[:3, :3], self.T[:3, 3]
         W, H = K.width, K.height
         zbuf = self._plane_depth.copy()
-        intensity = np.full(H * W, self._plane_intensity)
+        intensity = self._plane_intensities.copy()
         ids = self._plane_ids.copy()
         tri_cands, caps = [], None
         parts = list(meshes) + box_meshes(list(boxes))
@@ -202,6 +203,7 @@ class Renderer:
                 iz = 1.0 / pc[:, 2]
                 u, v = K.fx * pc[:, 0] * iz + K.cx, K.fy * pc[:, 1] * iz + K.cy
             tri_cands = triangle_candidates(u, v, iz, f, W, H)
+            fcols = [np.ascontiguousarray(f[:, i]) for i in range(3)]
             for pix, _, z, _, _ in tri_cands:
                 np.minimum.at(zbuf, pix, z)
         if len(capsules):
@@ -213,7 +215,7 @@ class Renderer:
         for pix, tri, z, la, lb in tri_cands:
             win = z == zbuf[pix]
             pix, tri, la, lb = pix[win], tri[win], la[win], lb[win]
-            fa, fb, fc = f[tri, 0], f[tri, 1], f[tri, 2]
+            fa, fb, fc = fcols[0][tri], fcols[1][tri], fcols[2][tri]
             wa, wb, wc = la * iz[fa], lb * iz[fb], (1.0 - la - lb) * iz[fc]  # perspective-correct weights
             intensity[pix] = (wa * vint[fa] + wb * vint[fb] + wc * vint[fc]) / (wa + wb + wc)
             ids[pix] = tri_obj[tri]

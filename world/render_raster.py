@@ -73,14 +73,17 @@ def triangle_candidates(u, v, iz, tris, W, H):
         la = _col(la0, it) + _col(au, it) * du + _col(av, it) * dv
         lb = _col(lb0, it) + _col(bu, it) * du + _col(bv, it) * dv
         inside = (la >= -1e-9) & (lb >= -1e-9) & (la + lb <= 1.0 + 1e-9)
-        n, y, x = np.nonzero(inside)
-        t = it[n]
+        idx = np.flatnonzero(inside)  # 1-D, then divmod on the (fewer) hits: faster than a 3-D nonzero
+        bh, bw = inside.shape[1:]
+        n, rem = np.divmod(idx, bh * bw)
+        y, x = np.divmod(rem, bw)
+        t, la, lb = it[n], la.ravel()[idx], lb.ravel()[idx]
         u_px, v_px = u0[t] + x, v0[t] + y
         ok = (u_px < W) & (v_px < H)  # a block can stick out of a box clipped at the image's right/bottom edge
         if not ok.all():
-            n, y, x, t, u_px, v_px = n[ok], y[ok], x[ok], t[ok], u_px[ok], v_px[ok]
+            t, x, y, la, lb, u_px, v_px = t[ok], x[ok], y[ok], la[ok], lb[ok], u_px[ok], v_px[ok]
         depth = 1.0 / (iz0[t] + izu[t] * x + izv[t] * y)
-        out.append((v_px * W + u_px, t, depth, la[n, y, x], lb[n, y, x]))
+        out.append((v_px * W + u_px, t, depth, la, lb))
     return out
 
 
@@ -160,14 +163,10 @@ def capsule_hits(P0, P1, r, K, W, H, near_m):
     qa = bb * dd - bard * bard
     qb = bp * bard - bb * rdp0
     disc = qb * qb - qa * g(c_body)
-    c = np.nonzero(disc >= 0)[0]
-    k, u_px, v_px, dx, dy, dd, bard, qa, qb, disc, bb, bp = (a[c] for a in (k, u_px, v_px, dx, dy, dd, bard, qa, qb,
-                                                                             disc, bb, bp))
     with np.errstate(divide="ignore", invalid="ignore"):
-        s_body = (-qb - np.sqrt(disc)) / qa
+        s_body = (-qb - np.sqrt(np.maximum(disc, 0.0))) / qa  # rows were pre-bounded: most pixels hit the cylinder
     y = s_body * bard - bp
     body = (y > 0) & (y < bb) & (qa > 1e-15)  # y: axial coordinate (times |ba|) of the first cylinder hit
-    g = lambda a: np.take(a, k)  # noqa: E731
     top = y > 0  # the cap nearest that hit: P1 when past the start, else P0
     cx = np.where(top, g(P1[:, 0].copy()), g(P0[:, 0].copy()))
     cy = np.where(top, g(P1[:, 1].copy()), g(P0[:, 1].copy()))
@@ -176,7 +175,7 @@ def capsule_hits(P0, P1, r, K, W, H, near_m):
     sdisc = sb * sb - dd * (cx * cx + cy * cy + cz * cz - g(r) ** 2)
     with np.errstate(invalid="ignore"):
         s = np.where(body, s_body, (sb - np.sqrt(sdisc)) / dd)
-    hit = np.nonzero((body | (sdisc >= 0)) & (s > near_m))[0]
+    hit = np.nonzero((disc >= 0) & (body | (sdisc >= 0)) & (s > near_m))[0]
     k, u_px, v_px, dx, dy, s, body, y, cx, cy, cz = (a[hit] for a in (k, u_px, v_px, dx, dy, s, body, y, cx, cy, cz))
     t = np.clip(y / baba[k], 0, 1)  # normal = hit point minus its nearest axis point, or minus the cap centre
     ax = np.where(body, P0[k, 0] + t * ba[k, 0], cx)
