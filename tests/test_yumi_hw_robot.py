@@ -227,12 +227,17 @@ def test_consecutive_trajectories_each_start_and_stop_egm(rig):
     assert np.max(np.abs(robot.joint_positions() - GOAL)) < 1e-3
 
 
-def test_gripper_after_a_fault_raises(rig):
+def test_after_a_fault_grippers_refuse_until_reconnected(rig):
     robot = rig.connect()
     rig.rws.egm_enabled = False
     robot.execute(_checked(min_jerk(HOME_Q, GOAL, 0.3)))
     with pytest.raises(ControllerError, match="reconnect"):
         robot.set_gripper("left", True)
+    robot.disconnect()
+    rig.rws.egm_enabled = True
+    rig.connect()  # the operator reconnects (new ephemeral EGM ports): RAPID restarts, motions accepted again
+    assert robot.fault is None and rig.rws.execstate == "running"
+    assert robot.execute(_checked(min_jerk(HOME_Q, GOAL, 0.3))).ok
 
 
 def test_signal_swallowed_by_a_library_still_stops_the_motion(rig):

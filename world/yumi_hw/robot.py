@@ -57,28 +57,39 @@ class YumiRobot(Robot):
 
     # -- lifecycle ------------------------------------------------------------------------------------------------
     def connect(self) -> None:
+        """Open RWS and the EGM sockets, read the state; unless dry run, set the speed ratio, start RAPID and set
+        up the grippers. Clears an earlier fault (the operator has looked at the robot)."""
         self.controller.connect()
-        self.controller.check_tasks()
-        self.status = self.controller.status()
-        for ch in self.channels.values():
-            ch.open()
+        try:
+            self.controller.check_tasks()
+            self.status = self.controller.status()
+            if not self.dry_run and not self.status.motors_on:
+                raise ControllerError("connect", f"motors are not on (controller state {self.status.ctrl_state!r}); "
+                                      "switch them on at the FlexPendant, or set safety.dry_run: true")
+            for ch in self.channels.values():
+                ch.open()
+        except BaseException:
+            for ch in self.channels.values():
+                ch.close()
+            self.controller.close()
+            raise
         self._guard.install()
-        self._connected, self._t0 = True, time.monotonic()
+        self._connected, self._t0, self.fault = True, time.monotonic(), None
         log.info("YuMi connected: %s, %s, RAPID %s, speed %.0f %%, dry_run=%s", self.status.ctrl_state,
                  self.status.opmode, self.status.exec_state, self.status.speed_ratio_percent, self.dry_run)
         for e in self.status.errors:
             log.warning("controller event log: %s", e)
         if self.dry_run:
             return
-        if not self.status.motors_on:
+        try:
+            self.controller.set_speed_ratio(self.cfg.safety.speed_ratio)
+            if self.cfg.controller.start_rapid and self.status.exec_state != "running":
+                self.controller.start_rapid()
+            if self.cfg.grippers.initialize_on_connect:
+                self.controller.gripper_setup()
+        except BaseException:
             self.disconnect()
-            raise ControllerError("connect", f"motors are not on (controller state {self.status.ctrl_state!r}); "
-                                  "switch them on at the FlexPendant, or set safety.dry_run: true")
-        self.controller.set_speed_ratio(self.cfg.safety.speed_ratio)
-        if self.cfg.controller.start_rapid and self.status.exec_state != "running":
-            self.controller.start_rapid()
-        if self.cfg.grippers.initialize_on_connect:
-            self.controller.gripper_setup()
+            raise
 
     def disconnect(self) -> None:
         """Stop EGM (and RAPID if configured), close sockets. Idempotent; the atexit hook calls it too."""
