@@ -209,10 +209,11 @@ class BiMaMaPolicy(Policy):
     name = "bimama"
 
     def __init__(self, net: BiMaMaNet, *, samples_per_map: int = 150, selection=Max(), precision: str = "fp32",
-                 compile: bool = False, seed: int | None = None):
+                 compile: bool = False, seed: int | None = None, keep_maps: bool = False):
         self.runner = NetRunner(net, precision, compile)
         self.cfg = net.cfg
         self.samples_per_map, self.selection = samples_per_map, selection
+        self.keep_maps = keep_maps  # put the two sigmoid value maps (R, H, W) into Proposal.info["value_maps"]
         self.rng = np.random.default_rng(seed)
 
     def choose_primitive(self, probs: np.ndarray) -> Primitive:
@@ -249,8 +250,9 @@ class BiMaMaPolicy(Policy):
         with torch.inference_mode():
             scores = torch.cat([self.runner.pair_grid(descriptors(out1, i1l, R), descriptors(out2, i2r, R)),
                                 self.runner.pair_grid(descriptors(out1, i1r, R), descriptors(out2, i2l, R))])
+        info = {"value_maps": (np.sqrt(w1), np.sqrt(w2))} if self.keep_maps else {}
         return Proposal(prim, probs, self._candidates(prim, scores.numpy(), first, second, n_a, (R, H, W)),
-                        len(scores))
+                        len(scores), info)
 
     def _candidates(self, prim, scores, first, second, n_a, shape) -> Iterator[Action]:
         h1, v1, u1 = (t.numpy() for t in unravel(first, shape))

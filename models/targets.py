@@ -86,3 +86,13 @@ def map_targets(primitive: torch.Tensor, annotated: torch.Tensor, reward: torch.
         weight = w_min + heat * (w_max - w_min)
         out[name] = (reward.float()[:, None, None, None] * heat, weight / weight.mean())
     return out
+
+
+REWARD_GAIN = 64.0  # reference collection reward gain
+
+
+def coverage_reward(area_before: float, area_after: float) -> float:
+    """The reference's collection reward tanh(64 a_b (a_a - a_b)) (facts §2.2), ``a`` = garment area as a fraction
+    of the full 1032x772 frame (multiply a network-view fraction by 875*656 / (1032*772) = 0.72 first). It may be
+    negative; :func:`training_reward` clips it at 0."""
+    return math.tanh(REWARD_GAIN * area_before * (area_after - area_before))

@@ -189,3 +189,9 @@ def test_batchnorm_folding_is_exact(net, image):
     feats, probs = runner.encode(x)
     torch.testing.assert_close(runner.decode(feats, "place"), outs["place"], atol=1e-4, rtol=1e-4)
     np.testing.assert_allclose(probs, torch.softmax(logits, 1).numpy(), atol=1e-5)
+
+
+def test_keep_maps_exposes_the_value_maps(net, image):
+    prop = BiMaMaPolicy(net, seed=0, keep_maps=True, samples_per_map=5).propose(image, primitive=Primitive.FLING)
+    m1, m2 = prop.info["value_maps"]
+    assert m1.shape == (20, H, W) and m1 is m2 and 0 <= m1.min() and m1.max() <= 1

@@ -115,3 +115,9 @@ def test_target_peak_sits_under_the_augmented_marker(seed):
         cu, cv = _find_marker(depth, val, (float(pose[0]), float(pose[1])))
         assert abs(u - cu) <= 1.5 and abs(v - cv) <= 1.5
         assert h == int(round(float(pose[2]) / (2 * math.pi / 20))) % 20
+
+
+def test_reference_collection_reward():
+    from models.targets import coverage_reward
+    assert coverage_reward(0.20, 0.25) == pytest.approx(math.tanh(0.64))  # ~0.565 (facts: 0.20 -> 0.25 gives 0.568)
+    assert coverage_reward(0.25, 0.20) < 0 and coverage_reward(0.2, 0.2) == 0.0
