@@ -250,7 +250,10 @@ class BiMaMaPolicy(Policy):
         with torch.inference_mode():
             scores = torch.cat([self.runner.pair_grid(descriptors(out1, i1l, R), descriptors(out2, i2r, R)),
                                 self.runner.pair_grid(descriptors(out1, i1r, R), descriptors(out2, i2l, R))])
-        info = {"value_maps": (np.sqrt(w1), np.sqrt(w2))} if self.keep_maps else {}
+        info = {}
+        if self.keep_maps:
+            v1 = np.sqrt(w1)
+            info["value_maps"] = (v1, v1 if w2 is w1 else np.sqrt(w2))
         return Proposal(prim, probs, self._candidates(prim, scores.numpy(), first, second, n_a, (R, H, W)),
                         len(scores), info)
 
