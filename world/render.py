@@ -37,6 +37,7 @@ class TriMesh:
     albedo: float = 0.85  # garments are bright (grey ~200+ after gamma)
     obj_id: int = ID_CLOTH
     normals: np.ndarray | None = None
+    closed: bool = False  # a closed convex surface (a box): faces turned away from the camera are skipped
 
 
 @dataclass(frozen=True)
@@ -124,7 +125,7 @@ def box_meshes(boxes: list[Box]) -> list[TriMesh]:
     for bx in boxes:
         T = np.asarray(bx.T_world_box, float)
         nodes = (corners * np.asarray(bx.half_extents_m, float)) @ T[:3, :3].T + T[:3, 3]
-        out.append(TriMesh(nodes, tris, bx.albedo, bx.obj_id, normals @ T[:3, :3].T))
+        out.append(TriMesh(nodes, tris, bx.albedo, bx.obj_id, normals @ T[:3, :3].T, closed=True))
     return out
 
 
@@ -193,6 +194,8 @@ class Renderer:
             for m in parts:
                 x, f = np.asarray(m.nodes, float), np.asarray(m.triangles, np.int64)
                 nrm = vertex_normals(x, f) if m.normals is None else np.asarray(m.normals, float)
+                if m.closed:  # back faces of a closed convex surface are always hidden
+                    f = f[((x[f[:, 0]] - t) * nrm[f[:, 0]]).sum(1) < 0]
                 nodes.append(x), tris.append(f + n0), vint.append(self._intensity(m.albedo, nrm))
                 tri_obj.append(np.full(len(f), m.obj_id, np.int16))
                 n0 += len(x)
