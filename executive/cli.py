@@ -222,6 +222,9 @@ def main(argv: list[str] | None = None) -> int:
             except ImportError as e:
                 raise ExecutiveError(f"--plugin {mod}: {e}") from None
         return a.fn(a)
+    except BrokenPipeError:  # output piped into head & co.
+        sys.stderr.close()
+        return 0
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

@@ -123,3 +123,46 @@ def test_every_leaf_documents_its_ports():
         assert nt.doc, name
         for p, info in {**nt.inputs, **nt.outputs}.items():
             assert info.description, f"{name}.{p}"
+
+
+def test_parallel_builds_with_its_policy_and_ticks_children_together(tmp_path):
+    p = write(tmp_path, "t.yaml", """\
+        root:
+          type: Parallel
+          policy: success_on_all
+          children:
+            - {type: CountStep, name: A, horizon: 1, steps: "{a}"}
+            - {type: CountStep, name: B, horizon: 1, steps: "{b}"}
+        """)
+    root = build_tree(load_tree(p))
+    assert isinstance(root.policy, py_trees.common.ParallelPolicy.SuccessOnAll)
+    ctx = make_ctx()
+    for n in root.iterate():
+        n.setup(context=ctx)
+    # Expect 1. S - [S, S]
+    for _ in root.tick():
+        pass
+    assert [c.status for c in root.children] == [py_trees.common.Status.SUCCESS] * 2
+    assert root.status == py_trees.common.Status.SUCCESS
+
+
+def test_reset_falls_back_to_the_reset_skill_without_a_world_reset(tmp_path):
+    from executive_fakes import FakeSkill, FakeWorld
+
+    class HardwareLike(FakeWorld):
+        def reset_scene(self, seed):
+            raise NotImplementedError
+
+    p = write(tmp_path, "t.yaml", "root: {type: ResetGarment, seed: 9}\n")
+    root = build_tree(load_tree(p))
+    skill = FakeSkill("reset", ticks=1, threaded=True)
+    ctx = make_ctx(world=HardwareLike(), skills={"reset": skill})
+    root.setup(context=ctx)
+    for _ in range(2000):
+        for _ in root.tick():
+            pass
+        if root.status != py_trees.common.Status.RUNNING:
+            break
+        time.sleep(0.001)
+    assert root.status == py_trees.common.Status.SUCCESS
+    assert skill.runs[0].details == {"seed": 9}

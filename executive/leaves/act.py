@@ -138,10 +138,20 @@ class ResetGarment(WorldJob):
         seed = int(self.inp("seed"))
         seed = int(self.ctx.rng.integers(0, 2**31 - 1)) if seed < 0 else seed
         self._seed = seed
-        return lambda: self.ctx.world.reset_scene(seed)
+        ctx = self.ctx
+
+        def job():
+            try:
+                return ctx.world.reset_scene(seed)
+            except NotImplementedError:  # hardware: the 'reset' primitive grasps and drops the garment
+                from executive.ports import Action
+
+                return ctx.skill("reset").run(Action("reset", None, None, 1.0, details={"seed": seed}), ctx)
+
+        return job
 
     def finish(self, result) -> Status:
-        if isinstance(result, SkillResult) and not result.ok:
-            return self.fail(f"reset failed: {result.reason}")
+        if result is not None and not as_skill_result(result).ok:
+            return self.fail(f"reset failed: {as_skill_result(result).reason}")
         self.feedback_message = f"scene reset (seed {self._seed})"
         return Status.SUCCESS
