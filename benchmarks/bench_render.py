@@ -3,7 +3,8 @@
     python benchmarks/bench_render.py [--repeats 50]
 
 Scenes: a 400-node / 722-triangle crumpled cloth alone, with the YuMi as 20 capsules (joint chain of the URDF at
-the home pose and at a pose reaching over the cloth), the mock's crumpled t-shirt, and the empty mattress. Prints a
+the home pose and at a pose reaching over the cloth), the mock's crumpled t-shirt, the simulation's flat t-shirt
+with the URDF collision primitives the sim camera draws, and the empty mattress. Prints a
 table of min / median / p90 milliseconds and, last, one JSON line. ``numpy_ns_per_elem`` (a 100k-element multiply) says
 how busy the shared machine was.
 """
@@ -88,17 +89,30 @@ def main() -> None:
         "cloth + robot reaching (20 capsules)": lambda: r.render([c], reach_caps),
         f"mock t-shirt ({len(shirt.nodes)} nodes)": lambda: r.render([shirt]),
     }
+    try:  # the simulation's own scene: its cloth mesh and the URDF collision primitives at home
+        from world.backends import make_world
+
+        sim = make_world("sim", garment="tshirt")
+        sim.connect()
+        sim.camera.frame()
+        sim_caps, sim_boxes = sim.camera._robot.shapes()
+        sim_cloth = TriMesh(sim.camera.scene.positions(), sim.camera.scene.model.triangles)
+        sim.close()
+        name = f"sim t-shirt + YuMi ({len(sim_caps)} spheres, {len(sim_boxes)} boxes)"
+        scenes[name] = lambda: r.render([sim_cloth], sim_caps, sim_boxes)
+    except Exception as e:  # noqa: BLE001  the benchmark still runs without PyBullet
+        print(f"(sim scene skipped: {type(e).__name__}: {e})")
     x = np.random.default_rng(0).random(100_000)
     t0 = time.perf_counter()
     for _ in range(200):
         x * x
     ns_per_elem = (time.perf_counter() - t0) / 200 / len(x) * 1e9
     out = {"numpy_ns_per_elem": round(ns_per_elem, 3)}
-    print(f"{'scene':40s} {'min ms':>7s} {'median ms':>10s} {'p90 ms':>7s} {'robot px':>9s}")
+    print(f"{'scene':46s} {'min ms':>7s} {'median ms':>10s} {'p90 ms':>7s} {'robot px':>9s}")
     for name, fn in scenes.items():
         lo, med, p90 = timeit(fn, args.repeats)
         robot_px = int((fn().ids == 2).sum())
-        print(f"{name:40s} {lo:7.2f} {med:10.2f} {p90:7.2f} {robot_px:9d}")
+        print(f"{name:46s} {lo:7.2f} {med:10.2f} {p90:7.2f} {robot_px:9d}")
         out[name + " median_ms"], out[name + " min_ms"] = round(med, 3), round(lo, 3)
     print(f"(numpy 100k multiply: {ns_per_elem:.2f} ns/element; machine shared)")
     print(json.dumps(out))
