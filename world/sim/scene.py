@@ -48,7 +48,11 @@ class Scene:
             self.cid, self.cloth = None, None
 
     def build(self, pose: FlatPose = FlatPose()) -> None:
-        """(Re)create everything from scratch with the garment flat at ``pose`` (bit-identical per pose)."""
+        """(Re)create everything from scratch with the garment flat at ``pose`` (bit-identical per pose).
+
+        A fresh physics client every time: resetSimulation alone leaves self-collision state behind (measured:
+        the same seed gave different piles after another reset with ``self_collision``)."""
+        self.disconnect()
         self.connect()
         cid = self.cid
         p.resetSimulation(p.RESET_USE_DEFORMABLE_WORLD, physicsClientId=cid)
@@ -74,6 +78,7 @@ class Scene:
         self.grippers = {a: Gripper(cid, *self.tcp_pose(a)) for a in ARMS}
         self.steps = self.sim_steps = 0
         self.frozen = False
+        self._z_low = np.inf
         self.rest.reset()
 
     def _static_box(self, half, pos) -> int:
@@ -126,11 +131,25 @@ class Scene:
         if self.sim_steps % self._check_every == 0:
             X = self.positions()
             self.cloth.check(X, self.steps)
+            self._check_energy(X)
             if not self.holding_any:
                 if self.rest.update(X, self.now()) and self.params.freeze_at_rest:
                     self.frozen = True
             else:
                 self.rest.reset()
+
+    def _check_energy(self, X: np.ndarray) -> None:
+        """A free cloth must not climb: its centroid rising 5 cm above its lowest point since release means the
+        solver is pumping energy in (self-collision in piles launches the cloth off the table)."""
+        if self.holding_any:
+            self._z_low = np.inf
+            return
+        z = float(X[:, 2].mean())
+        self._z_low = min(getattr(self, "_z_low", np.inf), z)
+        if z > self._z_low + 0.05:
+            from world.errors import ClothUnstableError
+
+            raise ClothUnstableError(f"free cloth gained height ({z - self._z_low:.2f} m): energy blow-up", self.steps)
 
     def unfreeze(self) -> None:
         self.frozen = False
