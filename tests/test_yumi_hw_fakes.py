@@ -43,7 +43,8 @@ def abb_deg_to_phys_rad(robax, ext):
 class FakeEgmArm:
     """One arm's EGM peer. ``silent_after``: stop sending feedback after that many messages (watchdog tests)."""
 
-    def __init__(self, q_phys_rad, vmax_rad_s: float = 8.0, period_ms: int = 4, reply_timeout_s: float = 0.05):
+    def __init__(self, q_phys_rad, vmax_rad_s: float = 8.0, period_ms: int = 4, reply_timeout_s: float = 0.05,
+                 tick_sleep_s: float = 0.0):
         self.q = np.asarray(q_phys_rad, dtype=float).copy()  # measured joints, physical rad
         self.cmd = self.q.copy()
         self.vmax, self.period_ms, self.reply_timeout_s = vmax_rad_s, period_ms, reply_timeout_s
@@ -52,6 +53,8 @@ class FakeEgmArm:
         self.target: tuple[str, int] | None = None
         self.streaming = threading.Event()
         self.silent_after: int | None = None
+        self.freeze_after: int | None = None  # keep sending, but the controller clock stops (stale repeats)
+        self.tick_sleep_s = tick_sleep_s  # > 0: a slow controller clock (lagging feedback)
         self.motors_on = True
         self.tm, self.seq, self.sent_in_session = 1000, 0, 0
         self.records: list[tuple[int, np.ndarray]] = []  # (tm of the feedback answered, commanded phys rad)
@@ -104,7 +107,10 @@ class FakeEgmArm:
                     self.records.append((tm, self.cmd.copy()))
             step = self.vmax * self.period_ms / 1000.0
             self.q = self.q + np.clip(self.cmd - self.q, -step, step)
-            self.tm += self.period_ms
+            if self.freeze_after is None or self.sent_in_session < self.freeze_after:
+                self.tm += self.period_ms
+            if self.tick_sleep_s:
+                time.sleep(self.tick_sleep_s)
 
 
 class FakeRws:
@@ -244,7 +250,8 @@ def write_config(tmp_path, rws_url: str, **overrides) -> "object":
         "controller": {"rws_url": rws_url, "http_timeout_s": 1.0},
         "safety": {"speed_ratio": 1.0, "dry_run": False},
         "egm": {"bind_host": LOOPBACK, "ports": {"left": 0, "right": 0}, "watchdog_timeout_s": 0.2,
-                "start_timeout_s": 0.5, "settle_timeout_s": 0.5},
+                "start_timeout_s": 0.5, "settle_timeout_s": 0.5,
+                "max_feedback_lag_s": 30.0},  # the lockstep fakes' clock is not wall time,
         "grippers": {"settle_s": 0.05, "poll_s": 0.01, "settle_timeout_s": 1.0},
         "camera": {"source": "recorded", "recorded_dir": "/work/shared/reference/speedfolding_data/dataset",
                    "calibration": str(PHOXI_CALIBRATION)},

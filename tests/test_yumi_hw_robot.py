@@ -258,3 +258,25 @@ def test_signal_swallowed_by_a_library_still_stops_the_motion(rig):
     with pytest.raises(KeyboardInterrupt):
         robot.execute(_checked(min_jerk(HOME_Q, GOAL, 1.0)))
     assert seen[-1] == 20 and rig.stopped_cleanly()
+
+
+def test_frozen_controller_clock_trips_the_watchdog(rig):
+    """Datagrams keep coming but repeat the same controller time: not fresh, so the watchdog trips."""
+    robot = rig.connect()
+    rig.arms["left"].freeze_after = 40
+    res = robot.execute(_checked(min_jerk(HOME_Q, GOAL, 1.0)))
+    assert res.reason == "timeout" and "no fresh EGM feedback from the left arm" in res.details["message"]
+    assert rig.stopped_cleanly()
+
+
+def test_lagging_feedback_stops(tmp_path):
+    r = Rig(tmp_path, **{"egm.max_feedback_lag_s": 0.05})
+    for arm in r.arms.values():
+        arm.tick_sleep_s = 0.012  # the controller clock advances 4 ms per >= 12 ms of ours
+    try:
+        robot = r.connect()
+        res = robot.execute(_checked(min_jerk(HOME_Q, GOAL, 1.0)))
+        assert res.reason == "timeout" and "feedback lagging" in res.details["message"]
+        assert r.stopped_cleanly()
+    finally:
+        r.close()

@@ -64,6 +64,7 @@ class EgmConfig:
     period_s: float = _f(0.004, _POS, "EGM sample period of the controller (250 Hz)")
     watchdog_timeout_s: float = _f(0.1, _POS, "stop when an arm's feedback is missing this long")
     start_timeout_s: float = _f(3.0, _POS, "first feedback must arrive this soon after the start signal")
+    max_feedback_lag_s: float = _f(0.2, _POS, "stop when the controller clock falls this far behind ours")
     max_tracking_error_rad: float = _f(0.2, _POS, "stop when measured and commanded joints differ more")
     settle_tolerance_rad: float = _f(0.0005, _POS, "end: arrived within this (Robot contract: 1e-3 rad)")
     settle_timeout_s: float = _f(1.0, _POS, "end of a trajectory: give the arms this long to arrive")

@@ -1,8 +1,9 @@
 """Stream a timed joint trajectory to both arms over EGM, in lockstep with the controller's feedback.
 
 The controller clocks the loop: every cycle waits for fresh feedback from *both* arms (the watchdog: at most
-``watchdog_timeout_s``), then sends both arms the sample of the same trajectory time, so the arms cannot drift
-apart by more than one EGM period. Trajectory time comes from the controller's own clock (``EgmHeader.tm``) scaled
+``watchdog_timeout_s``; repeated datagrams are not fresh), then sends both arms the sample of the same trajectory
+time, so the arms cannot drift apart by more than one EGM period. Feedback whose controller clock falls behind ours
+by more than ``max_feedback_lag_s`` (late, queued or slowed feedback) also stops the stream. Trajectory time comes from the controller's own clock (``EgmHeader.tm``) scaled
 by the speed ratio, so a slow or late Python cycle skips samples instead of slowing or stretching the motion.
 Any problem ends the stream with a reason; the caller (:class:`world.yumi_hw.robot.YumiRobot`) then stops the arms.
 """
@@ -34,8 +35,10 @@ class StreamResult:
     max_tracking_error_rad: float
 
 
-def next_feedback(channels: dict[str, EgmChannel], timeout_s: float) -> tuple[dict[str, Feedback], list[str]]:
-    """Fresh feedback from every arm within ``timeout_s``; returns (feedback by arm, arms that stayed silent)."""
+def next_feedback(channels: dict[str, EgmChannel], timeout_s: float, after_tm: dict[str, int] | None = None
+                  ) -> tuple[dict[str, Feedback], list[str]]:
+    """Fresh feedback from every arm within ``timeout_s``: newer than ``after_tm`` (controller clock), so repeated
+    or reordered datagrams do not count. Returns (feedback by arm, arms without fresh feedback)."""
     deadline = time.monotonic() + timeout_s
     fresh: dict[str, Feedback] = {}
     while len(fresh) < len(channels):
@@ -44,7 +47,7 @@ def next_feedback(channels: dict[str, EgmChannel], timeout_s: float) -> tuple[di
             break
         for ch in wait_readable([ch for a, ch in channels.items() if a not in fresh], remaining):
             fb = ch.drain()
-            if fb is not None:
+            if fb is not None and (after_tm is None or fb.tm_ms > after_tm[ch.arm]):
                 fresh[ch.arm] = fb
     return fresh, [a for a in channels if a not in fresh]
 
@@ -70,7 +73,7 @@ def stream(channels: dict[str, EgmChannel], traj: JointTrajectory, cfg: EgmConfi
     max_cycles = int(3 * (duration_ctrl_s + cfg.settle_timeout_s) / dt) + 1000
     wall_deadline = time.monotonic() + 3 * (duration_ctrl_s + cfg.settle_timeout_s) + 5.0
     q_prev, q_end, max_err = traj.q[0], traj.q[-1], 0.0
-    t_ctrl, settle_since = 0.0, None
+    t_ctrl, settle_since, wall0 = 0.0, None, time.monotonic()
 
     def end(ok, reason, message, cycle):
         return StreamResult(ok, reason, message, t_ctrl, cycle, q_meas, max_err)
@@ -86,6 +89,10 @@ def stream(channels: dict[str, EgmChannel], traj: JointTrajectory, cfg: EgmConfi
             return end(False, "timeout", f"arm feedback out of step by "
                        f"{abs(elapsed['left'] - elapsed['right']):.3f} s", cycle)
         t_ctrl, q_meas = min(elapsed.values()), _both(fb)
+        lag_s = (time.monotonic() - wall0) - t_ctrl
+        if lag_s > cfg.max_feedback_lag_s:
+            return end(False, "timeout", f"EGM feedback lagging: the controller clock is {lag_s:.3f} s behind ours "
+                       f"(limit {cfg.max_feedback_lag_s} s)", cycle)
         err = float(np.max(np.abs(q_meas - q_prev)))
         max_err = max(max_err, err)
         if err > cfg.max_tracking_error_rad:
@@ -108,9 +115,9 @@ def stream(channels: dict[str, EgmChannel], traj: JointTrajectory, cfg: EgmConfi
         q_prev = q_cmd
         if on_cycle is not None:
             on_cycle(cycle, t_ctrl, q_cmd)
-        fb_new, silent = next_feedback(channels, cfg.watchdog_timeout_s)
+        fb_new, silent = next_feedback(channels, cfg.watchdog_timeout_s, {a: fb[a].tm_ms for a in ARMS})
         if silent:
-            return end(False, "timeout", f"watchdog: no EGM feedback from the {' and '.join(silent)} arm for "
+            return end(False, "timeout", f"watchdog: no fresh EGM feedback from the {' and '.join(silent)} arm for "
                        f"{cfg.watchdog_timeout_s} s", cycle)
         fb = fb_new
         if time.monotonic() > wall_deadline:

@@ -24,6 +24,7 @@ egm:
   period_s: 0.004
   watchdog_timeout_s: 0.1
   start_timeout_s: 3.0
+  max_feedback_lag_s: 0.2
   max_tracking_error_rad: 0.2
   settle_tolerance_rad: 0.0005        # below the Robot contract's 1e-3 rad start tolerance
   settle_timeout_s: 1.0
