@@ -26,6 +26,8 @@ class SegmentParams:
     open_px: int = 3  # opening kernel (px): removes speckle and 1-2 px overlay lines (reference: 8 px at full res)
     close_px: int = 5  # closing kernel (px): bridges small gaps (reference: 16 px dilate at full res ~ 5 net px)
     max_height_m: float = 0.10  # valid depth higher than this above the mattress is not garment (robot arms)
+    arm_height_m: float = 0.04  # lower, but still raised, regions that enter from the image border are arms too
+    #                             (the robot is outside the view; a crumpled garment's raised parts are inside it)
     exclude_bottom_rows: int = 0  # rows cut at the bottom (the reference cut 100 full rows = below the net crop)
     min_area_px: int = 30  # smaller components are noise, not a garment
 
@@ -80,6 +82,14 @@ def segmentation_from_mask(mask: np.ndarray, min_area_px: int = 1) -> Segmentati
                         (mom["m10"] / mom["m00"], mom["m01"] / mom["m00"]), (int(x), int(y), int(w), int(h)))
 
 
+def _touching_border(binary: np.ndarray) -> np.ndarray:
+    """bool mask of the connected components of ``binary`` that touch the image border."""
+    n, labels = cv2.connectedComponents(cv2.morphologyEx(binary, cv2.MORPH_CLOSE, _kernel(3)), connectivity=8)
+    edge = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
+    edge = edge[edge > 0]
+    return np.isin(labels, edge) & (binary > 0)
+
+
 def _kernel(px: int) -> np.ndarray:
     return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (px, px))
 
@@ -96,7 +106,11 @@ def garment_pixels(gray: np.ndarray, depth_m: np.ndarray | None = None, K: Camer
         if depth_m.shape != gray.shape:
             raise ImageError("depth_m", f"shape {depth_m.shape} differs from gray {gray.shape}")
         with np.errstate(invalid="ignore"):
-            m[height_above_mattress(depth_m, K, T_world_camera) > params.max_height_m] = 0
+            h = height_above_mattress(depth_m, K, T_world_camera)
+            m[h > params.max_height_m] = 0
+            raised = (h > params.arm_height_m).astype(np.uint8)
+        if raised.any():
+            m[_touching_border(raised)] = 0
     if params.exclude_bottom_rows > 0:
         m[-params.exclude_bottom_rows:] = 0
     if params.open_px > 1:

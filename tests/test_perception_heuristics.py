@@ -55,9 +55,8 @@ def test_drag_places_perpendicular_and_away_from_centroid(u1, v1, u2, v2, cu, cv
     d1, d2 = q1 - p1, q2 - p2
     assert np.linalg.norm(d1) <= DRAG_DISTANCE_PX + 1e-9
     if np.linalg.norm(p2 - p1) > 1e-6:
-        unclipped = np.isclose(np.linalg.norm(d1), DRAG_DISTANCE_PX) and np.isclose(np.linalg.norm(d2),
-                                                                                    DRAG_DISTANCE_PX)
-        if unclipped:
+        inside = lambda q: np.all((q > 1e-6) & (q < np.array([255, 191]) - 1e-6))  # noqa: E731
+        if inside(q1) and inside(q2):  # not clipped
             assert np.allclose(d1, d2)  # both picks move the same way ...
             assert abs(d1 @ (p2 - p1)) < 1e-6 * max(1, np.linalg.norm(p2 - p1))  # ... perpendicular to the line
             assert d1 @ ((p1 + p2) / 2 - c) >= -1e-9  # ... away from the centroid
