@@ -209,3 +209,39 @@ def test_execute_reports_cloth_unstable(towel, monkeypatch):
     monkeypatch.setattr(sc, "step", boom)
     res = towel.robot.execute(_checked(np.linspace(HOME_Q, HOME_Q + 0.05, 20)))
     assert not res.ok and res.reason == "cloth_unstable"
+
+
+def test_folded_layers_lie_on_each_other_with_self_collision():
+    w = make_sim_world("towel", self_collision=True, **SMALL_TOWEL)
+    try:
+        sc, gt = w.scene, w.ground_truth
+        assert sc.dt_s == pytest.approx(1 / 1000)  # self-collision brings its stable step
+        kp = gt.keypoints()
+        picks = {"left": kp["corner_bottom_left"], "right": kp["corner_top_left"]}
+        F = gt.flat_node_positions()
+        c = F.mean(axis=0)
+        axis = (kp["corner_bottom_right"] - kp["corner_bottom_left"])[:2]
+        axis /= np.linalg.norm(axis)
+        for a, p in picks.items():
+            sc.grippers[a].pos = p.copy()
+            assert sc.close_gripper(a, (p, (0, 0, 0, 1))) >= 1
+        goal = {a: np.r_[p[:2] - 2 * ((p[:2] - c[:2]) @ axis) * axis, p[2]] for a, p in picks.items()}
+        n = 16
+        for k in range(1, n + 1):  # half-ellipse arc, apex half the half-width
+            s = k / n
+            sc.drive_grippers({a: picks[a] + s * (goal[a] - picks[a]) + 0.125 * np.sin(np.pi * s) * np.r_[0, 0, 1.0]
+                               for a in goal}, 2.0 / n)
+        sc.open_gripper("left")
+        sc.open_gripper("right")
+        sc.settle()
+        X = gt.node_positions()
+        along = (F[:, :2] - c[:2]) @ axis
+        top, bottom = X[along < -0.03], X[along > 0.03]
+        d = np.linalg.norm(top[:, None, :2] - bottom[None, :, :2], axis=2)
+        over = d.min(axis=1) < 0.015
+        gap = top[over, 2] - bottom[d.argmin(axis=1)[over], 2]
+        assert over.sum() > 20
+        assert (gap > 0.004).mean() > 0.9  # the top layer rests on the bottom one (gap ~2x the margin)
+        assert 0.45 < w.coverage() < 0.65  # folded in half
+    finally:
+        w.close()
