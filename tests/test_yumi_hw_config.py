@@ -75,3 +75,12 @@ def test_missing_calibration_file_names_the_config_key(tmp_path):
                  "camera: {recorded_dir: /tmp, calibration: mine.yaml}\n")
     with pytest.raises(ConfigError, match=r"key 'camera.calibration': no file .*mine.yaml"):
         make_yumi_world(config_path=p)
+
+
+def test_missing_abb_robot_client_gives_an_install_hint(monkeypatch):
+    import sys
+    from world.yumi_hw import OptionalDependencyError
+    from world.yumi_hw._optional import import_abb_robot_client
+    monkeypatch.setitem(sys.modules, "abb_robot_client.egm", None)
+    with pytest.raises(OptionalDependencyError, match=r'pip install "abb-robot-client==0\.4\.0"'):
+        import_abb_robot_client()

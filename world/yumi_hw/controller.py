@@ -14,8 +14,11 @@ import logging
 from dataclasses import dataclass, field
 
 import numpy as np
-import requests
-from abb_robot_client.rws import RWS
+
+from world.yumi_hw._optional import import_abb_robot_client
+
+_, RWS = import_abb_robot_client()  # first, so a missing package gives the install hint
+import requests  # noqa: E402  (installed with abb-robot-client)
 
 from world.yumi_hw.config import ControllerConfig, GripperConfig
 from world.yumi_hw.errors import ControllerError

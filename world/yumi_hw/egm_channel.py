@@ -14,12 +14,13 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from abb_robot_client.egm import EGM
 
+from world.yumi_hw._optional import import_abb_robot_client
 from world.yumi_hw.errors import EgmError
 from world.yumi_hw.joints import abb_deg_to_phys, phys_to_abb_deg
 
 log = logging.getLogger(__name__)
+EGM, _ = import_abb_robot_client()
 
 
 @dataclass(frozen=True)
