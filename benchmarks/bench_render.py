@@ -5,7 +5,7 @@
 Scenes: a 400-node / 722-triangle crumpled cloth alone, with the YuMi as 20 capsules (joint chain of the URDF at
 the home pose and at a pose reaching over the cloth), the mock's crumpled t-shirt, the simulation's flat t-shirt
 with the URDF collision primitives the sim camera draws, and the empty mattress. Prints a
-table of min / median / p90 milliseconds and, last, one JSON line. ``numpy_ns_per_elem`` (a 100k-element multiply) says
+table of wall min / median / p90 and median CPU milliseconds and, last, one JSON line. ``numpy_ns_per_elem`` (a 100k-element multiply) says
 how busy the shared machine was.
 """
 
@@ -56,15 +56,17 @@ def robot_capsules(q: np.ndarray) -> list[Capsule]:
     return caps
 
 
-def timeit(fn, repeats: int) -> tuple[float, float, float]:
-    """min, median, p90 in milliseconds (min is the least disturbed by other processes on a shared machine)."""
+def timeit(fn, repeats: int) -> tuple[float, float, float, float]:
+    """Wall min, median, p90 and the median process CPU time, in milliseconds. On a shared machine the CPU time and
+    the minimum are the least disturbed by other processes."""
     fn()
-    ts = []
+    wall, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        ts.append(time.perf_counter() - t0)
-    return tuple(float(x) * 1e3 for x in (np.min(ts), np.median(ts), np.percentile(ts, 90)))
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return tuple(float(x) * 1e3 for x in (np.min(wall), np.median(wall), np.percentile(wall, 90), np.median(cpu)))
 
 
 def main() -> None:
@@ -108,12 +110,12 @@ def main() -> None:
         x * x
     ns_per_elem = (time.perf_counter() - t0) / 200 / len(x) * 1e9
     out = {"numpy_ns_per_elem": round(ns_per_elem, 3)}
-    print(f"{'scene':46s} {'min ms':>7s} {'median ms':>10s} {'p90 ms':>7s} {'robot px':>9s}")
+    print(f"{'scene':46s} {'min ms':>7s} {'median ms':>10s} {'p90 ms':>7s} {'cpu ms':>7s} {'robot px':>9s}")
     for name, fn in scenes.items():
-        lo, med, p90 = timeit(fn, args.repeats)
+        lo, med, p90, cpu = timeit(fn, args.repeats)
         robot_px = int((fn().ids == 2).sum())
-        print(f"{name:46s} {lo:7.2f} {med:10.2f} {p90:7.2f} {robot_px:9d}")
-        out[name + " median_ms"], out[name + " min_ms"] = round(med, 3), round(lo, 3)
+        print(f"{name:46s} {lo:7.2f} {med:10.2f} {p90:7.2f} {cpu:7.2f} {robot_px:9d}")
+        out[name] = {"min_ms": round(lo, 3), "median_ms": round(med, 3), "cpu_median_ms": round(cpu, 3)}
     print(f"(numpy 100k multiply: {ns_per_elem:.2f} ns/element; machine shared)")
     print(json.dumps(out))
 
