@@ -1,7 +1,8 @@
 """Test fakes for the executive: a scripted policy, perception and skills, a clock-only world.
 
-Importing this module registers them with ``executive.components`` (policy/perception ``fake``, every skill name,
-backend ``fakeworld``), so the CLI can use them through ``--plugin executive_fakes`` (with tests/ on PYTHONPATH).
+``register()`` adds them to ``executive.components`` (policy/perception ``fake``, every skill name, backend
+``fakeworld``); the CLI does that through ``--plugin executive_fakes_plugin`` (with tests/ on PYTHONPATH). Importing
+this module registers nothing, so in-process tests never see fake skills in the global registry.
 Scripts come from environment variables so a subprocess can be steered:
 FAKE_POLICY (comma list of primitives, then 'sufficiently_smoothed' forever), FAKE_OUTCOMES (primitive=status|status,...).
 """
@@ -177,7 +178,7 @@ def _env_outcomes() -> dict:
     return out
 
 
-def _register() -> None:
+def register() -> None:
     components.register("policy", "fake", lambda world=None, **kw: FakePolicy(**kw))
     components.register("perception", "fake", lambda world=None, **kw: FakePerception(**kw))
     components.register("backend", "fakeworld", lambda world=None, **kw: FakeWorld(**kw))
@@ -185,5 +186,3 @@ def _register() -> None:
     for name, skill in skills.items():
         components.register("skill", name, lambda world=None, _s=skill, **kw: _s)
 
-
-_register()

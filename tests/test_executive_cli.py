@@ -93,7 +93,7 @@ def rrd_entities(path: Path) -> set[str]:
 
 def test_run_on_the_mock_backend_prints_a_summary_and_records(tmp_path):
     rrd = tmp_path / "episode.rrd"
-    r = cli("--plugin", "executive_fakes", "run", "trees/instruction_fold.yaml", "--backend", "mock", "--policy",
+    r = cli("--plugin", "executive_fakes_plugin", "run", "trees/instruction_fold.yaml", "--backend", "mock", "--policy",
             "fake", "--perception", "fake", "--episodes", "2", "--seed", "5", "--record", str(rrd),
             "--json", str(tmp_path / "m.json"), env={"FAKE_POLICY": "fling,drag,fling,fling",
                                                      "FAKE_OUTCOMES": "fling=grasp_failed"}, timeout=300)
@@ -111,7 +111,7 @@ def test_run_on_the_mock_backend_prints_a_summary_and_records(tmp_path):
 
 
 def test_failed_episode_gives_exit_1_and_the_reason():
-    r = cli("--plugin", "executive_fakes", "run", "trees/smooth.yaml", "--backend", "fakeworld", "--policy", "fake",
+    r = cli("--plugin", "executive_fakes_plugin", "run", "trees/smooth.yaml", "--backend", "fakeworld", "--policy", "fake",
             "--perception", "fake", "--param", "horizon=2", "--quiet",
             env={"FAKE_POLICY": "fling,fling,fling,fling"})
     assert r.returncode == 1
