@@ -111,7 +111,7 @@ def _crop_scale() -> tuple[float, float, float, float]:
 
 
 def full_to_net_points(uv_full) -> np.ndarray:
-    """Full-frame pixels (N, 2) -> network-view pixels (N, 2). Points outside the crop map outside [0, 256) x [0, 192)."""
+    """Full-frame pixels (N, 2) -> network-view pixels (N, 2); points outside the crop land outside the view."""
     c0, r0, sx, sy = _crop_scale()
     uv = np.asarray(uv_full, dtype=float)
     return np.stack([(uv[..., 0] - c0 + 0.5) * sx - 0.5, (uv[..., 1] - r0 + 0.5) * sy - 0.5], axis=-1)
@@ -163,7 +163,7 @@ def full_to_net_image(img: np.ndarray, interpolation: str = "area") -> np.ndarra
 
 
 def net_to_full_image(img: np.ndarray, fill=0, interpolation: str = "nearest") -> np.ndarray:
-    """Paste a network-view image (192, 256[, C]) back into a full frame (772, 1032[, C]); outside the crop = ``fill``."""
+    """Paste a network-view image (192, 256[, C]) back into a full frame (772, 1032[, C]); ``fill`` elsewhere."""
     import cv2
 
     from world.types import NET_CROP_COLS, NET_CROP_ROWS, PHOXI_FULL

@@ -48,8 +48,8 @@ def _p(pt, s: float) -> tuple[int, int]:
 
 def draw(gray: np.ndarray, seg: Segmentation, instruction: Instruction | None = None,
          seq: FoldSequence | None = None, scale: int = 3, title: str = "") -> np.ndarray:
-    """BGR image (H*scale + footer, W*scale): grey frame, garment mask (green tint + outline), registered template (cyan),
-    fold lines (numbered, arrow = direction of travel; the part left of the arrow folds over), picks (filled
+    """BGR image (H*scale + footer, W*scale): grey frame, garment mask (green tint + outline), registered template
+    (cyan), fold lines (numbered, arrow = direction of travel; the part left of the arrow folds over), picks (filled
     circles with the push-in direction), places (rings) joined to their picks."""
     h, w = gray.shape
     img = cv2.cvtColor(gray, cv2.COLOR_GRAY2BGR)

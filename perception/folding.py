@@ -181,5 +181,6 @@ def plan_fold(seg: Segmentation, line: FoldLine, params: FoldParams = FoldParams
     order = np.argsort(picks[:, 0])  # image-left pick first (the left arm works on the image-left side)
     picks, angles = picks[order], angles[order]
     places = line.mirror(picks)
-    return FoldPlan(tuple(map(lambda p: tuple(map(float, p)), picks)), tuple(map(lambda p: tuple(map(float, p)), places)),
-                    tuple(map(float, angles)), False, "", tuple(map(float, angles)), extra)
+    as_pts = lambda a: tuple((float(p[0]), float(p[1])) for p in a)  # noqa: E731
+    return FoldPlan(as_pts(picks), as_pts(places), tuple(map(float, angles)), False, "", tuple(map(float, angles)),
+                    extra)

@@ -27,6 +27,7 @@ Every mistake raises :class:`InstructionError` naming the file, the key (with it
 from __future__ import annotations
 
 import json
+from functools import lru_cache
 from pathlib import Path
 
 import cv2
@@ -229,13 +230,21 @@ def _map_alternative(alt: Alternative, to_px) -> Alternative:
     return Alternative(tuple(lines), gp, alt.name)
 
 
+@lru_cache(maxsize=32)
+def _load_cached(path: str, mtime_ns: int) -> Instruction:
+    p = Path(path)
+    return load_yaml_instruction(p) if p.suffix in (".yaml", ".yml") else load_json_instruction(p)
+
+
 def load_instruction(name_or_path: str | Path, search_dirs=SEARCH_DIRS) -> Instruction:
-    """Load by path (.json / .yaml / .yml) or by bare name, looked up as ``<dir>/<name>.yaml`` then ``.json``."""
+    """Load by path (.json / .yaml / .yml) or by bare name, looked up as ``<dir>/<name>.yaml`` then ``.json``.
+    Results are cached per file and modification time, so the registration's template caches stay warm (treat the
+    returned arrays as read-only)."""
     p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml"):
-        return load_yaml_instruction(p)
-    if p.suffix == ".json":
-        return load_json_instruction(p)
+    if p.suffix in (".yaml", ".yml", ".json"):
+        if not p.exists():
+            return load_yaml_instruction(p) if p.suffix != ".json" else load_json_instruction(p)  # raises clearly
+        return _load_cached(str(p.resolve()), p.stat().st_mtime_ns)
     tried = []
     for d in search_dirs:
         for ext in (".yaml", ".yml", ".json"):

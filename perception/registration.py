@@ -10,8 +10,9 @@ random search over translation + rotation (facts 5.2). Here:
   bilinear, so the score varies smoothly with sub-pixel motion) and compared with the mask; only the part of the
   template inside the view counts, so a garment cut by the image edge is not penalised for what cannot be seen;
 * stage 1 sweeps 36 rotations, each at the area-matched scale, the nominal scale and with the moment-matched
-  affine (re-centred on what is in view when the garment is cut by the image edge), stage 2 runs the PSO from the best rotations at half
-  resolution, stage 3 polishes with a small swarm at full resolution. Seeded; about 530 evaluations.
+  affine (re-centred on what is in view when the garment is cut by the image edge) at quarter resolution; stage 2
+  runs one PSO sub-swarm per best candidate at half resolution, stage 2b one swarm around the winner, stage 3
+  polishes at full resolution. Seeded; about 950 warps.
 """
 
 from __future__ import annotations
@@ -58,15 +59,23 @@ class _Canvas:
 @lru_cache(maxsize=32)
 def _canvas(instruction: Instruction, scale: float) -> _Canvas:
     T = instruction.T_net_template
-    ys, xs = np.nonzero(instruction.template)
-    q = np.c_[xs, ys] @ T[:2, :2].T + T[:2, 2]
-    lo = np.floor(q.min(axis=0)) - 4
-    size = np.ceil((q.max(axis=0) + 4 - lo) * scale).astype(int)
+    L = T[:2, :2]
+    src = instruction.template.astype(np.uint8)
+    m = cv2.moments(src, binaryImage=True)
+    c = np.array([m["m10"], m["m01"]]) / m["m00"]
+    cov_t = np.array([[m["mu20"], m["mu11"]], [m["mu11"], m["mu02"]]]) / m["m00"]
+    x, y, w, h = cv2.boundingRect(src)
+    corners = np.array([[x, y], [x + w, y], [x, y + h], [x + w, y + h]], float) @ L.T + T[:2, 2]
+    lo = np.floor(corners.min(axis=0)) - 4
+    size = np.ceil((corners.max(axis=0) + 4 - lo) * scale).astype(int)
     S = np.array([[scale, 0, -lo[0] * scale], [0, scale, -lo[1] * scale], [0, 0, 1.0]]) @ T
-    img = cv2.warpAffine(instruction.template.astype(np.uint8) * 255, S[:2], (int(size[0]), int(size[1])),
-                         flags=cv2.INTER_AREA)
-    area = len(xs) * abs(np.linalg.det(T[:2, :2]))
-    return _Canvas(img, scale, lo, q.mean(axis=0), float(area), np.cov(q[::7].T))
+    k = max(int(0.5 / (abs(np.linalg.det(S[:2, :2])) ** 0.5)), 1)  # blur ~ half the shrink factor (anti-aliasing)
+    src = src * np.uint8(255)
+    if k > 1:
+        src = cv2.blur(src, (k, k))
+    img = cv2.warpAffine(src, S[:2], (int(size[0]), int(size[1])), flags=cv2.INTER_LINEAR)
+    area = m["m00"] * abs(np.linalg.det(L))
+    return _Canvas(img, scale, lo, L @ c + T[:2, 2], float(area), L @ cov_t @ L.T)
 
 
 def _sqrtm(C: np.ndarray, inverse: bool = False) -> np.ndarray:

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from perception.camera import full_to_net_points, image_angle_to_direction, net_to_full_points
+from perception.camera import image_angle_to_direction, net_to_full_points
 from perception.folding import FoldParams, apply_fold, line_contour_intersections, plan_fold, split_mask
 from perception.instructions import load_instruction
 from perception.registration import transform_alternative

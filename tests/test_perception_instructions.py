@@ -73,18 +73,21 @@ alternatives:
 
 
 @pytest.mark.parametrize("text, match", [
-    (GOOD.replace("frame: full", "frame: camera"), r"bad.yaml:3: template.frame: unknown frame 'camera'; valid: full, net"),
+    (GOOD.replace("frame: full", "frame: camera"),
+     r"bad.yaml:3: template.frame: unknown frame 'camera'; valid: full, net"),
     (GOOD + "colour: red\n", r"bad.yaml:7: colour: unknown key; valid: alternatives, name, template, units"),
     (GOOD.replace("[[516, 750], [516, 50]]", "[[516, 750], [516]]"),
      r"bad.yaml:6: alternatives\[0\].lines\[0\]\[1\]: expected a point \[x, y\] of two numbers"),
     (GOOD.replace("[[516, 750], [516, 50]]", "[[516, 750], [516, 750]]"),
      r"alternatives\[0\].lines\[0\]: start and end are the same point"),
     (GOOD.replace("mask: t.png", "mask: missing.png"), r"template.mask: template image .*missing.png is missing"),
-    (GOOD.replace("frame: full", "frame: net"), r"template.mask: template t.png is 1032x772 but frame 'net' is 256x192"),
+    (GOOD.replace("frame: full", "frame: net"),
+     r"template.mask: template t.png is 1032x772 but frame 'net' is 256x192"),
     (GOOD.replace("  - lines:\n      - [[516, 750], [516, 50]]\n", "  - folds: []\n"),
      r"bad.yaml:5: alternatives\[0\]: unknown keys \['folds'\]; valid: grasp_points, lines, name"),
     ("alternatives: []\n", r"missing key 'template'"),
-    (GOOD.replace("alternatives:\n", "units: inch\nalternatives:\n"), r"units: unknown units 'inch'; valid: px, normalized"),
+    (GOOD.replace("alternatives:\n", "units: inch\nalternatives:\n"),
+     r"units: unknown units 'inch'; valid: px, normalized"),
     (GOOD + "    grasp_points: 3\n", r"alternatives\[0\].grasp_points: expected a list of points or null"),
     ("template: [\n", r"cannot read YAML"),
 ])
