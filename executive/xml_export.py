@@ -29,8 +29,8 @@ def _key(k: str) -> str:
 def _element(spec: NodeSpec) -> ET.Element:
     el = ET.Element(TAGS.get(spec.type, spec.type), {"name": spec.name})
     for k, v in spec.args.items():
-        if k == "key":  # Guard reads a key given as an argument
-            el.set(k, _key(v) if not str(v).startswith("{") else v)
+        if k == "key":  # Guard's key is a constructor argument: py_trees' parser refuses "{...}" there
+            el.set(k, str(v))
         else:
             el.set(k, _attr(v))
     for k, v in spec.consts.items():
