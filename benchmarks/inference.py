@@ -19,15 +19,21 @@ import argparse
 import json
 import os
 import statistics
+import sys
 import time
+from pathlib import Path
 
-import numpy as np
-import torch
+# benchmarks/ holds scripts named like packages (benchmarks/perception.py): keep it off the import path
+_HERE = Path(__file__).resolve().parent
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE] + [str(_HERE.parent)]
 
-from models.action import PRIMITIVE_DECODERS, Primitive
-from models.config import get_config
-from models.network import DECODERS, BiMaMaNet
-from models.policy import BiMaMaPolicy
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from models.action import PRIMITIVE_DECODERS, Primitive  # noqa: E402
+from models.config import get_config  # noqa: E402
+from models.network import DECODERS, BiMaMaNet  # noqa: E402
+from models.policy import BiMaMaPolicy  # noqa: E402
 
 PAPER_GPU_MS = 126.0
 
