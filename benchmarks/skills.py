@@ -33,7 +33,7 @@ FOLD_LINES = {"tshirt": 3, "tshirt_unseen": 3, "towel": 2}
 
 def run_one(primitive: str, garment: str, seed: int, motion) -> tuple[float, float, bool, str]:
     from skills import SkillContext, make_skill
-    from skills.__main__ import oracle_action, setup_scene
+    from skills.__main__ import oracle_actions, setup_scene
     from skills.home import Home, HomeAction
     from world.sim import make_sim_world
 
@@ -49,9 +49,9 @@ def run_one(primitive: str, garment: str, seed: int, motion) -> tuple[float, flo
     ok, reason = True, ""
     n = FOLD_LINES.get(garment, 2) if primitive == "fold" else 1
     for i in range(n):
-        action = oracle_action(world, primitive, rng, i)
+        actions = oracle_actions(world, primitive, rng, i)
         w0 = time.perf_counter()
-        res = make_skill(primitive).run(action, ctx)
+        res = make_skill(primitive).run_first(actions, ctx)
         wall_s += time.perf_counter() - w0
         robot_s += res.robot_time_s
         ok, reason = ok and res.ok, reason or res.reason.value

@@ -26,27 +26,28 @@ def setup_scene(world, primitive: str, seed: int) -> None:
         world.reset_scene(seed)
     elif primitive == "move":
         world.lay_flat(FlatPose(x_m=0.53, y_m=0.10))
+    elif primitive in ("fold", "pick_and_place", "two_second_fold"):
+        from skills.oracle import FOLD_FLAT_POSE_X_M
+
+        world.lay_flat(FlatPose(x_m=FOLD_FLAT_POSE_X_M))
     else:
         world.lay_flat()
 
 
-def oracle_action(world, primitive: str, rng, fold_index: int = 0):
+def oracle_actions(world, primitive: str, rng, fold_index: int = 0) -> list:
+    """Candidate actions, best first (Skill.run_first executes the first that plans)."""
     from skills import oracle
     from skills.home import HomeAction
 
     if primitive == "home":
-        return HomeAction()
-    if primitive == "reset":
-        return oracle.reset(world, rng)
-    if primitive == "fold":
-        return oracle.fold(world, fold_index)
-    return oracle.ORACLES[primitive](world)
+        return [HomeAction()]
+    return oracle.candidates(world, primitive, fold_index, rng)
 
 
 def _poses(action) -> list:
     from skills.geometry import PlanarPose
 
-    return [v for v in vars(action).values() if isinstance(v, PlanarPose)]
+    return [v for v in vars(action).values() if isinstance(v, PlanarPose)] if action is not None else []
 
 
 def _panel(world, gray: np.ndarray, label: str, poses=()) -> np.ndarray:
@@ -81,10 +82,11 @@ def run(args) -> int:
     setup_scene(world, args.primitive, args.seed)
     cov0 = coverage(world)
     obs0 = world.camera.capture()
-    action = oracle_action(world, args.primitive, rng, args.fold_index)
+    actions = oracle_actions(world, args.primitive, rng, args.fold_index)
     skill = make_skill(args.primitive)
     w0 = time.perf_counter()
-    res = skill.run(action, ctx)
+    res = skill.run_first(actions, ctx)
+    action = actions[res.details.get("candidate", 0)] if actions else None
     wall = time.perf_counter() - w0
     if args.primitive != "home":
         Home().run(HomeAction(), ctx)
@@ -98,6 +100,8 @@ def run(args) -> int:
     print("  robot time per phase: " + ", ".join(f"{k} {v:.2f} s" for k, v in res.phase_s.items())
           + f" (total {res.robot_time_s:.2f} s); wall {wall:.1f} s")
     print(f"  coverage {cov0:.3f} -> {cov1:.3f}; holding {res.holding}; strip {args.out}")
+    for k, why in enumerate(res.details.get("rejected", [])):
+        print(f"  candidate {k} rejected: {why[:160]}")
     print(json.dumps({"primitive": args.primitive, "ok": res.ok, "reason": res.reason.value,
                       "robot_s": round(res.robot_time_s, 3), "wall_s": round(wall, 2),
                       "coverage_before": round(cov0, 4), "coverage_after": round(cov1, 4)}))

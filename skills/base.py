@@ -12,7 +12,7 @@ import abc
 import logging
 import time
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Sequence
 
 import numpy as np
 
@@ -25,7 +25,8 @@ from world.interfaces import Robot, World
 from world.types import ARMS
 
 log = logging.getLogger(__name__)
-_START_TOL_RAD = 1e-3  # Robot.execute contract: a trajectory starts within 1e-3 rad of the joint state
+_START_TOL_RAD = 1e-3
+RETRYABLE = (Reason.IK_FAILED, Reason.UNREACHABLE, Reason.COLLISION)  # planning failures: try the next candidate  # Robot.execute contract: a trajectory starts within 1e-3 rad of the joint state
 
 
 @dataclass
@@ -94,18 +95,35 @@ class Skill(abc.ABC):
         return PlanBuilder(self.name, ctx.motion, q0)
 
     def run(self, action: Any, ctx: SkillContext) -> SkillResult:
+        """Plan ``action`` and execute it; every expected failure comes back as a failed SkillResult."""
+        return self.run_first([action], ctx)
+
+    def run_first(self, actions: Sequence[Any], ctx: SkillContext) -> SkillResult:
+        """Plan the candidates in order and execute the first that plans (the next-candidate loop).
+
+        A candidate that fails planning with ik_failed, unreachable or collision costs no robot motion; the next
+        one is tried. ``details["candidate"]`` is the index executed, ``details["rejected"]`` the reasons before it.
+        """
         robot = ctx.robot
         result = SkillResult(skill=self.name, ok=False)
         t0, w0 = robot.now(), time.perf_counter()
-        action = self.coerce_action(action)
-        try:
-            plan = self.plan(action, ctx)
-        except SkillFailure as f:
-            result.phase_s["plan"] = robot.now() - t0
-            result.plan_wall_s = time.perf_counter() - w0
-            return self._finish(result, ctx, f)
+        plan, failure, rejected = None, None, []
+        for k, action in enumerate(actions):
+            action = self.coerce_action(action)
+            try:
+                plan = self.plan(action, ctx)
+                result.details["candidate"] = k
+                break
+            except SkillFailure as f:
+                failure = f
+                rejected.append(f"{f.reason.value}: {f.detail}")
+                if f.reason not in RETRYABLE:
+                    break
+        result.details["rejected"] = rejected
         result.phase_s["plan"] = robot.now() - t0
         result.plan_wall_s = time.perf_counter() - w0
+        if plan is None:
+            return self._finish(result, ctx, failure or SkillFailure(Reason.UNREACHABLE, "no candidate given"))
         result.plan = plan
         try:
             self._execute(plan, ctx, result)

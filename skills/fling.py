@@ -18,6 +18,7 @@ from skills.errors import SkillFailure
 from skills.geometry import as_planar, PlanarPose, top_down
 from skills.grasp import GraspParams, grasp_waypoints
 from skills.planning import PlanBuilder
+from world.types import WORKSPACE_M
 from skills.types import DRAG_SPEED, FLING_SPEED, FULL_SPEED, STRETCH_SPEED, MotionPlan, Reason, Speed, Step
 
 Waypoint = tuple[float, float, float, Speed]  # (x m, z m, pitch b rad, speed)
@@ -62,12 +63,18 @@ class FlingParams:
     reach_backoff_m: float = 0.03  # far stroke out of reach (wide stretch): cap its x this much closer per try
     reach_backoff_tries: int = 3
     settle_after_release_s: float = 0.5  # let the cloth land before the next image
-    retreat_up_m: float = 0.05  # lift the open grippers clear of the cloth
+    retreat_up_m: float = 0.05  # lift the open grippers clear of the cloth ...
+    retreat_min_x_m: float = 0.25  # ... and forward to at least this x (at x = 0.15 a lift hits the body)
+
+
+# The shared TCP workspace box tops out at z = 0.60 m, exactly the reference's highest fling waypoint; the timed
+# trajectory passes it by a fraction of a millimetre, so waypoints are capped 1 cm below the box.
+MAX_HAND_Z_M = WORKSPACE_M["z"][1] - 0.01
 
 
 def hand_pose(x: float, y: float, z: float, b: float) -> np.ndarray:
-    """Reference lift/fling orientation: a = pi, pitch b, c = pi (tool x toward the robot)."""
-    return top_down(x, y, z, np.pi, b)
+    """Reference lift/fling orientation: a = pi, pitch b, c = pi (tool x toward the robot); z capped (see above)."""
+    return top_down(x, y, min(z, MAX_HAND_Z_M), np.pi, b)
 
 
 class Fling(Skill):
@@ -107,7 +114,7 @@ class Fling(Skill):
             b.q = tail.q
             b.plan.notes["fling_backoff_m"] = k * p.reach_backoff_m
             break
-        release(b, p.settle_after_release_s, p.retreat_up_m)
+        release(b, p.settle_after_release_s, p.retreat_up_m, min_x_m=p.retreat_min_x_m)
 
     def replan_after_early_stop(self, plan: MotionPlan, index: int, q_now: np.ndarray,
                                 ctx: SkillContext) -> list[Step]:
@@ -148,8 +155,9 @@ def grasp_lift_stretch(b: PlanBuilder, pose_1: PlanarPose, pose_2: PlanarPose, p
     return left, right
 
 
-def release(b: PlanBuilder, settle_s: float, retreat_up_m: float, arms=("left", "right")) -> None:
-    """Open the grippers, let the cloth settle, lift the open grippers straight up."""
+def release(b: PlanBuilder, settle_s: float, retreat_up_m: float, arms=("left", "right"),
+            min_x_m: float = 0.0) -> None:
+    """Open the grippers, let the cloth settle, lift the open grippers (and bring them to x >= ``min_x_m``)."""
     for arm in arms:
         b.gripper(arm, False, label="release")
     b.wait(settle_s, "cloth lands")
@@ -159,6 +167,7 @@ def release(b: PlanBuilder, settle_s: float, retreat_up_m: float, arms=("left", 
         for arm in arms:
             T = tcp[arm].copy()
             T[2, 3] += retreat_up_m
+            T[0, 3] = max(T[0, 3], min_x_m)
             up[arm] = T
         b.move("retreat up", FULL_SPEED, **up)
 

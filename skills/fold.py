@@ -11,7 +11,7 @@ import numpy as np
 
 from skills.arms import assign_to_arm, require_in_workspace
 from skills.base import Skill, SkillContext
-from skills.geometry import as_planar, PlanarPose, top_down
+from skills.geometry import arc, as_planar, PlanarPose, top_down
 from skills.grasp import PLACE_GRASP, GraspParams, grasp_waypoints, gripper_yaw, held_place
 from skills.types import FULL_SPEED, MotionPlan, Speed
 
@@ -40,6 +40,10 @@ class FoldParams:
     approach_height_m: float = 0.04  # h for the first fold; h/2 above the pick, h above the place, h/2 release
     approach_height_step_m: float = 0.03  # ... plus this per fold (0.04, 0.07, 0.10 m)
     carry_speed: Speed = FULL_SPEED
+    # Lift the folded part along a half-sine arc whose apex rises this fraction of the carry distance above the
+    # straight carry (3 interior waypoints). The reference carried flat at h (ratio 0); in simulation a flat carry
+    # drags the whole towel ~9 cm across the mattress; 0.5 folds it in place (measured, see docs/skills.md).
+    arc_apex_ratio: float = 0.5
     settle_after_release_s: float = 0.3
     retreat_up_m: float = 0.10  # reference: 10 cm above the place
     compensate_push_in: bool = True  # the pick point lands on the place (reference: the held point, 18 mm on)
@@ -77,7 +81,9 @@ class Fold(Skill):
             yaw = float(np.arctan2(g.approach[1, 0], g.approach[0, 0]))  # the wrist keeps its pick yaw (reference)
             goal = goals[arm] = held_place(pick, place, g, p.compensate_push_in)
             x, y, z = g.push[:3, 3]
-            carry[arm] = [top_down(x, y, z + h / 2, yaw), top_down(goal.x, goal.y, goal.z + h, yaw),
+            start, over = top_down(x, y, z + h / 2, yaw), top_down(goal.x, goal.y, goal.z + h, yaw)
+            apex = p.arc_apex_ratio * float(np.linalg.norm(over[:2, 3] - start[:2, 3]))
+            carry[arm] = [start, *(arc(start, over, apex) if apex > 0.005 else []), over,
                           top_down(goal.x, goal.y, goal.z + h / 2, yaw)]
         b.plan.notes.update(arms=tuple(by_arm), approach_height_m=h)
         b.move("fold: carry over the line", p.carry_speed, **carry)

@@ -100,3 +100,16 @@ def as_planar(p) -> "PlanarPose":
     if len(vals) not in (3, 4):
         raise ValueError(f"a planar pose is (x, y, yaw[, z]), got {len(vals)} values")
     return PlanarPose(*vals)
+
+
+def arc(T0: np.ndarray, T1: np.ndarray, apex_m: float, n: int = 3) -> list[np.ndarray]:
+    """``n`` interior poses on a half-sine arc from T0 to T1 (positions lerped, raised by apex_m * sin(pi s)),
+    orientation of T1. Used to carry a folded part over the garment instead of sliding it."""
+    out = []
+    for k in range(1, n + 1):
+        s = k / (n + 1)
+        T = T1.copy()
+        T[:3, 3] = (1 - s) * T0[:3, 3] + s * T1[:3, 3]
+        T[2, 3] += apex_m * np.sin(np.pi * s)
+        out.append(T)
+    return out

@@ -20,7 +20,9 @@ from skills.reset import ResetAction
 from skills.two_second_fold import TwoSecondFoldAction
 from world.types import MATTRESS_TOP_Z_M
 
-MOVE_TARGET_XY = (0.41, -0.01)  # reference move heuristic's "centre before the robot" (derived)
+MOVE_TARGET_XY = (0.41, -0.01)
+SINGLE_ARM_FOLD_M = 0.2  # fold picks closer than this (on one side of the garment) go to one arm at their middle
+FOLD_FLAT_POSE_X_M = 0.42  # flat start for folds: the far corners within the tilted grasp's reach (x <= 0.58)  # reference move heuristic's "centre before the robot" (derived)
 
 
 def cloth_mask(world) -> np.ndarray:
@@ -65,36 +67,55 @@ def _inward(world, p: np.ndarray) -> np.ndarray:
     return c - p[:2]
 
 
-FLING_KEYPOINTS = {"tshirt": ("shoulder_left", "shoulder_right"), "towel": ("corner_top_left", "corner_top_right")}
-F2F_KEYPOINTS = ("sleeve_left", "bottom_left")
+FLING_KEYPOINTS = {  # candidate pairs, best first (the towel's short-edge corners fling best: pybullet_cloth.md)
+    "tshirt": (("shoulder_left", "shoulder_right"), ("bottom_left", "bottom_right"), ("sleeve_left", "sleeve_right"),
+               ("shoulder_left", "bottom_left"), ("shoulder_right", "bottom_right")),
+    "towel": (("corner_bottom_left", "corner_top_left"), ("corner_bottom_right", "corner_top_right"),
+              ("corner_top_left", "corner_top_right"), ("corner_bottom_left", "corner_bottom_right")),
+}
+F2F_KEYPOINTS = (("sleeve_left", "bottom_left"), ("sleeve_right", "bottom_right"))
 
 
 def _kind(world) -> str:
     return world.scene.model.spec.kind
 
 
-def fling(world) -> FlingAction:
+def fling_candidates(world) -> list[FlingAction]:
+    """Keypoint pairs (best first) inside the workspace; run them with ``Skill.run_first``."""
     kp = world.ground_truth.keypoints()
-    a, b = FLING_KEYPOINTS[_kind(world)]
-    return FlingAction(*(grasp_at(kp[k], _inward(world, kp[k])) for k in (a, b)))
+    out = []
+    for a, b in FLING_KEYPOINTS[_kind(world)]:
+        if all(0.14 < kp[k][0] < 0.66 and abs(kp[k][1]) < 0.48 for k in (a, b)):
+            out.append(FlingAction(*(grasp_at(kp[k], _inward(world, kp[k])) for k in (a, b))))
+    return out
+
+
+def fling(world) -> FlingAction:
+    c = fling_candidates(world)
+    return c[0] if c else FlingAction(*(grasp_at(kp, _inward(world, kp)) for kp in
+                                        [world.ground_truth.keypoints()[k] for k in FLING_KEYPOINTS[_kind(world)][0]]))
+
+
+def fling_to_fold_candidates(world) -> list[FlingToFoldAction]:
+    kp = world.ground_truth.keypoints()
+    return [FlingToFoldAction(*(grasp_at(kp[k], _inward(world, kp[k])) for k in pair)) for pair in F2F_KEYPOINTS]
 
 
 def fling_to_fold(world) -> FlingToFoldAction:
-    kp = world.ground_truth.keypoints()
-    return FlingToFoldAction(*(grasp_at(kp[k], _inward(world, kp[k])) for k in F2F_KEYPOINTS))
+    return fling_to_fold_candidates(world)[0]
 
 
 def fold_line(world, index: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(point, unit direction, unit normal toward the moving side) of the index-th oracle fold line.
 
-    Towel: far half onto the near half, then the left half onto the right (quarters). T-shirt: left third, right
-    third, then the far half toward the robot.
+    Towel: the far half onto the near half, twice (the second fold carries the crease, i.e. both layers, and
+    quarters the area; a left-onto-right second fold would need the left arm at y < -0.2 m, beyond its reach). T-shirt: left third, right third, then the far half toward the robot.
     """
     X = _nodes(world)[:, :2]
     c = mask_centre_xy(world)
     lo, hi = X.min(axis=0), X.max(axis=0)
     if _kind(world) == "towel":
-        lines = [(c, np.array([0.0, 1.0]), np.array([1.0, 0.0])), (c, np.array([1.0, 0.0]), np.array([0.0, 1.0]))]
+        lines = [(c, np.array([0.0, 1.0]), np.array([1.0, 0.0]))]
     else:
         w = hi[1] - lo[1]
         body = 0.39 * w / max(w, 1e-9)
@@ -126,6 +147,12 @@ def fold(world, index: int = 0) -> FoldAction:
         mirrored = q[:2] - 2 * ((q[:2] - p) @ n) * n
         poses.append((pick, PlanarPose(float(mirrored[0]), float(mirrored[1]), pick.yaw, MATTRESS_TOP_Z_M)))
     (a, pa), (b, pb) = poses
+    if np.linalg.norm(a.xy - b.xy) < SINGLE_ARM_FOLD_M:  # both arms side by side would collide: one arm, middle
+        m = 0.5 * (picks[0] + picks[1])
+        pick = grasp_at(m, -n)
+        mirrored = m[:2] - 2 * ((m[:2] - p) @ n) * n
+        return FoldAction(pick, PlanarPose(float(mirrored[0]), float(mirrored[1]), pick.yaw, MATTRESS_TOP_Z_M),
+                          fold_index=index)
     return FoldAction(a, pa, b, pb, fold_index=index)
 
 
@@ -138,10 +165,12 @@ def move(world, target_xy=MOVE_TARGET_XY) -> MoveAction:
     n = np.array([-u[1], u[0]])
     rel = X[:, :2] - c
     a, b = rel @ u, rel @ n
+    half = 0.3 * (b.max() - b.min())  # the two picks sit +- 30 % of the lateral extent from the centre line
     picks = []
     for s in (1.0, -1.0):
-        score = 0.6 * a + s * b * 0.8
-        picks.append(X[int(np.argmax(score))])
+        band = np.abs(b - s * half) < 0.03
+        idx = np.flatnonzero(band)
+        picks.append(X[idx[np.argmax(a[idx])]])  # the edge facing the target, in that band
     p1, p2 = (grasp_at(q, -u) for q in picks)
     return MoveAction(p1, p2, (float(shift[0]), float(shift[1])))
 
@@ -187,6 +216,19 @@ def reset(world, rng: np.random.Generator) -> ResetAction:
     c = mask_centre_xy(world) + rng.uniform(-0.03, 0.03, 2)
     q = X[int(np.argmin(np.linalg.norm(X[:, :2] - c, axis=1)))]
     return ResetAction(PlanarPose(float(q[0]), float(q[1]), float(rng.uniform(-np.pi, np.pi)), float(q[2])))
+
+
+def candidates(world, primitive: str, index: int = 0, rng: np.random.Generator | None = None) -> list:
+    """Oracle actions for ``primitive``, best first (one for the heuristic primitives)."""
+    if primitive == "fling":
+        return fling_candidates(world)
+    if primitive == "fling_to_fold":
+        return fling_to_fold_candidates(world)
+    if primitive == "fold":
+        return [fold(world, index)]
+    if primitive == "reset":
+        return [reset(world, rng if rng is not None else np.random.default_rng(index))]
+    return [ORACLES[primitive](world)]
 
 
 ORACLES = {"fling": fling, "fling_to_fold": fling_to_fold, "fold": fold, "move": move, "drag": drag,

@@ -12,7 +12,7 @@ import numpy as np
 
 from skills.arms import assign_to_arm, require_in_workspace
 from skills.base import Skill, SkillContext
-from skills.geometry import as_planar, PlanarPose, top_down, tool
+from skills.geometry import arc, as_planar, PlanarPose, top_down, tool
 from skills.grasp import HOLD_PICK_GRASP, GraspParams, grasp_waypoints, gripper_yaw, held_place
 from skills.types import FULL_SPEED, HALF_SPEED, MOVE_CLOTHES_SPEED, MotionPlan, Speed
 
@@ -37,6 +37,7 @@ class PickAndPlaceParams:
     grasp: GraspParams = HOLD_PICK_GRASP  # push-in tilt 0.12 rad (total 0.22), settle 0.4 s after closing
     carry_height_m: float = 0.02  # lift to this above the pick, carry to this above the place
     carry_speed: Speed = MOVE_CLOTHES_SPEED  # 0.22 m/s
+    arc_apex_ratio: float = 0.5  # half-sine arc over the garment (reference: flat at 2 cm; see FoldParams)
     hold_press_m: float = 0.003  # the hold fingertips go this far below the cloth surface
     hold_roll_rad: float = 0.5  # roll of the hold gripper about tool x (sign by arm), reference 0.5
     hold_approach_m: float = 0.04
@@ -86,7 +87,9 @@ class PickAndPlace(Skill):
         b.gripper(pick_arm, True, require_hold=True, label="pick")
         b.wait(p.grasp.close_wait_s, "after closing")
         lift = top_down(g.push[0, 3], g.push[1, 3], action.pick.z + p.carry_height_m, yaw_pick)
-        b.move("carry", p.carry_speed, **{pick_arm: [lift, place_T]})
+        apex = p.arc_apex_ratio * float(np.linalg.norm(place_T[:2, 3] - lift[:2, 3]))
+        b.move("carry", p.carry_speed, **{pick_arm: [lift, *(arc(lift, place_T, apex) if apex > 0.005 else []),
+                                                    place_T]})
         b.gripper(pick_arm, False, label="place")
         if hold is not None:
             b.gripper(hold_arm, False, label="release hold")

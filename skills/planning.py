@@ -156,8 +156,20 @@ class MotionLayerBackend:
             raise
 
 
-def make_motion_backend(dt_s: float = 0.004) -> MotionLayerBackend:
-    """The real motion layer (PlaCo + TOPP-RA), shared per process."""
-    from skills.motion.planner import planner_for
+def make_motion_backend(dt_s: float = 0.004, ik_posture_weight: float | None = 1e-6) -> MotionLayerBackend:
+    """The real motion layer (PlaCo + TOPP-RA).
 
-    return MotionLayerBackend(planner_for(dt_s=dt_s))
+    ``ik_posture_weight``: the motion layer's IK (posture weight 1e-5) leaves a steady-state TCP error that grows
+    away from home and crosses its 0.1 mm tolerance around x = 0.55-0.6 m (measured 2026-12-15: 0.12-0.17 mm at
+    the towel's far corners). Until that is fixed there, this backend gets its own planner whose IK uses a weaker
+    posture task (1e-6: 0.02-0.05 mm on the same lines). None = the shared planner unchanged.
+    """
+    from skills.motion.planner import MotionPlanner, planner_for
+
+    if ik_posture_weight is None:
+        return MotionLayerBackend(planner_for(dt_s=dt_s))
+    from skills.motion.ik import IK
+
+    planner = MotionPlanner(dt_s=dt_s)
+    planner.ik_solver = IK(str(planner.urdf), posture_weight=ik_posture_weight)
+    return MotionLayerBackend(planner)

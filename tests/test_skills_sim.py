@@ -81,7 +81,7 @@ def test_fling_from_crumpled_raises_coverage(make):
         w, ctx = make("tshirt", seed)
         w.reset_scene(seed)
         before.append(oracle.coverage(w))
-        res = Fling().run(oracle.fling(w), ctx)
+        res = Fling().run_first(oracle.fling_candidates(w), ctx)
         assert res.ok, (seed, res.message)
         Home().run(HomeAction(), ctx)
         after.append(oracle.coverage(w))
@@ -96,6 +96,7 @@ def _flat_area_fraction(w) -> float:
 @pytest.mark.slow
 def test_towel_fold_halves_then_quarters(make):
     w, ctx = make("towel")
+    w.lay_flat(FlatPose(x_m=oracle.FOLD_FLAT_POSE_X_M))
     res = Fold().run(oracle.fold(w, 0), ctx)
     assert res.ok, res.message
     Home().run(HomeAction(), ctx)
@@ -123,8 +124,11 @@ def test_move_brings_the_mask_centre_to_the_target(make):
 @pytest.mark.slow
 def test_pick_and_place_moves_the_corner_to_the_place(make):
     w, ctx = make("towel")
+    w.lay_flat(FlatPose(x_m=oracle.FOLD_FLAT_POSE_X_M))
+    far = w.ground_truth.keypoints()["corner_top_right"].copy()
     act = oracle.pick_and_place(w)
     res = PickAndPlace().run(act, ctx)
     assert res.ok, res.message
-    corner = w.ground_truth.keypoints()["corner_top_left"]
-    assert np.linalg.norm(corner[:2] - act.place.xy) < 0.03
+    kp = w.ground_truth.keypoints()
+    assert np.linalg.norm(kp["corner_top_left"][:2] - act.place.xy) < 0.03
+    assert np.linalg.norm(kp["corner_top_right"][:2] - far[:2]) < 0.03  # a corner fold, not a drag of the towel
