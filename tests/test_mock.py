@@ -219,3 +219,24 @@ def test_urdf_fk_puts_the_home_tcps_over_the_table():
     assert np.allclose(tcp["right"][:3, 3], [0.40, -0.35, 0.20], atol=0.01)
     assert tcp["left"][2, 2] < -0.99  # tool z points down
     assert MATTRESS_TOP_Z_M < tcp["right"][2, 3]
+
+
+def test_the_real_fling_skill_smooths_the_mock_garment():
+    from skills import Fling, FlingAction, PlanarPose, SkillContext
+    from skills.testing import FakeMotion, fake_home_q
+
+    motion = FakeMotion()
+    w = make_mock_world("towel", fk=motion.fk, home_q=fake_home_q())
+    w.connect()
+    w.reset_scene(3)
+    s0 = w.garment.spread
+    x = w.ground_truth.node_positions()
+    d = np.linalg.norm(x[:, None, :2] - x[None, :, :2], axis=-1)
+    i, j = np.unravel_index(np.argmax(d), d.shape)
+    a, b = (x[i], x[j]) if x[i, 1] > x[j, 1] else (x[j], x[i])
+    action = FlingAction(PlanarPose(a[0], a[1], np.pi, 0.045), PlanarPose(b[0], b[1], np.pi, 0.045))
+    res = Fling().run(action, SkillContext(robot=w.robot, motion=motion, world=w, garment="towel"))
+    assert res.ok, res.message
+    assert res.details["early_stops"] == ["fling: stretch"]  # the mock's tension stopped the stretch
+    assert [e[:2] for e in w.garment.events[1:]] == [("grasp", "left"), ("grasp", "right"), ("release", "fling")]
+    assert w.garment.spread > s0 and res.robot_time_s == pytest.approx(w.robot.now())
