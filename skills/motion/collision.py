@@ -38,6 +38,16 @@ def _capsules_of_link(link) -> list[tuple[np.ndarray, np.ndarray, float]]:
     return out
 
 
+def _arm_of(link: str) -> str | None:
+    """"left"/"right" for the YuMi's arm links (yumi_link_N_l, left_tool0, gripper_l_finger_r, ...), else None."""
+    if link.startswith(("left_", "right_")):
+        return link.split("_")[0]
+    for side, arm in (("l", "left"), ("r", "right")):
+        if link.startswith(f"gripper_{side}_") or (link.startswith("yumi_link_") and link.endswith(f"_{side}")):
+            return arm
+    return None
+
+
 def segment_distance(p0, p1, q0, q1) -> np.ndarray:
     """Distance between segments [p0, p1] and [q0, q1]; arrays (..., 3) -> (...)."""
     d1, d2, r = p1 - p0, q1 - q0, p0 - q0
@@ -153,3 +163,33 @@ class CollisionModel:
         d = self.distances(q)
         k = np.argmin(d, axis=1)
         return d[np.arange(len(d)), k], [self.pair_names[i] for i in k]
+
+    def gripper_clearance(self, arm: str, T_world_tcp: np.ndarray, q_rest: np.ndarray) -> np.ndarray:
+        """(N,) signed clearance of ``arm``'s gripper (tool0 + fingers) placed at the TCP poses ``T_world_tcp``
+        (N, 4, 4) from the body and from the other arm standing at ``q_rest`` (14,). Needs no IK: the gripper's pose
+        is fixed by the TCP pose (used by the reachability masks)."""
+        side = arm[0]
+        grip = {f"{arm}_tool0", f"gripper_{side}_finger_r", f"gripper_{side}_finger_l"}
+        tcp = f"{arm}_tcp"
+        frames = self.fk.frames(q_rest[None], self.links + [tcp])
+        T_tcp_inv = np.linalg.inv(frames[tcp][0])
+        gi = [k for k, name in enumerate(self._cap_link) if name in grip]
+        other = "right" if arm == "left" else "left"
+        oi = [k for k, name in enumerate(self._cap_link) if _arm_of(name) == other]
+        # gripper capsules in the TCP frame, then at every target
+        T_rel = np.stack([T_tcp_inv @ frames[self._cap_link[k]][0] for k in gi])  # (G, 4, 4)
+        Tg = np.asarray(T_world_tcp)[:, None] @ T_rel[None]  # (N, G, 4, 4)
+        R, t = Tg[..., :3, :3], Tg[..., :3, 3]
+        g0 = np.matmul(R, self._p0[gi][:, :, None])[..., 0] + t
+        g1 = np.matmul(R, self._p1[gi][:, :, None])[..., 0] + t
+        # the other arm at rest (world end points)
+        To = np.stack([frames[self._cap_link[k]][0] for k in oi])
+        o0 = np.einsum("cij,cj->ci", To[:, :3, :3], self._p0[oi]) + To[:, :3, 3]
+        o1 = np.einsum("cij,cj->ci", To[:, :3, :3], self._p1[oi]) + To[:, :3, 3]
+        rg, ro = self._r[gi], self._r[oi]
+        d_arm = segment_distance(g0[:, :, None], g1[:, :, None], o0[None, None], o1[None, None]) \
+            - rg[None, :, None] - ro[None, None]
+        lo, hi = self._box_lo[None, None], self._box_hi[None, None]
+        d_body = segment_box_distance(g0[:, :, None], g1[:, :, None], lo, hi,
+                                      refine_below_m=self.exact_below_m + rg[None, :, None]) - rg[None, :, None]
+        return np.minimum(d_arm.min(axis=(1, 2)), d_body.min(axis=(1, 2)))

@@ -42,12 +42,13 @@ class IKResult:
     iterations: int
 
 
-def pose_error(T_a: np.ndarray, T_b: np.ndarray) -> tuple[float, float]:
-    """(position m, rotation angle rad) between two 4x4 poses."""
-    d = T_a[:3, 3] - T_b[:3, 3]
-    ep = math.sqrt(float(d @ d))
-    c = (float((T_a[:3, :3] * T_b[:3, :3]).sum()) - 1.0) / 2.0  # trace(Ra^T Rb)
-    return ep, math.acos(min(1.0, max(-1.0, c)))
+def pose_error(T_a: np.ndarray, T_b) -> tuple[float, float]:
+    """(position m, rotation angle rad) between two 4x4 poses (``T_b`` may be ``_flat(T)`` for speed)."""
+    a = T_a.ravel().tolist()
+    b = T_b if isinstance(T_b, list) else np.asarray(T_b).ravel().tolist()
+    ep = math.sqrt((a[3] - b[3]) ** 2 + (a[7] - b[7]) ** 2 + (a[11] - b[11]) ** 2)
+    tr = sum(a[i] * b[i] for i in (0, 1, 2, 4, 5, 6, 8, 9, 10))  # trace(Ra^T Rb)
+    return ep, math.acos(min(1.0, max(-1.0, (tr - 1.0) / 2.0)))
 
 
 class IK:
@@ -77,10 +78,12 @@ class IK:
             t.configure(TCP_FRAMES[arm], "soft", 1.0, 1.0)
             self.tasks[arm] = t
         self.posture = s.add_joints_task()
+        self.posture_weight = posture_weight
         self.posture.configure("posture", "soft", posture_weight)
         self.set_posture(posture)
         s.add_regularization_task(1e-4)
         self._masked: set[str] = set()
+        self._active: tuple[str, ...] | None = None
         self._collision = None
 
     def set_posture(self, q14: np.ndarray) -> None:
@@ -101,6 +104,9 @@ class IK:
         return {arm: self.robot.get_T_world_frame(TCP_FRAMES[arm]) for arm in ARMS}
 
     def _mask_arms(self, active: tuple[str, ...]) -> None:
+        if active == self._active:
+            return
+        self._active = active
         want = {n for arm in ARMS if arm not in active for n in JOINT_NAMES[arm_slice(arm)]}
         for n in self._masked - want:
             self.solver.unmask_dof(n)
@@ -128,14 +134,18 @@ class IK:
         active = tuple(a for a in ARMS if a in targets)
         if not active:
             raise ValueError(f"no target given; valid keys: {ARMS}")
-        seed = np.clip(np.asarray(seed, dtype=float), self.limits[:, 0], self.limits[:, 1])
+        seed = np.asarray(seed, dtype=float)
+        if not (np.all(seed >= self.limits[:, 0]) and np.all(seed <= self.limits[:, 1])):
+            seed = np.clip(seed, self.limits[:, 0], self.limits[:, 1])
         self._set_q(seed)
         self._mask_arms(active)
-        self._enable_collisions(collisions)
+        if collisions or self._collision is not None:
+            self._enable_collisions(collisions)
         for arm in active:
             self.tasks[arm].T_world_frame = np.asarray(targets[arm], dtype=float)
         frames = {a: TCP_FRAMES[a] for a in active}
-        best, history, it, soft = np.inf, [], 0, False
+        flat = {a: np.asarray(targets[a], dtype=float).ravel().tolist() for a in active}
+        history, it, soft, polish = [], 0, False, False
         res = {}
         for it in range(1, self.max_iters + 1):
             try:
@@ -148,14 +158,19 @@ class IK:
                 soft = True
                 continue
             self.robot.update_kinematics()
-            res = {a: pose_error(self.robot.get_T_world_frame(f), targets[a]) for a, f in frames.items()}
+            res = {a: pose_error(self.robot.get_T_world_frame(f), flat[a]) for a, f in frames.items()}
             err = max(ep / self.pos_tol_m + eo / self.rot_tol_rad for ep, eo in res.values())
             if all(ep <= self.pos_tol_m and eo <= self.rot_tol_rad for ep, eo in res.values()):
                 break
+            if not polish and err < 50.0:  # within ~5 mm: drop the posture pull so it cannot bias the optimum
+                self.posture.configure("posture", "soft", 0.0)
+                polish = True
             history.append(err)
             if len(history) > 12 and history[-1] > 0.98 * history[-12]:
                 break  # stalled (joint limit, out of reach)
         q = self._get_q()
+        if polish:
+            self.posture.configure("posture", "soft", self.posture_weight)
         if collisions:
             self._enable_collisions(False)
         return IKResult(q, res, it)

@@ -72,6 +72,7 @@ class MotionPlanner:
         self.urdf = Path(urdf)
         collisions = Path(collisions) if collisions is not None else self.urdf.parent / COLLISIONS_PATH.name
         self.dt_s = float(dt_s)
+        self.collisions_path = collisions
         self.ik_solver: IK = shared_ik(str(self.urdf))
         fingers = {n: finger_opening_m for pair in FINGER_JOINTS.values() for n in pair}
         self.batch_fk = BatchFK(self.urdf, fingers)  # fingers open: the widest gripper for collisions

@@ -1,0 +1,100 @@
+"""Planning benchmark: wall time to plan a typical two-arm primitive end to end (IK + TOPP-RA + checks), and to
+build the reachability masks.
+
+    python benchmarks/planning.py [--runs 60] [--skip-masks]
+
+Prints a table, then (last line) one JSON object: plan_ms_median, plan_ms_p95, mask_build_s, ...
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from skills.motion import (FULL_SPEED, HALF_SPEED, MOVE_CLOTH_SPEED, MotionError, Waypoint,  # noqa: E402
+                           grasp_sequence, planner_for)
+from skills.motion.poses import lifted  # noqa: E402
+from world.types import HOME_Q  # noqa: E402
+
+
+def primitive(rng) -> list[Waypoint]:
+    """Bimanual pick-and-place (7 waypoints): approach, tilt, push-in grasp, lift, carry, lower, retreat."""
+    x, y = rng.uniform(0.35, 0.55), rng.uniform(0.08, 0.25)
+    yaw = rng.uniform(0.6, 1.0) * np.pi * rng.choice([-1, 1])
+    gl, gr = grasp_sequence(x, y, 0.045, yaw), grasp_sequence(x, -y, 0.045, -yaw)
+    dx = rng.uniform(-0.15, 0.1)
+    carry = []
+    for g in (gl, gr):
+        T = lifted(g["grasp"], 0.10)
+        T[0, 3] += dx
+        carry.append(T)
+    return [Waypoint(gl["approach"], gr["approach"], FULL_SPEED, "approach"),
+            Waypoint(gl["tilt"], gr["tilt"], HALF_SPEED, "tilt"),
+            Waypoint(gl["grasp"], gr["grasp"], HALF_SPEED, "push-in"),
+            Waypoint(lifted(gl["grasp"], 0.10), lifted(gr["grasp"], 0.10), MOVE_CLOTH_SPEED, "lift"),
+            Waypoint(carry[0], carry[1], MOVE_CLOTH_SPEED, "carry"),
+            Waypoint(lifted(carry[0], -0.07), lifted(carry[1], -0.07), HALF_SPEED, "lower"),
+            Waypoint(lifted(carry[0], 0.05), lifted(carry[1], 0.05), FULL_SPEED, "retreat")]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=60)
+    ap.add_argument("--skip-masks", action="store_true", help="do not rebuild the reachability masks")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    mp = planner_for()
+    init_ms = (time.perf_counter() - t0) * 1e3
+    rng = np.random.default_rng(0)
+    prims = [primitive(rng) for _ in range(args.runs)]
+    for p in prims[:3]:  # warm-up
+        try:
+            mp.plan_cartesian(p, HOME_Q)
+        except MotionError:
+            pass
+    times, durations, fails = [], [], []
+    for p in prims:
+        t = time.perf_counter()
+        try:
+            tr = mp.plan_cartesian(p, HOME_Q)
+        except MotionError as e:
+            fails.append(type(e).__name__)
+            continue
+        times.append((time.perf_counter() - t) * 1e3)
+        durations.append(tr.duration_s)
+    times = np.array(times)
+    mask_s = None
+    if not args.skip_masks:
+        import tempfile
+
+        from skills.motion.reachability import load_or_build
+        with tempfile.TemporaryDirectory() as d:
+            t = time.perf_counter()
+            masks = load_or_build(mp, cache_dir=d, rebuild=True)
+            mask_s = time.perf_counter() - t
+        mask_fill = float(masks.mean())
+    print(f"{'figure':32s} value")
+    print(f"{'planner construction (ms)':32s} {init_ms:.0f}")
+    print(f"{'primitives planned / refused':32s} {len(times)} / {len(fails)} {sorted(set(fails))}")
+    print(f"{'plan time median (ms)':32s} {np.median(times):.1f}")
+    print(f"{'plan time p95 (ms)':32s} {np.percentile(times, 95):.1f}")
+    print(f"{'robot time per primitive (s)':32s} {np.median(durations):.2f}")
+    if mask_s is not None:
+        print(f"{'mask build, 2 x 20 masks (s)':32s} {mask_s:.1f} (reachable fraction {mask_fill:.2f})")
+    print(json.dumps({"plan_ms_median": round(float(np.median(times)), 2),
+                      "plan_ms_p95": round(float(np.percentile(times, 95)), 2),
+                      "mask_build_s": None if mask_s is None else round(mask_s, 1),
+                      "planned": len(times), "refused": len(fails),
+                      "robot_time_s_median": round(float(np.median(durations)), 3)}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
