@@ -134,8 +134,8 @@ class MockGarment:
         x = self.nodes()
         d = np.linalg.norm(x[:, :2] - tcp[:2], axis=1)
         i = int(d.argmin())
-        ok = (d[i] <= self.params.grasp_radius_m and tcp[2] - x[i, 2] <= self.params.grasp_max_height_m) \
-            if forced is None else forced
+        ok = bool(d[i] <= self.params.grasp_radius_m and tcp[2] - x[i, 2] <= self.params.grasp_max_height_m) \
+            if forced is None else bool(forced)
         if ok:
             self.holds[arm] = {"node": i, "xy": tcp[:2].copy(), "lifted": False}
             self._episode.append(self.holds[arm])
