@@ -121,8 +121,11 @@ class RerunRecorder(Recorder):
             self.rec.log("world/poses", rr.Arrows3D(origins=o, vectors=v, labels=[prim] * len(o)))
         maps = getattr(action, "value_maps", None)
         if maps is not None:
-            m = np.asarray(maps, dtype=np.float32)
-            m = m.mean(axis=0) if m.ndim == 3 else m
+            m = np.asarray(maps, dtype=np.float32)  # (H, W), (R, H, W) or (2, R, H, W): pose-1 | pose-2 maps
+            if m.ndim == 4:
+                m = np.concatenate([x.mean(axis=0) for x in m], axis=1)
+            while m.ndim > 2:
+                m = m.mean(axis=0)
             m = (255 * (m - m.min()) / max(float(np.ptp(m)), 1e-9)).astype(np.uint8)
             ok, jpg = cv2.imencode(".jpg", cv2.applyColorMap(m, cv2.COLORMAP_JET))
             if ok:

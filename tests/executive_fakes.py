@@ -86,12 +86,14 @@ class FakePolicy:
             script = [s for s in os.environ.get("FAKE_POLICY", "fling,fling").split(",") if s]
         self.script, self.calls = list(script), 0
 
-    def act(self, observation, ctx):
+    def act(self, observation, ctx, primitive=None):
         p = self.script[self.calls] if self.calls < len(self.script) else SMOOTHED
+        p = primitive or p
         self.calls += 1
+        self.forced = getattr(self, "forced", []) + ([primitive] if primitive else [])
         alts = tuple(Action(p, (0.4, 0.1 * i, 0.0), (0.4, -0.1 * i, 0.0), 0.5 - 0.1 * i) for i in range(1, 4))
         return Action(p, (0.4, 0.2, 0.0), (0.4, -0.2, 0.0), 0.9, pixel_poses=((100, 90, 0), (150, 90, 10)),
-                      value_maps=np.random.default_rng(self.calls).random((2, 192, 256)).astype(np.float32),
+                      value_maps=np.random.default_rng(self.calls).random((2, 4, 192, 256)).astype(np.float32),
                       alternatives=alts if p != SMOOTHED else ())
 
 

@@ -135,3 +135,12 @@ def test_exit_after_checks_the_primitive_that_ran_not_the_one_proposed():
                                           too_far=[True])
     assert run_to_end(tree) == S
     assert [a.primitive for a in ctx.metrics.actions] == ["move", "fling_to_fold"]
+
+
+def test_unreachable_fling_to_fold_is_replaced_by_a_fling():
+    tree, ctx, nodes, skills = setup_tree({"horizon": 1, "candidates": 2}, script=["fling_to_fold"] * 3,
+                                          outcomes={"fling_to_fold": ["unreachable"] * 10})
+    run_to_end(tree)
+    assert ctx.policy.forced == ["fling"]
+    assert [a.primitive for a in ctx.metrics.actions] == ["fling_to_fold"] * 3 + ["fling"]
+    assert nodes["ExecuteFling"].status == S and nodes["MoveToCentreFallback"].status == I

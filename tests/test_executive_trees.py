@@ -92,3 +92,17 @@ def test_shipped_tree_runs_end_to_end_on_the_mock_backend(path, mock_world):
         assert [a.primitive for a in m.actions][:3] == ["fling", "pick_and_place", "fling_to_fold"]
     if path.stem == "collect":
         assert m.samples_saved == 3
+
+
+def test_custom_decorators_survive_the_xml_round_trip(tmp_path):
+    from executive.decorators import Guard, Timeout
+
+    src = tmp_path / "g.yaml"
+    src.write_text('blackboard: {steps: 0}\n'
+                   'root: {type: Guard, key: "{steps}", op: "<", value: 3,\n'
+                   '       child: {type: Timeout, duration_s: 7, child: {type: HorizonReached}}}\n')
+    f = tmp_path / "g.xml"
+    f.write_text(to_xml(load_tree(src)))
+    root = parse_behaviour_tree_xml(str(f))
+    assert isinstance(root, Guard) and (root.abs_key, root.op_text, root.value) == ("/steps", "<", 3)
+    assert isinstance(root.children[0], Timeout) and root.children[0].duration_s == 7.0

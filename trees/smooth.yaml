@@ -89,6 +89,16 @@ root:
                                       - {type: RunPrimitive, name: ExecuteNextBest, action: "{action}",
                                          result: "{result}"}
                             - type: Sequence
+                              name: FlingInsteadOfUnreachableF2F
+                              doc: the reference re-predicts a fling when no fling-to-fold candidate is executable
+                              memory: true
+                              children:
+                                - {type: IsOutcome, name: IfF2FUnreachable, result: "{result}",
+                                   outcomes: "unreachable,collision", primitives: fling_to_fold}
+                                - {type: AskPolicy, name: AskForFling, observation: "{observation}", mask: "{mask}",
+                                   primitive: fling, action: "{action}"}
+                                - {type: RunPrimitive, name: ExecuteFling, action: "{action}", result: "{result}"}
+                            - type: Sequence
                               name: MoveToCentreFallback
                               memory: true
                               children:

@@ -24,10 +24,15 @@ class ModelPolicy:
     def __init__(self, policy: Any, max_candidates: int = 20, reach: Any = None):
         self.policy, self.max_candidates, self.reach = policy, max_candidates, reach
 
-    def act(self, observation, ctx) -> Action:
+    def act(self, observation, ctx, primitive: str | None = None) -> Action:
         from skills.pixels import pose_from_pixel_pose
 
-        prop = self.policy.propose(observation, self.reach)
+        if primitive:
+            from models.action import primitive_from_name
+
+            prop = self.policy.propose(observation, self.reach, primitive=primitive_from_name(primitive))
+        else:
+            prop = self.policy.propose(observation, self.reach)
         prim = _name(prop.primitive)
         cands = list(itertools.islice(iter(prop), self.max_candidates))
         if prim == SMOOTHED or not cands:
@@ -56,8 +61,12 @@ def _load_net(checkpoint: str | None, name: str):
 
 
 def bimama_policy(world: Any = None, checkpoint: str | None = None, **kw) -> ModelPolicy:
+    import inspect
+
     from models.policy import BiMaMaPolicy
 
+    if "keep_maps" in inspect.signature(BiMaMaPolicy).parameters:
+        kw.setdefault("keep_maps", True)  # the value maps go into the recording
     return ModelPolicy(BiMaMaPolicy(_load_net(checkpoint, "bimama"), **kw))
 
 
@@ -81,9 +90,7 @@ class OraclePolicy:
     def from_world(cls, world: Any, **kw) -> "OraclePolicy":
         return cls(world, **kw)
 
-    def act(self, observation, ctx) -> Action:
-        import numpy as np
-
+    def act(self, observation, ctx, primitive: str | None = None) -> Action:
         from skills.oracle import FLING_KEYPOINTS, grasp_at
 
         cov = float(ctx.perception.coverage(ctx.perception.segment(observation), observation))

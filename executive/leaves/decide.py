@@ -23,8 +23,10 @@ def primitive_of(action) -> str:
 class AskPolicy(Leaf):
     """Ask the policy for the next action (or 'sufficiently_smoothed')."""
 
+    PORT_CHOICES = {"primitive": ("", "fling", "pick_and_place", "drag", "fling_to_fold")}
     INPUT_PORTS = {"observation": port(Observation, "current frame"),
-                   "mask": port(np.ndarray, "garment mask (for the recording)", required=False)}
+                   "mask": port(np.ndarray, "garment mask (for the recording)", required=False),
+                   "primitive": port(str, "force this primitive ('' = the policy decides)", default="")}
     OUTPUT_PORTS = {"action": port(ActionLike, "the chosen action with its next-best alternatives")}
 
     def connect(self) -> None:
@@ -32,7 +34,9 @@ class AskPolicy(Leaf):
             raise ComponentUnavailableError("policy", "?", None, f"leaf {self.name} needs a policy")
 
     def step(self) -> Status:
-        action = self.ctx.policy.act(self.inp("observation"), self.ctx)
+        forced = self.inp("primitive")
+        obs = self.inp("observation")
+        action = self.ctx.policy.act(obs, self.ctx, primitive=forced) if forced else self.ctx.policy.act(obs, self.ctx)
         self.out("action", action)
         self.recorder.log_action(action, "policy")
         self.feedback_message = f"{primitive_of(action)} (score {float(action.score):.3f})"
