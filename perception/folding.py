@@ -67,13 +67,11 @@ def apply_fold(mask: np.ndarray, line: FoldLine) -> np.ndarray:
     """The garment's silhouette after an ideal fold: base united with the fold-on-top part mirrored across the line."""
     base, fold = split_mask(mask, line)
     h, w = mask.shape
-    d = line.direction
     n = line.base_normal
     # Reflection as an affine x' = x - 2 ((x - s) . n) n  =  (I - 2 n n^T) x + 2 (s . n) n
     R = np.eye(2) - 2 * np.outer(n, n)
     t = 2 * (np.asarray(line.start) @ n) * n
     warped = cv2.warpAffine(fold.astype(np.uint8), np.c_[R, t], (w, h), flags=cv2.INTER_NEAREST) > 0
-    del d
     return base | warped
 
 

@@ -98,9 +98,9 @@ DRAG_DISTANCE_PX = 50 * _P  # reference: 50 full px (~4.6 cm)
 def drag_places(p1: Point, p2: Point, centroid: Point, distance_px: float = DRAG_DISTANCE_PX,
                 shape: tuple[int, int] = (NET_H, NET_W)) -> tuple[Point, Point]:
     """Places for a drag: both picks pushed ``distance_px`` perpendicular to the line p1-p2, away from the centroid,
-    clipped to the image. Works for any line direction (no slope, so no division by zero); if the picks coincide the
-    push goes straight away from the centroid; if the centroid lies on the line, toward the image top (away from the
-    robot... the side that stretches the garment least is unknown, so the choice is only deterministic)."""
+    clipped to the image. Works for any line direction (no slope, so no division by zero). If the picks coincide the
+    push goes straight away from the centroid; if the centroid lies on the line there is no "away", and the push
+    goes toward the image top (or right for a horizontal normal) -- an arbitrary but deterministic choice."""
     a, b, c = (np.asarray(x, float) for x in (p1, p2, centroid))
     d = b - a
     if np.linalg.norm(d) < 1e-9:

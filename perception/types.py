@@ -64,7 +64,7 @@ class FoldLine:
 
     def transformed(self, A: np.ndarray) -> "FoldLine":
         """The line under a (3, 3) homogeneous affine."""
-        pts = np.array([self.start, self.end, ]) @ A[:2, :2].T + A[:2, 2]
+        pts = np.array([self.start, self.end]) @ A[:2, :2].T + A[:2, 2]
         return FoldLine(tuple(map(float, pts[0])), tuple(map(float, pts[1])))
 
 
