@@ -6,6 +6,7 @@ Phases (raw stepping, freezing off): the cloth flat on the mattress, hanging fro
 Episode (defaults, freezing on): reset (grasp, lift, swing, drop, settle), idle arm moves in free space, a two-arm
 lift + stretch + swing + lay-down, idle, a two-arm fold, idle; >= 30 s of robot time. The gripper bodies are driven
 directly in the cloth phases; idle moves go through SimRobot.execute (joint trajectories, fingerprinted here).
+"RTF cloth" = robot time / wall time over the parts that touch the cloth only (reset, lift-swing-lay, fold).
 The last line is one JSON object (rtf_<garment> = the episode figures).
 """
 
@@ -159,7 +160,10 @@ def episode(garment: str, seed: int = 0, **kw) -> dict[str, float]:
         while w.robot.now() - t_rob0 < 30.0:
             part(f"idle_{len(parts)}", lambda: _idle(w, 4.0))
         robot_s, wall_s = w.robot.now() - t_rob0, time.perf_counter() - t_wall0
+        act = [v for k, v in parts.items() if not k.startswith("idle")]
+        rtf_active = sum(r for r, _ in act) / max(sum(x for _, x in act), 1e-9)
         return {"robot_s": robot_s, "wall_s": wall_s, "rtf": robot_s / wall_s, "coverage_end": w.coverage(),
+                "rtf_active": rtf_active,
                 "sim_steps": sc.sim_steps, "steps": sc.steps, "parts": parts}
     finally:
         w.close()
@@ -185,13 +189,16 @@ def main(argv=None) -> None:
         for ph in ("flat", "hanging", "pile"):
             figures[f"rtf_{ph}_{g}"] = round(r[ph] * dt, 3)
     print()
-    print(f"{'episode':<14}{'robot s':>9}{'wall s':>9}{'RTF':>7}{'cov end':>9}  parts (robot s, wall s)")
+    print(f"{'episode':<14}{'robot s':>9}{'wall s':>9}{'RTF':>7}{'RTF cloth':>10}{'cov end':>9}"
+          "  parts (robot s, wall s)")
     for g in args.garments:
         eps = [episode(g, seed=s, **kw) for s in range(args.repeats)]
         rtfs = [e["rtf"] for e in eps]
         e = eps[int(np.argsort(rtfs)[len(rtfs) // 2])]
-        print(f"{g:<14}{e['robot_s']:>9.1f}{e['wall_s']:>9.1f}{e['rtf']:>7.2f}{e['coverage_end']:>9.2f}  {e['parts']}")
+        print(f"{g:<14}{e['robot_s']:>9.1f}{e['wall_s']:>9.1f}{e['rtf']:>7.2f}{e['rtf_active']:>10.2f}"
+              f"{e['coverage_end']:>9.2f}  {e['parts']}")
         figures[f"rtf_{g}"] = round(float(np.median(rtfs)), 3)
+        figures[f"rtf_cloth_parts_{g}"] = round(float(np.median([x["rtf_active"] for x in eps])), 3)
         figures[f"episode_wall_s_{g}"] = round(e["wall_s"], 2)
     figures["self_collision"] = bool(args.self_collision)
     print(json.dumps(figures))

@@ -86,3 +86,10 @@ def test_template_mask_matches_the_projected_area(name):
     uv = np.rint(world_to_pixel(g.flat_world(pose)[list(g.keypoints.values())], K, PHOXI_T_WORLD_CAMERA)).astype(int)
     near = [mask[max(v - 1, 0):v + 2, max(u - 1, 0):u + 2].any() for u, v in uv]
     assert all(near)
+
+
+def test_world_projection_agrees_with_perception_camera():
+    from world.garments import project
+
+    P = np.random.default_rng(0).uniform([0.15, -0.35, 0.0], [0.75, 0.45, 0.3], (50, 3))
+    np.testing.assert_allclose(project(P, K, PHOXI_T_WORLD_CAMERA), world_to_pixel(P, K, PHOXI_T_WORLD_CAMERA))

@@ -131,14 +131,19 @@ class GarmentModel:
     def template_mask(self, K: CameraIntrinsics, T_world_camera: np.ndarray, pose: FlatPose = FlatPose(),
                       lift_m: float = 0.005) -> np.ndarray:
         """Bool (H, W) mask of the flat garment seen by the camera (filled triangle by triangle)."""
-        from perception.camera import world_to_pixel  # geometry lives in perception; imported lazily
-
-        uv = world_to_pixel(self.flat_world(pose, lift_m), K, T_world_camera)
+        uv = project(self.flat_world(pose, lift_m), K, T_world_camera)
         mask = np.zeros((K.height, K.width), np.uint8)
         pts = np.round((uv - 0.0) * 16).astype(np.int32)  # 4 fractional bits, pixel centres at integers
         for tri in self.triangles:
             cv2.fillConvexPoly(mask, pts[tri], 1, lineType=cv2.LINE_8, shift=4)
         return mask.astype(bool)
+
+
+def project(p_world: np.ndarray, K: CameraIntrinsics, T_world_camera: np.ndarray) -> np.ndarray:
+    """World points (N, 3) -> pixels (N, 2). (world/ imports nothing of the project; perception.camera owns the
+    public conversions and the tests check this agrees with it.)"""
+    p_cam = (np.asarray(p_world, float) - T_world_camera[:3, 3]) @ T_world_camera[:3, :3]
+    return np.stack([K.fx * p_cam[:, 0] / p_cam[:, 2] + K.cx, K.fy * p_cam[:, 1] / p_cam[:, 2] + K.cy], axis=1)
 
 
 def _edges(tris: np.ndarray) -> np.ndarray:

@@ -6,6 +6,7 @@ import logging
 
 import numpy as np
 
+from world import render
 from world.errors import ClothUnstableError
 from world.garments import FlatPose, GarmentModel
 from world.interfaces import World
@@ -72,8 +73,6 @@ class SimWorld(World):
         sc.build(pose)
         # pick pixel: mask centroid + integer offsets in [-30, 30) px (network image; reference uses the same)
         frame = self.camera.frame()
-        from world import render
-
         mask = frame.ids == render.ID_CLOTH
         vs, us = np.nonzero(mask)
         cu, cv = us.mean(), vs.mean()
@@ -83,10 +82,9 @@ class SimWorld(World):
             v = int(np.clip(cv + rng.integers(-30, 30), 0, NET_H - 1))
             if mask[v, u]:
                 break
-        from perception.camera import pixel_to_world_with_depth
-
-        target = pixel_to_world_with_depth(np.array([[u, v]]), frame.depth_m[v, u], self.camera.K,
-                                           self.camera.T_world_camera)[0]
+        K, T = self.camera.K, self.camera.T_world_camera
+        z = float(frame.depth_m[v, u])
+        target = T[:3, :3] @ np.array([(u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z]) + T[:3, 3]
         arm = "right" if target[1] < 0 else "left"
         start = X[np.linalg.norm(X - target, axis=1).argmin()].copy()
         orn = (0.0, 0.0, 0.0, 1.0)
