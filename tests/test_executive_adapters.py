@@ -112,3 +112,21 @@ def test_product_path_on_the_mock_runs_real_skills(mock_world):
                        RunConfig(garment="towel", seed=2), motion=motion)
     assert m.status in ("SUCCESS", "FAILURE") and m.actions  # skills ran; their outcome is the skills' business
     assert all(a.status in ("ok", "grasp_failed", "unreachable", "collision", "error") for a in m.actions)
+
+
+def test_perception_facade_plans_typed_fold_and_move_actions():
+    from skills import FoldAction, MoveAction
+    from world.backends import make_world
+
+    w = make_world("mock", garment="towel", seed=0)
+    w.connect()  # lays the towel flat
+    f = PerceptionFacade(w, garment="towel")
+    obs = w.camera.capture()
+    mask = f.segment(obs)
+    assert f.coverage(mask, obs) > 0.9
+    reg = f.register_instruction(mask, obs, "")
+    assert len(reg.fold_lines) >= 1 and reg.registration.iou > 0.8
+    fold = FoldAction.from_generic(f.fold_action(reg, 0, mask, obs))
+    assert fold.fold_index == 0 and fold.pick_2 is not None
+    move = MoveAction.from_generic(f.move_closer_action(mask, obs))
+    assert len(move.shift_xy) == 2
