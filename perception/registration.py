@@ -44,6 +44,7 @@ class RegisterParams:
     refine_iterations: int = 8
     fine_scale: float = 1.0
     affine: bool = True  # False: similarity only (scale shared, no shear)
+    patience: int = 0  # stages 2b/3 stop after this many iterations without an IoU gain of 1e-4 (0 = never)
 
 
 @dataclass(frozen=True, eq=False)
@@ -161,7 +162,7 @@ def _clip(x: np.ndarray) -> np.ndarray:
 
 
 def _pso(x: np.ndarray, f, iters: int, rng: np.random.Generator, vmax: np.ndarray, tie,
-         groups: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+         groups: np.ndarray | None = None, patience: int = 0, tol: float = 1e-4) -> tuple[np.ndarray, float]:
     """PSO (inertia 0.72, c1 = c2 = 1.49) maximising ``f``; the rotation difference wraps. ``groups`` (P,) splits
     the swarm into sub-swarms that each follow their own best (one per starting basin), so one early leader cannot
     pull every particle into its basin."""
@@ -179,6 +180,7 @@ def _pso(x: np.ndarray, f, iters: int, rng: np.random.Generator, vmax: np.ndarra
         return lead
 
     lead = leaders()
+    best, stale = pval.max(), 0
     for _ in range(iters):
         r1, r2 = rng.random(x.shape), rng.random(x.shape)
         gv = pbest[lead] - x
@@ -191,6 +193,11 @@ def _pso(x: np.ndarray, f, iters: int, rng: np.random.Generator, vmax: np.ndarra
         better = fx > pval
         pbest[better], pval[better] = x[better], fx[better]
         lead = leaders()
+        if patience:  # stop once the best score has not risen by ``tol`` for ``patience`` iterations
+            stale = stale + 1 if pval.max() < best + tol else 0
+            best = max(best, pval.max())
+            if stale >= patience:
+                break
     g = int(np.argmax(pval))
     return pbest[g], float(pval[g])
 
@@ -240,14 +247,14 @@ def register(seg: Segmentation, instruction: Instruction, params: RegisterParams
     # Stage 2b: one swarm around the winning basin.
     xb = best + rng.normal(0, 1, (params.local_particles, 6)) * np.array([2.0, 2.0, 0.04, 0.03, 0.03, 0.03])
     xb[0] = best
-    best, _ = _pso(xb, f_coarse, params.local_iterations, rng, vmax * 0.5, tie)
+    best, _ = _pso(xb, f_coarse, params.local_iterations, rng, vmax * 0.5, tie, patience=params.patience)
 
     # Stage 3: polish at full resolution.
     fine = _Scorer(_canvas(instruction, params.fine_scale), seg.mask, params.fine_scale)
     f_fine = lambda x: fine(affine_matrices(x, c_t, c_m))  # noqa: E731
     x1 = best + rng.normal(0, 1, (params.refine_particles, 6)) * np.array([0.7, 0.7, 0.01, 0.01, 0.01, 0.01])
     x1[0] = best
-    best, _ = _pso(x1, f_fine, params.refine_iterations, rng, vmax * 0.2, tie)
+    best, _ = _pso(x1, f_fine, params.refine_iterations, rng, vmax * 0.2, tie, patience=params.patience)
 
     A = affine_matrices(best[None], c_t, c_m)[0]
     transform = A @ instruction.T_net_template
