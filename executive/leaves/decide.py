@@ -10,7 +10,7 @@ from py_trees.ports import NoDataAvailable
 
 from executive.errors import ComponentUnavailableError
 from executive.nodes import Leaf, leaf, port
-from executive.ports import OUTCOMES, PRIMITIVES, SMOOTHED, ActionLike, SkillResult
+from executive.ports import OUTCOMES, SMOOTHED, ActionLike, SkillResult
 from world.types import Observation
 
 
@@ -156,5 +156,3 @@ class HorizonReached(Leaf):
         self.ctx.metrics.failure = msg
         return self.fail(msg)
 
-
-_ = PRIMITIVES
