@@ -77,8 +77,9 @@ def max_value_map_policy(world: Any = None, checkpoint: str | None = None, **kw)
 
 
 class OraclePolicy:
-    """Simulation/mock only: flings at the garment's ground-truth keypoints (``skills.oracle.FLING_KEYPOINTS``) until
-    the perceived coverage reaches ``smoothed_coverage``, then answers Sufficiently Smoothed. A baseline and a
+    """Simulation/mock only: flings at the garment's ground-truth keypoints (``skills.oracle.FLING_KEYPOINTS``, the
+    further pairs as next-best candidates) until the perceived coverage reaches ``smoothed_coverage``, then answers
+    Sufficiently Smoothed. A baseline and a
     smoke test of the product path, never a learned policy."""
 
     def __init__(self, world: Any, smoothed_coverage: float = 0.85):
@@ -97,10 +98,18 @@ class OraclePolicy:
         if cov >= self.smoothed_coverage:
             return Action(SMOOTHED, score=cov)
         gt = self.world.ground_truth
-        names = FLING_KEYPOINTS.get(ctx.garment)
-        if names is None:
+        pairs = FLING_KEYPOINTS.get(ctx.garment)
+        if pairs is None:
             raise ValueError(f"no oracle fling keypoints for garment {ctx.garment!r}; known: "
                              f"{', '.join(FLING_KEYPOINTS)}")
+        if isinstance(pairs[0], str):  # one pair, or candidate pairs best first
+            pairs = (pairs,)
         kp, centre = gt.keypoints(), gt.node_positions()[:, :2].mean(axis=0)
-        p1, p2 = (grasp_at(kp[k], centre - kp[k][:2]) for k in names)
-        return Action("fling", p1, p2, 1.0 - cov, details={"coverage": cov})
+        actions = []
+        for i, (a, b) in enumerate(pairs):
+            p1, p2 = (grasp_at(kp[k], centre - kp[k][:2]) for k in (a, b))
+            actions.append(Action("fling", p1, p2, (1.0 - cov) / (1 + i), details={"coverage": cov,
+                                                                                 "keypoints": (a, b)}))
+        first = actions[0]
+        return Action(first.primitive, first.pose_1, first.pose_2, first.score, alternatives=tuple(actions[1:]),
+                      details=first.details)
