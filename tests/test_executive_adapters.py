@@ -130,3 +130,13 @@ def test_perception_facade_plans_typed_fold_and_move_actions():
     assert fold.fold_index == 0 and fold.pick_2 is not None
     move = MoveAction.from_generic(f.move_closer_action(mask, obs))
     assert len(move.shift_xy) == 2
+
+
+def test_oracle_policy_flings_at_keypoint_pairs_until_covered(mock_world):
+    from executive.adapters.policy import OraclePolicy
+
+    ctx = make_ctx(world=mock_world, perception=PerceptionFacade(mock_world, garment="towel"), garment="towel")
+    obs = mock_world.camera.capture()
+    crumpled = OraclePolicy(mock_world, smoothed_coverage=1.01).act(obs, ctx)
+    assert crumpled.primitive == "fling" and len(crumpled.alternatives) >= 1
+    assert OraclePolicy(mock_world, smoothed_coverage=0.0).act(obs, ctx).primitive == SMOOTHED
