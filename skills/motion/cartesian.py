@@ -18,8 +18,7 @@ from skills.motion.ik import IK, pose_error
 
 
 def _rotvec(R: np.ndarray) -> np.ndarray:
-    c = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
-    ang = np.arccos(c)
+    ang = math.acos(min(1.0, max(-1.0, (float(np.trace(R)) - 1.0) / 2.0)))
     if ang < 1e-9:
         return np.zeros(3)
     w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
@@ -51,16 +50,19 @@ class Line:
     def __init__(self, T0: np.ndarray, T1: np.ndarray):
         self.T0, self.T1 = np.asarray(T0, float), np.asarray(T1, float)
         self.rv = _rotvec(self.T0[:3, :3].T @ self.T1[:3, :3])
+        self._p0, self._dp = self.T0[:3, 3].copy(), self.T1[:3, 3] - self.T0[:3, 3]
+        self._R0 = self.T0[:3, :3].copy()
 
     def __call__(self, lam: float) -> np.ndarray:
-        T = np.eye(4)
-        T[:3, 3] = (1.0 - lam) * self.T0[:3, 3] + lam * self.T1[:3, 3]
-        T[:3, :3] = self.T0[:3, :3] @ _exp(lam * self.rv)
+        T = np.empty((4, 4))
+        T[3] = (0.0, 0.0, 0.0, 1.0)
+        T[:3, 3] = self._p0 + lam * self._dp
+        T[:3, :3] = self._R0 @ _exp(lam * self.rv)
         return T
 
     @property
     def length_m(self) -> float:
-        return float(np.linalg.norm(self.T1[:3, 3] - self.T0[:3, 3]))
+        return float(np.linalg.norm(self._dp))
 
     @property
     def angle_rad(self) -> float:
@@ -69,8 +71,10 @@ class Line:
 
 def track_line(ik: IK, lines: dict[str, Line], q_start: np.ndarray, pos_tol_m: float = 0.002,
                rot_tol_rad: float = 0.02, max_jump_rad: float = 0.6, min_step: float = 1.0 / 256,
-               segment: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Knots (lambda (K,), q (K, 14)) from q_start (lambda 0) to the lines' ends (lambda 1)."""
+               segment: int | None = None, collisions: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Knots (lambda (K,), q (K, 14)) from q_start (lambda 0) to the lines' ends (lambda 1).
+
+    ``collisions``: IK with PlaCo's self-collision constraint (slow: ~2 ms per iteration)."""
     lams, qs = [0.0], [np.asarray(q_start, float)]
     step = 1.0
     probe = np.array([0.25, 0.5, 0.75])
@@ -78,7 +82,7 @@ def track_line(ik: IK, lines: dict[str, Line], q_start: np.ndarray, pos_tol_m: f
         la = lams[-1]
         lb = min(1.0, la + step)
         target = {arm: line(lb) for arm, line in lines.items()}
-        r = ik.solve_raw(target, qs[-1])
+        r = ik.solve_raw(target, qs[-1], collisions=collisions)
         ok = ik.converged(r)
         if ok:
             dq = r.q - qs[-1]

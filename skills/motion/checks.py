@@ -102,11 +102,14 @@ class TrajectoryChecker:
                 raise LimitViolation("workspace", int(i), f"{arm}_tcp {'xyz'[k]}", p[i, k], lim, t[i])
 
     def _tcp_speed(self, t, q, qd, T, limits):
-        h = 1e-4 / np.maximum(np.abs(qd).max(axis=1, keepdims=True), 1e-9)
-        T1 = self.fk.tcp(q + h * qd)
+        """Sample speeds by central differences of the TCP positions (exact on straight lines at constant speed;
+        O(dt^2) otherwise), one-sided at the ends."""
         for arm, lim in limits.items():
-            v = np.linalg.norm(T1[arm][:, :3, 3] - T[arm][:, :3, 3], axis=1) / h[:, 0]
-            v[np.abs(qd).max(axis=1) < 1e-12] = 0.0
+            p = T[arm][:, :3, 3]
+            v = np.empty(len(p))
+            v[1:-1] = np.linalg.norm(p[2:] - p[:-2], axis=1) / (t[2:] - t[:-2])
+            v[0] = np.linalg.norm(p[1] - p[0]) / (t[1] - t[0])
+            v[-1] = np.linalg.norm(p[-1] - p[-2]) / (t[-1] - t[-2])
             ratio = v / np.asarray(lim)
             if ratio.max() > 1.0 + 1e-3:
                 i = int(np.argmax(ratio))

@@ -48,6 +48,10 @@ def _arm_of(link: str) -> str | None:
     return None
 
 
+def _unit(x):
+    return np.minimum(np.maximum(x, 0.0), 1.0)  # np.clip is ~5x slower on small arrays
+
+
 def segment_distance(p0, p1, q0, q1) -> np.ndarray:
     """Distance between segments [p0, p1] and [q0, q1]; arrays (..., 3) -> (...)."""
     d1, d2, r = p1 - p0, q1 - q0, p0 - q0
@@ -55,20 +59,20 @@ def segment_distance(p0, p1, q0, q1) -> np.ndarray:
     b, c, f = (d1 * d2).sum(-1), (d1 * r).sum(-1), (d2 * r).sum(-1)
     a_s, e_s = np.maximum(a, _EPS), np.maximum(e, _EPS)
     denom = a * e - b * b
-    s = np.where(denom > 1e-12, np.clip((b * f - c * e) / np.maximum(denom, _EPS), 0.0, 1.0), 0.0)
+    s = np.where(denom > 1e-12, _unit((b * f - c * e) / np.maximum(denom, _EPS)), 0.0)
     t = (b * s + f) / e_s
-    s = np.where(t < 0.0, np.clip(-c / a_s, 0.0, 1.0), np.where(t > 1.0, np.clip((b - c) / a_s, 0.0, 1.0), s))
-    t = np.clip(t, 0.0, 1.0)
+    s = np.where(t < 0.0, _unit(-c / a_s), np.where(t > 1.0, _unit((b - c) / a_s), s))
+    t = _unit(t)
     s = np.where(a <= _EPS, 0.0, s)
-    t = np.where(a <= _EPS, np.clip(f / e_s, 0.0, 1.0), t)
+    t = np.where(a <= _EPS, _unit(f / e_s), t)
     t = np.where(e <= _EPS, 0.0, t)
-    s = np.where(e <= _EPS, np.where(a <= _EPS, 0.0, np.clip(-c / a_s, 0.0, 1.0)), s)
+    s = np.where(e <= _EPS, np.where(a <= _EPS, 0.0, _unit(-c / a_s)), s)
     diff = (p0 + d1 * s[..., None]) - (q0 + d2 * t[..., None])
     return np.linalg.norm(diff, axis=-1)
 
 
 def _point_box(p, lo, hi) -> np.ndarray:
-    return np.linalg.norm(p - np.clip(p, lo, hi), axis=-1)
+    return np.linalg.norm(p - np.minimum(np.maximum(p, lo), hi), axis=-1)
 
 
 def segment_box_distance(p0, p1, lo, hi, refine_below_m: float = 0.15, iters: int = 10) -> np.ndarray:

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from skills.motion.errors import IKError
-from world.types import ARMS, HOME_Q, JOINT_NAMES, TCP_FRAMES, arm_slice
+from world.types import ARMS, GRIPPER_MAX_OPENING_M, HOME_Q, JOINT_NAMES, TCP_FRAMES, arm_slice
 
 log = logging.getLogger(__name__)
 FINGERS = ("gripper_l_joint", "gripper_l_joint_m", "gripper_r_joint", "gripper_r_joint_m")
@@ -62,9 +62,15 @@ class IK:
         self.urdf = str(urdf)
         self.robot = placo.RobotWrapper(self.urdf)  # reads collisions.json next to the URDF
         self.q_index = np.array([self.robot.get_joint_offset(n) for n in JOINT_NAMES])  # into robot.state.q
+        if not all(np.all(np.diff(self.q_index[s]) == 1) for s in (slice(0, 7), slice(7, 14))):
+            raise ValueError("expected each arm's joints contiguous in PlaCo's q")
+        self._run_l = slice(int(self.q_index[0]), int(self.q_index[0]) + 7)
+        self._run_r = slice(int(self.q_index[7]), int(self.q_index[7]) + 7)
         self.pos_tol_m, self.rot_tol_rad, self.max_iters = pos_tol_m, rot_tol_rad, max_iters
         self.collision_margin_m, self.collision_trigger_m = collision_margin_m, collision_trigger_m
         self.limits = np.array([self.robot.get_joint_limits(n) for n in JOINT_NAMES])  # (14, 2)
+        for n in FINGERS:  # fingers open: the widest gripper, as in the trajectory check's collision model
+            self.robot.set_joint(n, GRIPPER_MAX_OPENING_M)
         s = self.solver = placo.KinematicsSolver(self.robot)
         s.mask_fbase(True)
         for n in FINGERS:
@@ -90,9 +96,9 @@ class IK:
         self.posture.set_joints({n: float(v) for n, v in zip(JOINT_NAMES, q14)})
 
     def _set_q(self, q14: np.ndarray) -> None:
-        st = self.robot.state
-        st.q[self.q_index] = q14
-        st.qd[:] = 0.0
+        q = self.robot.state.q
+        q[self._run_l] = q14[:7]
+        q[self._run_r] = q14[7:]
         self.robot.update_kinematics()
 
     def _get_q(self) -> np.ndarray:

@@ -85,6 +85,7 @@ class BatchFK:
         self.joints, self.links = parse_urdf(urdf)
         self.fixed_values = dict(fixed_joint_values or {})
         self._chains: dict[str, list] = {}
+        self._plans: dict[tuple, tuple] = {}
 
     def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
         """(14, 2) position limits (rad) and (14,) velocity limits (rad/s) in JOINT_NAMES order."""
@@ -111,35 +112,44 @@ class BatchFK:
             self._chains[frame] = steps[::-1]
         return self._chains[frame]
 
+    def _plan(self, names: tuple[str, ...]) -> tuple[list, list[int]]:
+        """Unique chain steps for ``names`` in evaluation order: (parent slot, T_origin, kind, axis, q index, value)
+        and the slot of every name (-1 = base_link itself)."""
+        if names not in self._plans:
+            slots: dict[tuple, int] = {}
+            steps, out = [], []
+            for name in names:
+                key, parent = (), -1
+                for step in self.chain(name):
+                    key = key + (id(step[0]),)
+                    if key not in slots:
+                        slots[key] = len(steps)
+                        steps.append((parent, *step))
+                    parent = slots[key]
+                out.append(parent)
+            self._plans[names] = (steps, out)
+        return self._plans[names]
+
     def frames(self, q: np.ndarray, names: list[str] | tuple[str, ...]) -> dict[str, np.ndarray]:
         """World poses (N, 4, 4) of several frames; shared chain prefixes are computed once."""
         q = np.atleast_2d(np.asarray(q, dtype=float))
         n = len(q)
-        cache: dict[tuple, np.ndarray] = {}
-        out = {}
-        for name in names:
-            T = np.broadcast_to(np.eye(4), (n, 4, 4))
-            key: tuple = ()
-            for step in self.chain(name):
-                key = key + (id(step[0]),)
-                if key in cache:
-                    T = cache[key]
-                    continue
-                T = T @ step[0]
-                kind, axis, idx, val = step[1:]
-                if kind == "revolute":
-                    c, s = np.cos(q[:, idx]), np.sin(q[:, idx])
-                    R = np.zeros((n, 4, 4))
-                    R[:, 0, 0], R[:, 0, 1], R[:, 1, 0], R[:, 1, 1] = c, -s, s, c
-                    R[:, 2, 2] = R[:, 3, 3] = 1.0
-                    T = T @ R
-                elif kind == "prismatic":
-                    P = np.eye(4)
-                    P[:3, 3] = axis * val
-                    T = T @ P
-                cache[key] = T
-            out[name] = T
-        return out
+        steps, out_slots = self._plan(tuple(names))
+        eye = np.broadcast_to(np.eye(4), (n, 4, 4))
+        cq, sq = np.cos(q), np.sin(q)
+        done: list[np.ndarray] = []
+        for parent, M, kind, axis, idx, val in steps:
+            P = eye if parent < 0 else done[parent]
+            T = (P.reshape(-1, 4) @ M).reshape(n, 4, 4)  # one BLAS call for the fixed origin
+            if kind == "revolute":  # T @ Rz(q): only columns 0 and 1 change
+                c, s = cq[:, idx, None], sq[:, idx, None]
+                c0, c1 = T[:, :, 0].copy(), T[:, :, 1].copy()
+                T[:, :, 0] = c * c0 + s * c1
+                T[:, :, 1] = c * c1 - s * c0
+            elif kind == "prismatic":
+                T[:, :, 3] += T[:, :, :3] @ (axis * val)
+            done.append(T)
+        return {name: (eye.copy() if k < 0 else done[k]) for name, k in zip(names, out_slots)}
 
     def tcp(self, q: np.ndarray) -> dict[str, np.ndarray]:
         """{"left": (N, 4, 4), "right": (N, 4, 4)} world poses of left_tcp / right_tcp."""

@@ -12,7 +12,7 @@ import numpy as np
 from skills.motion.cartesian import Line, track_line
 from skills.motion.checks import TrajectoryChecker
 from skills.motion.collision import CollisionModel
-from skills.motion.errors import PlanRefused
+from skills.motion.errors import LimitViolation, PlanRefused
 from skills.motion.ik import IK, IKResult, shared_ik
 from skills.motion.kinematics import BatchFK
 from skills.motion.speeds import ACCEL_LIMITS, FULL_SPEED, TIMING_SAFETY, Speed
@@ -48,11 +48,13 @@ class PlannedMotion:
     knots: list = field(default_factory=list)  # per segment: (K_i, 14) joint knots (for inspection / plots)
 
 
+_I3, _ROW3 = np.eye(3), np.array([0.0, 0.0, 0.0, 1.0])
+
+
 def _validate_pose(T, where: str) -> np.ndarray:
     T = np.asarray(T, dtype=float)
-    if T.shape != (4, 4) or not np.all(np.isfinite(T)) or not np.allclose(T[:3, :3].T @ T[:3, :3], np.eye(3),
-                                                                           atol=1e-6) \
-            or np.linalg.det(T[:3, :3]) < 0 or not np.allclose(T[3], [0, 0, 0, 1]):
+    if T.shape != (4, 4) or not np.isfinite(T).all() or np.abs(T[:3, :3].T @ T[:3, :3] - _I3).max() > 1e-6 \
+            or np.abs(T[3] - _ROW3).max() > 0 or np.linalg.det(T[:3, :3]) < 0:
         raise PlanRefused(f"{where}: target must be a 4x4 rigid transform (orthonormal rotation, last row 0 0 0 1)")
     return T
 
@@ -110,6 +112,20 @@ class MotionPlanner:
 
     def plan_cartesian_detailed(self, segments: list[Waypoint | dict], q_start: np.ndarray,
                                 label: str = "") -> PlannedMotion:
+        """As :meth:`plan_cartesian`, plus the waypoint sample indices and the joint knots.
+
+        Fast path: IK without collision constraints, then the full check. If the check finds a self-collision,
+        the motion is re-planned once with PlaCo's hard self-collision constraint in every IK (about 10x slower)
+        and checked again; a remaining violation is raised."""
+        try:
+            return self._plan_cartesian(segments, q_start, label, collisions=False)
+        except LimitViolation as e:
+            if e.kind != "collision":
+                raise
+            log.info("plan collides (%s); re-planning with collision-aware IK", e)
+            return self._plan_cartesian(segments, q_start, label, collisions=True)
+
+    def _plan_cartesian(self, segments, q_start, label, collisions: bool) -> PlannedMotion:
         q0 = self._validate_q(q_start)
         if not segments:
             raise PlanRefused("no segments given")
@@ -124,7 +140,7 @@ class MotionPlanner:
             if not targets:
                 raise PlanRefused("segment has no target (give left and/or right)", k)
             lines = {a: Line(T_cur[a], targets[a]) for a in targets}
-            lam, q = track_line(self.ik_solver, lines, q_cur, segment=k)
+            lam, q = track_line(self.ik_solver, lines, q_cur, segment=k, collisions=collisions)
             chord = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(q, axis=0), axis=1))]
             keep = np.r_[True, np.diff(chord) > 1e-7]
             q, chord = q[keep], chord[keep]

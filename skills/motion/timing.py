@@ -61,7 +61,7 @@ class NaturalSpline:
 
     def __call__(self, ss, order: int = 0) -> np.ndarray:
         ss = np.atleast_1d(np.asarray(ss, float))
-        i = np.clip(np.searchsorted(self.s, ss, side="right") - 1, 0, len(self.h) - 1)
+        i = np.minimum(np.maximum(np.searchsorted(self.s, ss, side="right") - 1, 0), len(self.h) - 1)
         t = (ss - self.s[i])[:, None]
         a, b, c, d = self.a[i], self.b[i], self.c[i], self.d[i]
         if order == 0:
@@ -83,7 +83,11 @@ class PiecewisePath(ta.interpolator.AbstractGeometricPath):
 
     def __call__(self, ss, order: int = 0):
         ss = np.atleast_1d(np.asarray(ss, dtype=float))
-        seg = np.clip(np.searchsorted(self.bounds, ss, side="right") - 1, 0, len(self.splines) - 1)
+        if len(self.splines) == 1:
+            return self.splines[0](ss, order)
+        seg = np.minimum(np.maximum(np.searchsorted(self.bounds, ss, side="right") - 1, 0), len(self.splines) - 1)
+        if len(ss) == 1:
+            return self.splines[int(seg[0])](ss, order)
         out = np.empty((len(ss), self._dof))
         for k in np.unique(seg):
             m = seg == k
