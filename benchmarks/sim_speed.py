@@ -7,13 +7,15 @@ Episode (defaults, freezing on): reset (grasp, lift, swing, drop, settle), idle 
 lift + stretch + swing + lay-down, idle, a two-arm fold, idle; >= 30 s of robot time. The gripper bodies are driven
 directly in the cloth phases; idle moves go through SimRobot.execute (joint trajectories, fingerprinted here).
 "RTF cloth" = robot time / wall time over the parts that touch the cloth only (reset, lift-swing-lay, fold).
-The last line is one JSON object (rtf_<garment> = the episode figures).
+RTF = robot time / CPU seconds of this process: on the shared 2-core machine wall time mostly measures the other
+processes (the wall-time figures are printed too). The last line is one JSON object (rtf_<garment> = episode RTF).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 
 import numpy as np
@@ -29,11 +31,11 @@ def phase_rates(garment: str, n_steps: int, **kw) -> dict[str, float]:
     w = make_sim_world(garment, freeze_at_rest=False, **kw)
     sc, out = w.scene, {}
     try:
-        def rate(fn):
-            t = time.perf_counter()
+        def rate(fn):  # steps per second of this process's CPU time (the machine is shared) and of wall time
+            t, c = time.perf_counter(), time.process_time()
             for _ in range(n_steps):
                 fn()
-            return n_steps / (time.perf_counter() - t)
+            return n_steps / (time.process_time() - c), n_steps / (time.perf_counter() - t)
 
         for _ in range(50):
             sc.step()
@@ -92,13 +94,13 @@ def episode(garment: str, seed: int = 0, **kw) -> dict[str, float]:
     """Scripted episode; returns robot seconds, wall seconds and per-part wall times."""
     w = make_sim_world(garment, **kw)
     sc, gt, parts = w.scene, w.ground_truth, {}
-    t_wall0, t_rob0 = time.perf_counter(), w.robot.now()
+    t_wall0, t_cpu0, t_rob0 = time.perf_counter(), time.process_time(), w.robot.now()
 
     def part(name, fn):
-        t = time.perf_counter()
+        c = time.process_time()
         r0 = w.robot.now()
         fn()
-        parts[name] = (round(w.robot.now() - r0, 2), round(time.perf_counter() - t, 2))
+        parts[name] = (round(w.robot.now() - r0, 2), round(time.process_time() - c, 2))
 
     names = {"tshirt": ("shoulder_left", "shoulder_right", "bottom_left", "sleeve_left"),
              "towel": ("corner_top_left", "corner_top_right", "corner_bottom_left", "corner_top_left")}  # fling, fold
@@ -159,10 +161,11 @@ def episode(garment: str, seed: int = 0, **kw) -> dict[str, float]:
         part("idle_3", lambda: _idle(w, 8.0, captures=3))
         while w.robot.now() - t_rob0 < 30.0:
             part(f"idle_{len(parts)}", lambda: _idle(w, 4.0))
-        robot_s, wall_s = w.robot.now() - t_rob0, time.perf_counter() - t_wall0
+        robot_s, wall_s, cpu_s = w.robot.now() - t_rob0, time.perf_counter() - t_wall0, time.process_time() - t_cpu0
         act = [v for k, v in parts.items() if not k.startswith("idle")]
         rtf_active = sum(r for r, _ in act) / max(sum(x for _, x in act), 1e-9)
-        return {"robot_s": robot_s, "wall_s": wall_s, "rtf": robot_s / wall_s, "coverage_end": w.coverage(),
+        return {"robot_s": robot_s, "wall_s": wall_s, "cpu_s": cpu_s, "rtf": robot_s / cpu_s,
+                "rtf_wall": robot_s / wall_s, "coverage_end": w.coverage(),
                 "rtf_active": rtf_active,
                 "sim_steps": sc.sim_steps, "steps": sc.steps, "parts": parts}
     finally:
@@ -179,28 +182,31 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     kw = {"self_collision": True} if args.self_collision else {}
     figures = {}
+    print("RTF = robot time / CPU time of this process (the machine is shared; wall-time RTF in brackets)")
     print(f"{'garment':<14}{'nodes':>6}{'dt':>8}{'flat st/s':>11}{'hang st/s':>11}{'pile st/s':>11}"
-          f"{'RTF flat':>10}{'RTF hang':>10}{'RTF pile':>10}")
+          f"{'RTF flat':>13}{'RTF hang':>13}{'RTF pile':>13}")
     for g in [] if args.skip_phases else args.garments:
         r = phase_rates(g, args.phase_steps, **kw)
         dt = r["dt_s"]
-        print(f"{g:<14}{r['nodes']:>6}{dt:>8.4f}{r['flat']:>11.0f}{r['hanging']:>11.0f}{r['pile']:>11.0f}"
-              f"{r['flat'] * dt:>10.2f}{r['hanging'] * dt:>10.2f}{r['pile'] * dt:>10.2f}")
+        rt = {ph: f"{r[ph][0] * dt:.2f} ({r[ph][1] * dt:.2f})" for ph in ("flat", "hanging", "pile")}
+        print(f"{g:<14}{r['nodes']:>6}{dt:>8.4f}{r['flat'][0]:>11.0f}{r['hanging'][0]:>11.0f}{r['pile'][0]:>11.0f}"
+              f"{rt['flat']:>13}{rt['hanging']:>13}{rt['pile']:>13}")
         for ph in ("flat", "hanging", "pile"):
-            figures[f"rtf_{ph}_{g}"] = round(r[ph] * dt, 3)
+            figures[f"rtf_{ph}_{g}"] = round(r[ph][0] * dt, 3)
     print()
-    print(f"{'episode':<14}{'robot s':>9}{'wall s':>9}{'RTF':>7}{'RTF cloth':>10}{'cov end':>9}"
-          "  parts (robot s, wall s)")
+    print(f"{'episode':<14}{'robot s':>9}{'cpu s':>8}{'wall s':>8}{'RTF':>7}{'RTF wall':>9}{'RTF cloth':>10}"
+          f"{'cov end':>9}  parts (robot s, cpu s)")
     for g in args.garments:
         eps = [episode(g, seed=s, **kw) for s in range(args.repeats)]
         rtfs = [e["rtf"] for e in eps]
         e = eps[int(np.argsort(rtfs)[len(rtfs) // 2])]
-        print(f"{g:<14}{e['robot_s']:>9.1f}{e['wall_s']:>9.1f}{e['rtf']:>7.2f}{e['rtf_active']:>10.2f}"
-              f"{e['coverage_end']:>9.2f}  {e['parts']}")
+        print(f"{g:<14}{e['robot_s']:>9.1f}{e['cpu_s']:>8.1f}{e['wall_s']:>8.1f}{e['rtf']:>7.2f}{e['rtf_wall']:>9.2f}"
+              f"{e['rtf_active']:>10.2f}{e['coverage_end']:>9.2f}  {e['parts']}")
         figures[f"rtf_{g}"] = round(float(np.median(rtfs)), 3)
+        figures[f"rtf_wall_{g}"] = round(float(np.median([x["rtf_wall"] for x in eps])), 3)
         figures[f"rtf_cloth_parts_{g}"] = round(float(np.median([x["rtf_active"] for x in eps])), 3)
-        figures[f"episode_wall_s_{g}"] = round(e["wall_s"], 2)
     figures["self_collision"] = bool(args.self_collision)
+    figures["load_avg_1min"] = round(os.getloadavg()[0], 2)
     print(json.dumps(figures))
 
 

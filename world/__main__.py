@@ -74,7 +74,8 @@ def show(args) -> int:
         depth[~valid] = 0
         depth = cv2.resize(depth, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
         K_side = CameraIntrinsics(fx=760.0, fy=760.0, cx=511.5, cy=255.5, width=1024, height=512)
-        side = render_scene(world.scene, Renderer(K_side, look_at(SIDE_EYE_M, SIDE_TARGET_M)), world.camera._robot)
+        side_view = Renderer(K_side, look_at(SIDE_EYE_M, SIDE_TARGET_M))
+        side = render_scene(world.scene, side_view, world.camera.robot_geometry())
         side = cv2.cvtColor(side.gray, cv2.COLOR_GRAY2BGR)
         _label(gray, f"grey 256x192  {args.garment}  coverage {cov:.2f}")
         _label(depth, f"depth {lo:.3f}-{hi:.3f} m (near = bright)")

@@ -83,11 +83,15 @@ class SimCamera(Camera):
     def connect(self) -> None:
         self.scene.connect()
 
-    def frame(self):
+    def robot_geometry(self) -> RobotGeometry:
         if self._robot is None or self._robot_body != (self.scene.cid, self.scene.robot):
             self._robot = RobotGeometry(self.scene)
             self._robot_body = (self.scene.cid, self.scene.robot)
-        return render_scene(self.scene, self.renderer, self._robot if self.with_robot else None)
+        return self._robot
+
+    def frame(self):
+        """The full :class:`world.render.Frame` (grey, depth, object ids) of the scene now."""
+        return render_scene(self.scene, self.renderer, self.robot_geometry() if self.with_robot else None)
 
     def capture(self) -> Observation:
         f = self.frame()

@@ -51,10 +51,12 @@ class SimWorld(World):
     def coverage(self) -> float:
         return self.ground_truth.coverage(self.camera)
 
-    def reset_scene(self, seed: int) -> None:
+    def reset_scene(self, seed: int | None = None) -> None:
         """Paper reset (speedfolding_code_facts.md §4.9): flat garment, grasp at a random point of its camera mask
         (centroid + U[-30, 30) px), lift to a random release pose 0.40-0.45 m high, drop, settle. Same seed, same
-        bit-identical state. Retries with a derived seed if the cloth goes unstable."""
+        bit-identical state. Retries with a derived seed if the cloth goes unstable. ``seed=None``: the world's
+        seed (``make_sim_world(seed=...)``)."""
+        seed = self.seed if seed is None else seed
         for attempt in range(RESET_ATTEMPTS):
             try:
                 self._reset_once(np.random.default_rng([seed, attempt]))
