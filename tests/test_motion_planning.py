@@ -74,7 +74,7 @@ def test_joint_limits_and_velocities_at_every_sample(mp, planned):
     assert np.all(tr.q >= mp.limits[:, 0]) and np.all(tr.q <= mp.limits[:, 1])
     assert np.all(np.abs(tr.qd) <= mp.vmax)
     qdd = np.diff(tr.qd, axis=0) / mp.dt_s
-    assert np.all(np.abs(qdd) <= 1.05 * mp.amax)  # TOPP-RA meets the (0.97 x) limits at its grid points
+    assert np.all(np.abs(qdd) <= mp.amax)  # timed with 0.85 x: TOPP-RA meets its limits at grid points only
 
 
 def test_tcp_speed_limit_holds_at_the_samples(mp, planned):
@@ -129,3 +129,51 @@ def test_bad_requests_are_refused(mp):
         mp.plan_cartesian([Waypoint()], HOME_Q)
     with pytest.raises(PlanRefused, match="nothing to plan"):
         mp.plan_joint(HOME_Q, HOME_Q)
+
+
+def random_primitive(rng):
+    x, y = rng.uniform(0.35, 0.55), rng.uniform(0.08, 0.25)
+    yaw = rng.uniform(0.6, 1.0) * np.pi * rng.choice([-1, 1])
+    gl, gr = grasp_sequence(x, y, 0.045, yaw), grasp_sequence(x, -y, 0.045, -yaw)
+    up_l, up_r = lifted(gl["grasp"], 0.1), lifted(gr["grasp"], 0.1)
+    return [Waypoint(gl["approach"], gr["approach"], FULL_SPEED), Waypoint(gl["grasp"], gr["grasp"], HALF_SPEED),
+            Waypoint(up_l, up_r, MOVE_CLOTH_SPEED)]
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_random_primitives_respect_every_limit(mp, seed):
+    segs = random_primitive(np.random.default_rng(seed))
+    pm = mp.plan_cartesian_detailed(segs, HOME_Q)
+    tr = pm.trajectory
+    assert np.all(np.abs(tr.qd) <= mp.vmax)
+    assert np.all(np.abs(np.diff(tr.qd, axis=0)) / mp.dt_s <= mp.amax)
+    v = tcp_speeds(mp, tr.q, tr.qd)
+    for k, (a, b) in enumerate(zip(pm.waypoint_samples[:-1], pm.waypoint_samples[1:])):
+        for arm in ("left", "right"):
+            assert v[arm][a:b + 1].max() <= segs[k].speed.linear_mps * 1.001
+
+
+def test_a_colliding_fast_plan_is_replanned_collision_free(mp):
+    """Retreating close to the body folds the left wrist onto its shoulder (link_6 vs link_1) with the fast IK; the
+    planner re-plans with PlaCo's collision constraint and the result passes the check."""
+    from skills.motion import LimitViolation
+
+    def pose(x, y, z, yaw):
+        from skills.motion import planar_pose
+        return planar_pose(x, y, z, yaw)
+
+    yaw = 0.9 * np.pi
+    segs = [Waypoint(pose(0.36, 0.149, 0.085, yaw), pose(0.36, -0.149, 0.085, -yaw), FULL_SPEED),
+            Waypoint(pose(0.224, 0.164, 0.151, yaw), pose(0.224, -0.164, 0.151, -yaw), MOVE_CLOTH_SPEED),
+            Waypoint(pose(0.224, 0.164, 0.201, yaw), pose(0.224, -0.164, 0.201, -yaw), FULL_SPEED)]
+    try:
+        mp._plan_cartesian(segs, HOME_Q, "", collisions=False)
+        fast_collides = False
+    except LimitViolation as e:
+        fast_collides = e.kind == "collision"
+    tr = mp.plan_cartesian(segs, HOME_Q)
+    assert tr.is_checked
+    d, _ = mp.collisions.min_distance(tr.q[::10])
+    assert d.min() >= mp.checker.collision_margin_m
+    if not fast_collides:
+        pytest.skip("this geometry no longer collides on the fast path; the re-plan was not exercised")

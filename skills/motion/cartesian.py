@@ -77,13 +77,14 @@ def track_line(ik: IK, lines: dict[str, Line], q_start: np.ndarray, pos_tol_m: f
     ``collisions``: IK with PlaCo's self-collision constraint (slow: ~2 ms per iteration)."""
     lams, qs = [0.0], [np.asarray(q_start, float)]
     step = 1.0
-    probe = np.array([0.25, 0.5, 0.75])
+    probe = (0.5, 0.25, 0.75)  # the middle deviates most: test it first
     while lams[-1] < 1.0:
         la = lams[-1]
         lb = min(1.0, la + step)
         target = {arm: line(lb) for arm, line in lines.items()}
         r = ik.solve_raw(target, qs[-1], collisions=collisions)
         ok = ik.converged(r)
+        worst = 0.0  # largest deviation / tolerance seen
         if ok:
             dq = r.q - qs[-1]
             ok = np.abs(dq).max() <= max_jump_rad
@@ -92,9 +93,9 @@ def track_line(ik: IK, lines: dict[str, Line], q_start: np.ndarray, pos_tol_m: f
                 T = ik.fk(qs[-1] + p * dq)
                 for arm, line in lines.items():
                     ep, eo = pose_error(T[arm], line(la + p * (lb - la)))
-                    if ep > pos_tol_m or eo > rot_tol_rad:
-                        ok = False
-                if not ok:
+                    worst = max(worst, ep / pos_tol_m, eo / rot_tol_rad)
+                if worst > 1.0:
+                    ok = False
                     break
         if ok:
             lams.append(lb)
@@ -106,5 +107,7 @@ def track_line(ik: IK, lines: dict[str, Line], q_start: np.ndarray, pos_tol_m: f
                 raise IKError(target, r.residual, f"failed on the straight line at lambda={lb:.3f}")
             raise PlanRefused(f"joint path not continuous along the straight line near lambda={lb:.3f} "
                               f"(singularity or branch change)", segment)
-        step = (lb - la) / 2.0
+        # deviation of a chord grows ~ step^2: aim at 70 % of the tolerance, at least halve
+        shrink = 0.5 if worst <= 1.0 else min(0.5, max(0.15, 0.84 / np.sqrt(worst)))
+        step = (lb - la) * shrink
     return np.array(lams), np.array(qs)

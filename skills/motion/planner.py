@@ -187,8 +187,17 @@ class MotionPlanner:
         return q
 
     def _finish(self, knots_s, knots_q, speeds, arms, label, velocity_scale=1.0, check_workspace=True):
+        try:
+            return self._time_and_check(knots_s, knots_q, speeds, arms, label, velocity_scale, check_workspace, False)
+        except LimitViolation as e:
+            if e.kind != "joint_position":
+                raise
+            # the natural spline overshoots between knots that respect the limit: monotone segments cannot
+            return self._time_and_check(knots_s, knots_q, speeds, arms, label, velocity_scale, check_workspace, True)
+
+    def _time_and_check(self, knots_s, knots_q, speeds, arms, label, velocity_scale, check_workspace, monotone):
         timed = time_path(self.batch_fk, knots_s, knots_q, speeds, arms, self.vmax * velocity_scale, self.amax,
-                          self.dt_s, TIMING_SAFETY)
+                          self.dt_s, TIMING_SAFETY, monotone=monotone)
         traj = JointTrajectory(timed.t_s, timed.q, timed.qd, label=label)
         limits = {}
         for arm in ARMS:

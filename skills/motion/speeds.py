@@ -38,3 +38,6 @@ ACCEL_LIMITS = np.r_[ACCEL_LIMITS_ARM, ACCEL_LIMITS_ARM]  # (14,)
 # TOPP-RA meets its constraints at grid points only (~2 % overshoot between them at 250 Hz samples): time with this
 # fraction of every limit, check against 1.0 x.
 TIMING_SAFETY = 0.97
+# Accelerations overshoot more between grid points (up to ~8 % at 0.97 on our primitives): time them with 0.85 x.
+# The limit check does not test accelerations (they are our choice, not ABB data); the tests keep them <= 1.0 x.
+ACCEL_TIMING_SAFETY = 0.85

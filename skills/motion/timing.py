@@ -23,7 +23,7 @@ import toppra.constraint as constraint
 
 from skills.motion.errors import PlanRefused
 from skills.motion.kinematics import BatchFK, rotation_angle
-from skills.motion.speeds import Speed
+from skills.motion.speeds import ACCEL_TIMING_SAFETY, Speed
 
 ta.setup_logging("WARNING")
 logging.getLogger("toppra").setLevel(logging.ERROR)
@@ -73,11 +73,43 @@ class NaturalSpline:
         return np.zeros_like(a)
 
 
+class MonotoneSpline:
+    """Monotone piecewise cubic Hermite q(s) (Fritsch-Carlson, as PCHIP): C1, never leaves the range of two
+    neighbouring knots, so it cannot overshoot a joint limit the knots respect."""
+
+    def __init__(self, s: np.ndarray, q: np.ndarray):
+        s, q = np.asarray(s, float), np.asarray(q, float)
+        h = np.diff(s)
+        delta = np.diff(q, axis=0) / h[:, None]  # (n-1, dof)
+        d = np.zeros_like(q)
+        if len(s) == 2:
+            d[:] = delta[0]
+        else:
+            w1, w2 = (2.0 * h[1:] + h[:-1])[:, None], (h[1:] + 2.0 * h[:-1])[:, None]
+            same = np.sign(delta[:-1]) * np.sign(delta[1:]) > 0
+            with np.errstate(divide="ignore", invalid="ignore"):
+                hm = (w1 + w2) / (w1 / delta[:-1] + w2 / delta[1:])
+            d[1:-1] = np.where(same, hm, 0.0)
+            for end, (h0, h1, d0, d1) in ((0, (h[0], h[1], delta[0], delta[1])),
+                                          (-1, (h[-1], h[-2], delta[-1], delta[-2]))):
+                e = ((2.0 * h0 + h1) * d0 - h0 * d1) / (h0 + h1)
+                e = np.where(np.sign(e) != np.sign(d0), 0.0, e)
+                e = np.where((np.sign(d0) != np.sign(d1)) & (np.abs(e) > 3.0 * np.abs(d0)), 3.0 * d0, e)
+                d[end] = e
+        self.s, self.h = s, h
+        self.a, self.b = q[:-1], d[:-1]
+        self.c = (3.0 * delta - 2.0 * d[:-1] - d[1:]) / h[:, None]
+        self.d = (d[:-1] + d[1:] - 2.0 * delta) / (h[:, None] ** 2)
+
+    __call__ = NaturalSpline.__call__
+
+
 class PiecewisePath(ta.interpolator.AbstractGeometricPath):
     """Concatenated per-segment natural splines q(s); s in [0, S_end]; right-continuous at the waypoints."""
 
-    def __init__(self, knots_s: list[np.ndarray], knots_q: list[np.ndarray]):
-        self.splines = [NaturalSpline(s, q) for s, q in zip(knots_s, knots_q)]
+    def __init__(self, knots_s: list[np.ndarray], knots_q: list[np.ndarray], monotone: bool = False):
+        kind = MonotoneSpline if monotone else NaturalSpline
+        self.splines = [kind(s, q) for s, q in zip(knots_s, knots_q)]
         self.bounds = np.array([s[0] for s in knots_s] + [knots_s[-1][-1]])
         self._dof = knots_q[0].shape[1]
 
@@ -156,9 +188,13 @@ def _joint_constraints(vmax: tuple, amax: tuple) -> tuple:
 
 def time_path(fk: BatchFK, knots_s: list[np.ndarray], knots_q: list[np.ndarray], speeds: list[Speed],
               arms: list[tuple[str, ...]], vmax: np.ndarray, amax: np.ndarray, dt_s: float,
-              safety: float, grid_per_rad: float = 12.0, min_grid: int = 6, max_grid: int = 60) -> TimedPath:
-    """TOPP-RA over the piecewise path; rest at every waypoint; samples every ``dt_s``."""
-    path = PiecewisePath(knots_s, knots_q)
+              safety: float, grid_per_rad: float = 12.0, min_grid: int = 6, max_grid: int = 60,
+              monotone: bool = False) -> TimedPath:
+    """TOPP-RA over the piecewise path; rest at every waypoint; samples every ``dt_s``.
+
+    ``monotone``: monotone C1 Hermite segments instead of natural C2 splines (no overshoot past the knots; used
+    when a natural spline crosses a joint limit the knots respect)."""
+    path = PiecewisePath(knots_s, knots_q, monotone)
     for attempt in range(3):  # a denser grid when the solver trips over a numerical corner case
         try:
             return _time_path(fk, path, knots_s, speeds, arms, vmax, amax, dt_s, safety,
@@ -175,7 +211,7 @@ def _time_path(fk, path, knots_s, speeds, arms, vmax, amax, dt_s, safety, grid_p
         n = int(np.clip(np.ceil((s[-1] - s[0]) * grid_per_rad) + len(s), min_grid, max_grid))
         grid.append(np.linspace(s[0], s[-1], n + 1)[:-1])
     grid = np.r_[np.concatenate(grid), path.bounds[-1]]
-    cons = [*_joint_constraints(tuple(vmax * safety), tuple(amax * safety)),
+    cons = [*_joint_constraints(tuple(vmax * safety), tuple(amax * ACCEL_TIMING_SAFETY)),
             TcpSpeedAndStops(fk, path, speeds, arms, safety)]
     inst = algo.TOPPRA(cons, path, gridpoints=grid, solver_wrapper="seidel")
     sdd, sd, _ = inst.compute_parameterization(0.0, 0.0)
