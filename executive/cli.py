@@ -120,7 +120,12 @@ def cmd_run(a) -> int:
     from executive.runner import RunConfig, open_world, run_episodes
 
     spec = _load(a.tree, _params(a.param))
-    world = open_world(a.backend, a.garment, a.seed)
+    for kind, name in (("policy", a.policy), ("perception", a.perception)):  # before opening a world
+        if name not in components.names(kind):
+            raise ComponentUnavailableError(kind, name, None, "unknown name", components.names(kind))
+    if a.config and a.backend != "yumi":
+        raise ExecutiveError(f"--config is for --backend yumi (the hardware configuration), not {a.backend!r}")
+    world = open_world(a.backend, a.garment, a.seed, config_path=a.config)
     recorder = RerunRecorder(a.record) if a.record else Recorder()
     try:
         kw = {"checkpoint": a.checkpoint} if a.checkpoint else {}
@@ -175,9 +180,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--garment", default="tshirt", help="garment (default: tshirt)")
     r.add_argument("--seed", type=int, default=0, help="seed of the first episode (then +1 per episode)")
     r.add_argument("--episodes", type=int, default=1)
-    r.add_argument("--backend", default="mock", help="world backend: sim | mock | yumi (world.backends)")
+    r.add_argument("--backend", default="sim", help="world backend: sim (default) | mock (tests only) | yumi "
+                   "(hardware, needs --config) (world.backends)")
+    r.add_argument("--config", metavar="FILE", help="hardware configuration for --backend yumi "
+                   "(example: world/yumi_hw/yumi_example.yaml)")
     r.add_argument("--record", metavar="FILE.rrd", help="write a rerun recording")
-    r.add_argument("--policy", default="bimama", help="policy name in executive.components (default: bimama)")
+    r.add_argument("--policy", default="heuristic", help="policy name in executive.components: heuristic (default, "
+                   "image only), bimama (--checkpoint), max_value_map, oracle (sim ground truth: data collection)")
     r.add_argument("--checkpoint", help="policy checkpoint (passed to the policy as checkpoint=)")
     r.add_argument("--perception", default="default", help="perception component name")
     r.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="override a tree param")
@@ -209,6 +218,10 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("-o", "--output", help="file to write (default: stdout)")
     x.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
     x.set_defaults(fn=cmd_export)
+
+    from executive.bench.cli import add_parser as add_bench_parser  # evaluation: python -m executive bench
+
+    add_bench_parser(sub)
     return p
 
 

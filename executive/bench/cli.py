@@ -1,0 +1,116 @@
+"""``python -m executive bench EXPERIMENT.yaml``: run every cell's trials and write a results folder."""
+
+from __future__ import annotations
+
+import json
+import os
+import shlex
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+
+def add_parser(sub) -> None:
+    b = sub.add_parser("bench", help="run an experiment file (cells x trials) and write a results folder",
+                       description="Run N trials (default 15, seeds seed..seed+N-1, the same for every cell) of "
+                       "every tree x garment x policy cell of EXPERIMENT and write results.json, table.md "
+                       "(the paper's Table I layout), smoothing.png and timing.png.")
+    b.add_argument("experiment")
+    b.add_argument("--quick", action="store_true", help="2 trials per cell, towel and t-shirt cells only")
+    b.add_argument("--episodes", type=int, help="trials per cell (overrides the file)")
+    b.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="local worker processes "
+                   "(default: the number of cores)")
+    b.add_argument("--ray", metavar="ADDRESS", help="run the trials on this Ray cluster instead (needs ray)")
+    b.add_argument("--out", help="results folder (default: results/<experiment>-<quick|full>-<UTC date>)")
+    b.add_argument("--cells", action="append", default=[], metavar="TEXT",
+                   help="only cells whose name contains TEXT (repeatable)")
+    b.add_argument("--backend", help="override the file's backend (e.g. mock for a dry run)")
+    b.add_argument("--max-ticks", type=int, default=20000)
+    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    b.set_defaults(fn=cmd_bench)
+
+
+def preflight(cell, backend: str) -> str:
+    """'' when the cell can run, else why it is skipped (a missing checkpoint, a policy that cannot be built)."""
+    from executive import components
+    from executive.bench.policies import NEEDS_CHECKPOINT, policy_kwargs, register_bench_policies
+    from executive.errors import ExecutiveError
+    from world.backends import make_world
+
+    register_bench_policies()
+    if cell.policy in NEEDS_CHECKPOINT:
+        if not cell.checkpoint:
+            return f"policy {cell.policy!r} needs a trained checkpoint: set 'checkpoint:' in the cell"
+        if not Path(cell.checkpoint).is_file():
+            return f"policy {cell.policy!r}: checkpoint {cell.checkpoint} does not exist (train one first)"
+    world = make_world("mock", garment=cell.garment, seed=0)
+    world.connect()
+    try:
+        components.resolve("policy", cell.policy, world=world,
+                           **policy_kwargs(cell.policy, cell.checkpoint, 0, cell.garment))
+    except (ExecutiveError, ValueError, OSError) as e:
+        return str(e)
+    finally:
+        world.close()
+    return ""
+
+
+def cmd_bench(a) -> int:
+    from executive.bench.episode import Trial
+    from executive.bench.experiment import load_experiment
+    from executive.bench.parallel import import_ray, run_trials
+    from executive.bench.report import table_md, write_results
+    from executive.errors import ExecutiveError
+
+    if a.episodes is not None and a.episodes < 1:
+        raise ExecutiveError("--episodes must be >= 1")
+    if a.ray:
+        import_ray()  # fail before any work when ray is missing
+    exp = load_experiment(a.experiment, quick=a.quick, episodes=a.episodes)
+    backend = a.backend or exp.backend
+    cells = [c for c in exp.cells if not a.cells or any(t in c.name for t in a.cells)]
+    if not cells:
+        raise ExecutiveError(f"no cell matches --cells {a.cells}; cells: {', '.join(c.name for c in exp.cells)}")
+    mode = "quick" if a.quick else f"{max(c.episodes for c in cells)} trials per cell"
+    stamp = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H%MZ")
+    out = Path(a.out or f"results/{exp.name}-{'quick' if a.quick else 'full'}-{stamp}")
+    records, trials = [], []
+    for c in cells:
+        why = preflight(c, backend)
+        records.append({"name": c.name, "method": c.method, "approach": c.approach, "tree": c.tree,
+                        "garment": c.garment, "policy": c.policy, "checkpoint": c.checkpoint,
+                        "instruction": c.instruction, "judge_with": c.judge_with, "table": c.table, "curves": c.curves, "paper": c.paper,
+                        "seeds": exp.seeds(c), "skipped": why, "episodes": []})
+        print(f"cell {c.name}: " + (f"SKIPPED -- {why}" if why else f"{c.episodes} trials, seeds "
+                                     f"{exp.seeds(c)[0]}..{exp.seeds(c)[-1]}"), file=sys.stderr)
+    by_name = {r["name"]: r for r in records}
+    n_max = max(c.episodes for c in cells)
+    for i in range(n_max):  # trial-major: a partial run still covers every cell
+        for c in cells:
+            if i < c.episodes and not by_name[c.name]["skipped"]:
+                trials.append(Trial(c.name, c.tree, c.garment, c.policy, backend, exp.seed + i, i, exp.horizon,
+                                    c.checkpoint, c.instruction, c.judge_with, dict(c.params), a.max_ticks))
+    out.mkdir(parents=True, exist_ok=True)
+    log_path = out / "episodes.jsonl"
+    log_path.write_text("")
+
+    def keep(r: dict) -> None:
+        with log_path.open("a") as f:
+            f.write(json.dumps(r, default=str) + "\n")
+
+    workers = 1 if a.ray else max(1, min(a.workers, len(trials) or 1))
+    print(f"{len(trials)} trials on {'ray ' + a.ray if a.ray else f'{workers} local worker(s)'}; "
+          f"results -> {out}", file=sys.stderr)
+    t0 = time.perf_counter()
+    for r in run_trials(trials, workers, a.ray, keep, not a.quiet):
+        by_name[r["cell"]]["episodes"].append(r)
+    meta = {"experiment": exp.name, "file": exp.path, "mode": mode, "backend": backend, "horizon": exp.horizon,
+            "seeds": f"{exp.seed}..{exp.seed + n_max - 1}", "workers": a.ray or workers,
+            "command": "python -m executive " + " ".join(shlex.quote(x) for x in sys.argv[1:])
+            if sys.argv and sys.argv[0].endswith("__main__.py") else f"bench {a.experiment}",
+            "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "wall_s": time.perf_counter() - t0}
+    write_results(out, meta, records, exp.horizon)
+    print(table_md(records))
+    print(f"results: {out}/table.md, results.json, smoothing.png, timing.png", file=sys.stderr)
+    return 0

@@ -1,0 +1,143 @@
+"""One trial of one cell, run in whatever process calls :func:`run_trial` (a pool worker, a Ray task or the CLI).
+
+A trial builds its own world (its own PyBullet client in simulation), policy, perception and motion backend, resets
+the scene with the trial's seed, runs the tree once through :func:`executive.runner.run_episodes`, judges the final
+state with :mod:`executive.bench.fold_success` and returns a plain, picklable dict (the episode record).
+Worlds are cached per process and backend/garment; ``reset_scene(seed)`` rebuilds the scene, so a trial's result
+depends only on its seed, never on which worker ran it or what ran before.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+import traceback
+from dataclasses import asdict, dataclass, field
+
+log = logging.getLogger(__name__)
+_WORLDS: dict = {}
+NOT_EXECUTED = ("unreachable",)  # refused before the robot moved: a next-best candidate follows
+
+
+@dataclass(frozen=True)
+class Trial:
+    cell: str
+    tree: str
+    garment: str
+    policy: str
+    backend: str
+    seed: int
+    index: int
+    horizon: int = 10
+    checkpoint: str = ""
+    instruction: str = ""
+    judge_with: str = ""
+    params: dict = field(default_factory=dict)
+    max_ticks: int = 20000
+
+
+def init_worker(silence_stdout: bool = True) -> None:
+    """Pool initializer: one thread per worker (the cores are the workers), quiet logs; C-level stdout (PyBullet's
+    banners) goes to /dev/null in workers -- results come back as return values."""
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    if silence_stdout:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 1)
+    try:
+        import torch
+
+        torch.set_num_threads(1)
+    except ImportError:
+        pass
+    logging.getLogger().setLevel(logging.ERROR)
+
+
+def _world(backend: str, garment: str, seed: int):
+    from executive.runner import open_world
+
+    key = (backend, garment)
+    if key not in _WORLDS:
+        _WORLDS[key] = open_world(backend, garment, seed)
+    return _WORLDS[key]
+
+
+def close_worlds() -> None:
+    for w in _WORLDS.values():
+        try:
+            w.close()
+        except Exception:  # closing is best effort
+            pass
+    _WORLDS.clear()
+
+
+def _tree_params(trial: Trial):
+    from executive.loader import load_tree
+
+    params = {"horizon": trial.horizon, **trial.params}
+    if trial.instruction and "instruction" in load_tree(trial.tree, params).params:
+        params["instruction"] = trial.instruction
+    spec = load_tree(trial.tree, params)
+    return spec, str(spec.params.get("instruction", "") or "")
+
+
+def judge(world, perception, garment: str, instruction: str) -> dict:
+    """The fold-success verdict of the world's current state (``{"error": ...}`` when it cannot be judged)."""
+    from executive.bench.fold_success import FoldRuleError, fold_target, judge_fold
+
+    gt = getattr(world, "ground_truth", None)
+    if gt is None:
+        return {"error": "no ground truth (not a simulated world)"}
+    obs = world.camera.capture()
+    mask = perception.segment(obs)
+    try:
+        target = fold_target(garment, instruction or garment)
+        return judge_fold(target, gt.node_positions(), mask, obs.intrinsics, obs.T_world_camera).to_dict()
+    except FoldRuleError as e:
+        return {"error": str(e)}
+
+
+def run_trial(trial: Trial) -> dict:
+    """Run ``trial``; never raises (an exception of ours becomes status ERROR with its traceback's last line)."""
+    from executive import components
+    from executive.bench.policies import policy_kwargs, register_bench_policies
+    from executive.errors import ComponentUnavailableError
+    from executive.metrics import SMOOTHING_PRIMITIVES
+    from executive.runner import RunConfig, run_episodes
+
+    register_bench_policies()
+    rec = {"cell": trial.cell, "seed": trial.seed, "index": trial.index, "garment": trial.garment,
+           "policy": trial.policy, "tree": trial.tree}
+    t0 = time.perf_counter()
+    try:
+        spec, instruction = _tree_params(trial)
+        world = _world(trial.backend, trial.garment, trial.seed)
+        kw = policy_kwargs(trial.policy, trial.checkpoint, trial.seed, trial.garment)
+        policy = components.resolve("policy", trial.policy, world=world, **kw)
+        perception = components.resolve("perception", "default", world=world)
+        try:
+            motion = components.resolve("motion", "default", world=world)
+        except ComponentUnavailableError:
+            motion = None
+        cfg = RunConfig(episodes=1, seed=trial.seed, garment=trial.garment, max_ticks=trial.max_ticks)
+        m = run_episodes(spec, world, policy, perception, cfg, motion=motion)[0]
+        m.episode = trial.index
+        rec.update(m.to_dict())
+        rec["fold_rule"] = judge(world, perception, trial.garment, trial.judge_with or instruction)
+        rule_ok = rec["fold_rule"].get("success")
+        within_h = m.steps <= trial.horizon
+        rec["success"] = bool(m.folded and within_h and (rule_ok if "error" not in rec["fold_rule"] else
+                                                          rec["fold_rule"]["error"].startswith("no ground truth")))
+        rec["smoothing_actions_executed"] = sum(1 for a in m.actions if a.primitive in SMOOTHING_PRIMITIVES
+                                                and a.status not in NOT_EXECUTED)
+        rec["actions"] = [{"primitive": a["primitive"], "status": a["status"], "robot_time_s": a["robot_time_s"],
+                           "reason": a["reason"]} for a in rec["actions"]]
+    except Exception as e:  # recorded, reported, left out of the statistics
+        rec.update(status="ERROR", success=False, failure=f"{type(e).__name__}: {e}",
+                   traceback=traceback.format_exc(limit=-3))
+    rec["wall_s"] = time.perf_counter() - t0
+    return rec
+
+
+def trial_dict(trial: Trial) -> dict:
+    return asdict(trial)
