@@ -1,7 +1,7 @@
 """The primitive workflow: ``Skill.run(action, ctx)`` = plan -> execute -> SkillResult.
 
 Subclasses implement :meth:`Skill.plan` (pure planning, no robot motion) and may override
-:meth:`Skill.replan_after_early_stop` (the fling adapts to where the stretch stopped). ``run`` executes the plan on
+:meth:`Skill.replan_tail` (the fling adapts to where the stretch stopped). ``run`` executes the plan on
 ``ctx.robot`` and times each phase in robot time (``robot.now()``): plan, motion, gripper, settle. Expected failures
 (unreachable, IK, collision, lost grasp, unstable cloth, timeout) come back as a failed SkillResult, never raised.
 """
@@ -18,8 +18,8 @@ import numpy as np
 
 from skills.errors import BadActionError, SkillFailure
 from skills.planning import MotionBackend, PlanBuilder
-from skills.types import (CheckHoldStep, GripperStep, MotionPlan, Reason, SkillResult, Step, TrajectoryStep,
-                          WaitStep)
+from skills.types import (CheckHoldStep, GripperStep, MotionPlan, Reason, ReplanStep, SkillResult, Step,
+                          TrajectoryStep, WaitStep)
 from world.errors import ClothUnstableError, WorldError
 from world.interfaces import Robot, World
 from world.types import ARMS
@@ -59,10 +59,10 @@ class Skill(abc.ABC):
         steps and return ``b.plan``.
         """
 
-    def replan_after_early_stop(self, plan: MotionPlan, index: int, q_now: np.ndarray,
+    def replan_tail(self, plan: MotionPlan, index: int, q_now: np.ndarray,
                                 ctx: SkillContext) -> list[Step]:
-        """Steps to run after step ``index`` stopped early (tension) at ``q_now``; default: replan the same
-        Cartesian segments from ``q_now``."""
+        """Steps to run after step ``index`` (a stretch that stopped early on tension, or a ReplanStep) from the
+        measured ``q_now``; default: replan the remaining Cartesian segments from ``q_now``."""
         b = PlanBuilder(plan.skill, ctx.motion, q_now)
         for s in plan.steps[index + 1:]:
             if isinstance(s, TrajectoryStep) and s.segment is not None:
@@ -158,13 +158,8 @@ class Skill(abc.ABC):
                 if np.max(np.abs(q_now - s.traj.q[-1])) > _START_TOL_RAD:
                     if s.stop_on_tension_n is None:
                         raise SkillFailure(Reason.HARDWARE, f"{s.label}: stopped away from its end")
-                    t = robot.now()
-                    w = time.perf_counter()
                     result.details.setdefault("early_stops", []).append(s.label)
-                    steps = steps[: i + 1] + self.replan_after_early_stop(plan, i, q_now, ctx)
-                    plan.steps = steps
-                    ph["plan"] += robot.now() - t
-                    result.plan_wall_s += time.perf_counter() - w
+                    steps = plan.steps = self._replan(plan, steps, i, ctx, result)
             elif isinstance(s, GripperStep):
                 held = robot.set_gripper(s.arm, s.closed)
                 ph["gripper"] += robot.now() - t
@@ -179,7 +174,27 @@ class Skill(abc.ABC):
             elif isinstance(s, WaitStep):
                 robot.wait(s.duration_s)
                 ph["settle"] += robot.now() - t
+            elif isinstance(s, ReplanStep):
+                steps = plan.steps = self._replan(plan, steps, i, ctx, result)
             i += 1
+
+    def _replan(self, plan: MotionPlan, steps: list, i: int, ctx: SkillContext, result: SkillResult) -> list:
+        """steps[: i + 1] + the replanned tail; if that cannot be planned, drop the cloth (open both grippers) so
+        the robot does not stand holding it, and fail with the planning reason."""
+        robot, t, w = ctx.robot, ctx.robot.now(), time.perf_counter()
+        try:
+            tail = self.replan_tail(plan, i, robot.joint_positions(), ctx)
+        except SkillFailure:
+            result.phase_s["plan"] += robot.now() - t
+            result.plan_wall_s += time.perf_counter() - w
+            for arm in ARMS:
+                t = robot.now()
+                robot.set_gripper(arm, False)
+                result.phase_s["gripper"] += robot.now() - t
+            raise
+        result.phase_s["plan"] += robot.now() - t
+        result.plan_wall_s += time.perf_counter() - w
+        return steps[: i + 1] + tail
 
     def _recover(self, ctx: SkillContext, result: SkillResult, f: SkillFailure) -> None:
         """After a failed grasp: open the grippers and lift both TCPs 5 cm so the next try starts clear."""

@@ -19,7 +19,7 @@ from skills.geometry import as_planar, PlanarPose, top_down
 from skills.grasp import GraspParams, grasp_waypoints
 from skills.planning import PlanBuilder
 from world.types import WORKSPACE_M
-from skills.types import DRAG_SPEED, FLING_SPEED, FULL_SPEED, STRETCH_SPEED, MotionPlan, Reason, Speed, Step
+from skills.types import DRAG_SPEED, FLING_SPEED, FULL_SPEED, STRETCH_SPEED, MotionPlan, Reason, ReplanStep, Speed, Step
 
 Waypoint = tuple[float, float, float, Speed]  # (x m, z m, pitch b rad, speed)
 
@@ -67,14 +67,18 @@ class FlingParams:
     retreat_min_x_m: float = 0.25  # ... and forward to at least this x (at x = 0.15 a lift hits the body)
 
 
-# The shared TCP workspace box tops out at z = 0.60 m, exactly the reference's highest fling waypoint; the timed
-# trajectory passes it by a fraction of a millimetre, so waypoints are capped 1 cm below the box.
+# The shared TCP workspace box (world.types.WORKSPACE_M, checked on every trajectory sample by the motion layer)
+# tops out at z = 0.60 m, exactly the reference's highest fling waypoint; the timed trajectory passes it by a
+# fraction of a millimetre, so waypoints are capped 1 cm below the box.
+# The same box bounds x to 0.12-0.68 m; the reference's far fling waypoint (0.76 m) and the fling-to-fold's near
+# lay-down waypoints (0.10 m) lie outside it, so strokes are clamped 1 cm inside the box too.
 MAX_HAND_Z_M = WORKSPACE_M["z"][1] - 0.01
+MIN_HAND_X_M, MAX_HAND_X_M = WORKSPACE_M["x"][0] + 0.01, WORKSPACE_M["x"][1] - 0.01
 
 
 def hand_pose(x: float, y: float, z: float, b: float) -> np.ndarray:
-    """Reference lift/fling orientation: a = pi, pitch b, c = pi (tool x toward the robot); z capped (see above)."""
-    return top_down(x, y, min(z, MAX_HAND_Z_M), np.pi, b)
+    """Reference lift/fling orientation: a = pi, pitch b, c = pi (tool x toward the robot); x, z capped (above)."""
+    return top_down(float(np.clip(x, MIN_HAND_X_M, MAX_HAND_X_M)), y, min(z, MAX_HAND_Z_M), np.pi, b)
 
 
 class Fling(Skill):
@@ -86,12 +90,15 @@ class Fling(Skill):
         b = self.builder(action, ctx, q_start)
         left, right = grasp_lift_stretch(b, action.pose_1, action.pose_2, self.params, self.name)
         b.plan.notes.update(left=left, right=right)
-        nominal = self.params.no_tension_half_width_m
-        b.move("no tension: narrow", FULL_SPEED,
-               left=hand_pose(self.params.stretch_x_m, nominal, self.params.stretch_z_m, self.params.stretch_b_rad),
-               right=hand_pose(self.params.stretch_x_m, -nominal, self.params.stretch_z_m, self.params.stretch_b_rad))
-        self.fling_tail(b, nominal, -nominal)
+        plan_nominal_tail(b, lambda tb: self.no_tension_tail(tb))
         return b.plan
+
+    def no_tension_tail(self, b: PlanBuilder) -> None:
+        """The stretch reached its maximum width without tension: narrow to +-no_tension_half_width_m, fling."""
+        p, y = self.params, self.params.no_tension_half_width_m
+        b.move("no tension: narrow", FULL_SPEED, left=hand_pose(p.stretch_x_m, y, p.stretch_z_m, p.stretch_b_rad),
+               right=hand_pose(p.stretch_x_m, -y, p.stretch_z_m, p.stretch_b_rad))
+        self.fling_tail(b, y, -y)
 
     def fling_tail(self, b: PlanBuilder, y_left: float, y_right: float) -> None:
         """Fling strokes at the stretched hand positions, then release. If a wide stretch puts the far stroke out of
@@ -116,14 +123,37 @@ class Fling(Skill):
             break
         release(b, p.settle_after_release_s, p.retreat_up_m, min_x_m=p.retreat_min_x_m)
 
-    def replan_after_early_stop(self, plan: MotionPlan, index: int, q_now: np.ndarray,
-                                ctx: SkillContext) -> list[Step]:
-        """The stretch stopped on tension: fling at the measured hand positions (reference: read the poses)."""
+    def replan_tail(self, plan: MotionPlan, index: int, q_now: np.ndarray, ctx: SkillContext) -> list[Step]:
+        """After the stretch: fling at the measured hand positions if it stopped on tension (the reference reads
+        the poses after its contact move), else the no-tension fallback."""
         b = PlanBuilder(plan.skill, ctx.motion, q_now)
-        tcp = b.tcp()
-        plan.notes["stretched_y"] = (float(tcp["left"][1, 3]), float(tcp["right"][1, 3]))
-        self.fling_tail(b, tcp["left"][1, 3], tcp["right"][1, 3])
+        if stretched_on_tension(b, plan):
+            tcp = b.tcp()
+            plan.notes["stretched_y"] = (float(tcp["left"][1, 3]), float(tcp["right"][1, 3]))
+            self.fling_tail(b, tcp["left"][1, 3], tcp["right"][1, 3])
+        else:
+            self.no_tension_tail(b)
         return b.plan.steps
+
+
+def stretched_on_tension(b: PlanBuilder, plan: MotionPlan, tol_m: float = 0.005) -> bool:
+    """True unless both hands ended within ``tol_m`` of the stretch's maximum width (reference: 5 mm)."""
+    tcp, y = b.tcp(), plan.notes["stretch_half_width_m"]
+    return not (abs(tcp["left"][1, 3] - y) < tol_m and abs(tcp["right"][1, 3] + y) < tol_m)
+
+
+def plan_nominal_tail(b: PlanBuilder, build) -> None:
+    """Append the continuation planned as if the stretch ran to its end; if that cannot be planned now (the real
+    stop is not known yet), leave a ReplanStep so it is planned from the measured state."""
+    tail = PlanBuilder(b.plan.skill, b.motion, b.q)
+    try:
+        build(tail)
+    except SkillFailure as f:
+        b.plan.notes["nominal_tail"] = f"{f.reason.value}: {f.detail}"
+        b.plan.steps.append(ReplanStep("strokes from the measured stretch"))
+        return
+    b.plan.steps.extend(tail.plan.steps)
+    b.q = tail.q
 
 
 def grasp_lift_stretch(b: PlanBuilder, pose_1: PlanarPose, pose_2: PlanarPose, p: FlingParams,

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from skills.base import Skill, SkillContext
-from skills.fling import FlingParams, grasp_lift_stretch, hand_pose, release
+from skills.fling import FlingParams, grasp_lift_stretch, hand_pose, plan_nominal_tail, release, stretched_on_tension
 from skills.geometry import as_planar, PlanarPose
 from skills.planning import PlanBuilder
 from skills.types import FLING_SPEED, FULL_SPEED, MotionPlan, Step
@@ -33,7 +33,8 @@ class FlingToFoldAction:
 class FlingToFoldParams:
     fling: FlingParams = FlingParams()  # grasp, lift and stretch as in the fling
     sleeve_raise_m: float = 0.05  # the sleeve arm's extra height zS (reference zL / zR)
-    y_shift_m: float = 0.05  # every lay-down waypoint is at stretched y + this (reference)
+    y_shift_m: float = 0.05  # lay-down waypoints at stretched y + this toward the sleeve arm's side (reference: +y,
+    # i.e. a left-arm sleeve; mirrored for a right-arm sleeve, as the reference mirrors the raises)
     # (x, x_uses_other_raise, z, z_uses_own_raise, b): x += z_other if flagged, z += z_own if flagged.
     lay_down: tuple[tuple[float, str, float, bool, float], ...] = field(default_factory=lambda: (
         (0.76, "", 0.55, True, 1.5), (0.52, "", 0.33, True, 1.1), (0.40, "", 0.10, True, 0.8),
@@ -60,18 +61,21 @@ class FlingToFold(Skill):
         left, right = grasp_lift_stretch(b, action.sleeve, action.corner, p.fling, self.name)
         sleeve_arm = "left" if left is action.sleeve else "right"
         b.plan.notes.update(sleeve_arm=sleeve_arm, left=left, right=right)
-        y = p.fling.no_tension_half_width_m
-        b.move("no tension: narrow", FULL_SPEED,
-               left=hand_pose(p.fling.stretch_x_m, y, p.fling.stretch_z_m, p.fling.stretch_b_rad),
-               right=hand_pose(p.fling.stretch_x_m, -y, p.fling.stretch_z_m, p.fling.stretch_b_rad))
-        self.tail(b, y, -y, sleeve_arm)
+        plan_nominal_tail(b, lambda tb: self.no_tension_tail(tb, sleeve_arm))
         return b.plan
+
+    def no_tension_tail(self, b: PlanBuilder, sleeve_arm: str) -> None:
+        f, y = self.params.fling, self.params.fling.no_tension_half_width_m
+        b.move("no tension: narrow", FULL_SPEED, left=hand_pose(f.stretch_x_m, y, f.stretch_z_m, f.stretch_b_rad),
+               right=hand_pose(f.stretch_x_m, -y, f.stretch_z_m, f.stretch_b_rad))
+        self.tail(b, y, -y, sleeve_arm)
 
     def tail(self, b: PlanBuilder, y_left: float, y_right: float, sleeve_arm: str) -> None:
         p = self.params
         raise_ = {a: (p.sleeve_raise_m if a == sleeve_arm else 0.0) for a in ("left", "right")}
         other = {"left": "right", "right": "left"}
-        ys = {"left": y_left + p.y_shift_m, "right": y_right + p.y_shift_m}
+        shift = p.y_shift_m if sleeve_arm == "left" else -p.y_shift_m
+        ys = {"left": y_left + shift, "right": y_right + shift}
         wps = {}
         for arm in ("left", "right"):
             own, oth = raise_[arm], raise_[other[arm]]
@@ -82,11 +86,13 @@ class FlingToFold(Skill):
         x, z, pb = p.retreat
         b.move("retreat", FLING_SPEED, left=hand_pose(x, ys["left"], z, pb), right=hand_pose(x, ys["right"], z, pb))
 
-    def replan_after_early_stop(self, plan: MotionPlan, index: int, q_now: np.ndarray,
-                                ctx: SkillContext) -> list[Step]:
+    def replan_tail(self, plan: MotionPlan, index: int, q_now: np.ndarray, ctx: SkillContext) -> list[Step]:
         b = PlanBuilder(plan.skill, ctx.motion, q_now)
-        tcp = b.tcp()
-        self.tail(b, tcp["left"][1, 3], tcp["right"][1, 3], plan.notes["sleeve_arm"])
+        if stretched_on_tension(b, plan):
+            tcp = b.tcp()
+            self.tail(b, tcp["left"][1, 3], tcp["right"][1, 3], plan.notes["sleeve_arm"])
+        else:
+            self.no_tension_tail(b, plan.notes["sleeve_arm"])
         return b.plan.steps
 
 

@@ -92,7 +92,15 @@ class WaitStep:
     label: str = ""
 
 
-Step = TrajectoryStep | GripperStep | CheckHoldStep | WaitStep
+@dataclass(frozen=True, eq=False)
+class ReplanStep:
+    """Plan the rest here, from the measured joint state (``Skill.replan_tail``): the fling's strokes after a
+    stretch whose nominal continuation could not be planned in advance."""
+
+    label: str = ""
+
+
+Step = TrajectoryStep | GripperStep | CheckHoldStep | WaitStep | ReplanStep
 
 
 @dataclass
@@ -136,6 +144,8 @@ class MotionPlan:
                 lines.append(f"  gripper {s.arm:<5} {'close' if s.closed else 'open':<5} {s.label}")
             elif isinstance(s, CheckHoldStep):
                 lines.append(f"  check   holding {','.join(s.arms)}")
+            elif isinstance(s, ReplanStep):
+                lines.append(f"  replan  {s.label}")
             else:
                 lines.append(f"  wait    {s.duration_s:.2f} s {s.label}")
         return "\n".join(lines)
