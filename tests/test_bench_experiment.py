@@ -1,0 +1,83 @@
+"""Experiment files: validation (file:line, key, valid choices), expansion, --quick, skipped cells, the CLI."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from executive.bench.cli import preflight
+from executive.bench.experiment import BenchConfigError, load_experiment
+
+ROOT = Path(__file__).resolve().parents[1]
+GOOD = """\
+name: t
+backend: mock
+episodes: 3
+cells:
+  - name: h
+    tree: trees/instruction_fold.yaml
+    garment: [towel, tshirt, tshirt_unseen]
+    policy: heuristic
+  - name: b
+    tree: trees/instruction_fold.yaml
+    garment: tshirt
+    policy: bimama
+    checkpoint: /nonexistent/bimama.pt
+"""
+
+
+def write(tmp_path, text: str) -> str:
+    p = tmp_path / "exp.yaml"
+    p.write_text(text)
+    return str(p)
+
+
+def test_cells_expand_over_lists_and_share_seeds(tmp_path):
+    e = load_experiment(write(tmp_path, GOOD))
+    assert [c.name for c in e.cells] == ["h-towel", "h-tshirt", "h-tshirt_unseen", "b"]
+    assert all(c.episodes == 3 for c in e.cells) and e.seeds(e.cells[0]) == [0, 1, 2] == e.seeds(e.cells[3])
+
+
+def test_quick_keeps_two_trials_of_towel_and_tshirt(tmp_path):
+    e = load_experiment(write(tmp_path, GOOD), quick=True)
+    assert [c.garment for c in e.cells] == ["towel", "tshirt", "tshirt"] and {c.episodes for c in e.cells} == {2}
+
+
+def test_paper_experiment_loads():
+    e = load_experiment(str(ROOT / "experiments/paper.yaml"))
+    names = {c.name for c in e.cells}
+    assert {"bimama-instruction-tshirt", "maxvaluemap-instruction-tshirt", "bimama-2s-tshirt", "bimama-f2f-tshirt",
+            "bimama-instruction-towel-unseen", "bimama-instruction-tshirt-unseen", "onlyflings-tshirt"} <= names
+    assert {c.episodes for c in e.cells} == {15} and e.horizon == 10
+
+
+@pytest.mark.parametrize("old, new, match", [
+    ("episodes: 3", "episodez: 3", r"exp.yaml:3: episodez: unknown key in experiment \(valid: name, doc"),
+    ("garment: tshirt\n", "garment: sock\n", r"exp.yaml:11: garment: unknown garment 'sock' \(valid: tshirt"),
+    ("policy: heuristic", "policy: magic", r"exp.yaml:8: policy: unknown policy 'magic' \(valid: .*bimama"),
+    ("tree: trees/instruction_fold.yaml\n    garment: tshirt", "tree: trees/nope.yaml\n    garment: tshirt",
+     r"exp.yaml:10: tree: no such tree file 'trees/nope.yaml'"),
+    ("backend: mock", "backend: moon", r"exp.yaml:2: backend: unknown backend 'moon' \(valid: mock"),
+    ("episodes: 3", "episodes: -1", r"exp.yaml:3: episodes: expected an integer >= 1"),
+    ("    policy: bimama\n", "    policy: bimama\n    colour: red\n", r"exp.yaml:13: colour: unknown key in cells\[1\]"),
+])
+def test_mistakes_name_file_line_key_and_choices(tmp_path, old, new, match):
+    assert old in GOOD
+    with pytest.raises(BenchConfigError, match=match):
+        load_experiment(write(tmp_path, GOOD.replace(old, new, 1)))
+
+
+def test_missing_checkpoint_skips_the_cell_with_a_reason(tmp_path):
+    e = load_experiment(write(tmp_path, GOOD))
+    assert "checkpoint /nonexistent/bimama.pt does not exist" in preflight(e.cells[3], "mock")
+    assert preflight(e.cells[0], "mock") == ""
+
+
+def test_cli_bad_file_is_one_line_and_exit_1(tmp_path):
+    p = write(tmp_path, GOOD.replace("garment: tshirt\n", "garment: sock\n"))
+    r = subprocess.run([sys.executable, "-m", "executive", "bench", p], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert r.stderr.strip().splitlines()[-1].startswith("error: ") and "unknown garment 'sock'" in r.stderr
