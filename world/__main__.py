@@ -14,7 +14,7 @@ import numpy as np
 
 from world.errors import WorldError
 
-SIDE_EYE_M, SIDE_TARGET_M = (1.40, -0.85, 0.70), (0.32, 0.0, 0.20)  # in front of the robot, to its right
+SIDE_EYE_M, SIDE_TARGET_M = (1.30, -0.80, 0.62), (0.36, 0.0, 0.16)  # in front of the robot, to its right
 
 
 def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
@@ -54,7 +54,7 @@ def show(args) -> int:
 
     from world.render import Renderer
     from world.sim import make_sim_world
-    from world.sim.camera import render_scene
+    from world.sim.camera import furniture_boxes, render_scene
     from world.types import CameraIntrinsics
 
     world = make_sim_world(args.garment, seed=args.seed, **_parse_params(args.param))
@@ -73,9 +73,9 @@ def show(args) -> int:
         depth = cv2.applyColorMap((255 * (1 - dn)).astype(np.uint8), cv2.COLORMAP_VIRIDIS)
         depth[~valid] = 0
         depth = cv2.resize(depth, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
-        K_side = CameraIntrinsics(fx=760.0, fy=760.0, cx=511.5, cy=255.5, width=1024, height=512)
-        side_view = Renderer(K_side, look_at(SIDE_EYE_M, SIDE_TARGET_M))
-        side = render_scene(world.scene, side_view, world.camera.robot_geometry())
+        K_side = CameraIntrinsics(fx=820.0, fy=820.0, cx=511.5, cy=255.5, width=1024, height=512)
+        side_view = Renderer(K_side, look_at(SIDE_EYE_M, SIDE_TARGET_M), plane=None)
+        side = render_scene(world.scene, side_view, world.camera.robot_geometry(), furniture_boxes())
         side = cv2.cvtColor(side.gray, cv2.COLOR_GRAY2BGR)
         _label(gray, f"grey 256x192  {args.garment}  coverage {cov:.2f}")
         _label(depth, f"depth {lo:.3f}-{hi:.3f} m (near = bright)")
