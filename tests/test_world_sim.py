@@ -245,3 +245,24 @@ def test_folded_layers_lie_on_each_other_with_self_collision():
         assert 0.45 < w.coverage() < 0.65  # folded in half
     finally:
         w.close()
+
+
+def test_reset_retries_an_unstable_drop_then_gives_up(towel, monkeypatch):
+    original, calls = type(towel)._reset_once, []
+
+    def flaky(self, rng):
+        calls.append(rng)
+        if len(calls) == 1:
+            raise ClothUnstableError("test blow-up", 5)
+        return original(self, rng)
+
+    monkeypatch.setattr(type(towel), "_reset_once", flaky)
+    towel.reset_scene(1)
+    assert len(calls) == 2 and towel.scene.frozen
+
+    def always(self, rng):
+        raise ClothUnstableError("test blow-up", 5)
+
+    monkeypatch.setattr(type(towel), "_reset_once", always)
+    with pytest.raises(ClothUnstableError, match="test blow-up"):
+        towel.reset_scene(1)

@@ -31,6 +31,16 @@ def test_planned_two_arm_grasp_lifts_the_towel():
         assert r.execute(traj).ok
         X = w.ground_truth.node_positions()
         assert X[:, 2].min() > 0.1 and X[:, 2].max() > 0.4
+        # stretch the hands apart until taut: execution stops early on the tension threshold
+        d = (pts["right"] - pts["left"]) / np.linalg.norm(pts["right"] - pts["left"])
+        wide = {a: motion.planar_pose(*(pts[a][:2] + s * 0.15 * d[:2]), 0.45, np.pi)
+                for a, s in (("left", -1), ("right", 1))}
+        traj = mp.plan_cartesian([motion.Waypoint(left=wide["left"], right=wide["right"],
+                                                  speed=motion.STRETCH_SPEED)], q_start=r.joint_positions())
+        res = r.execute(traj, stop_on_tension_n=0.6)
+        assert res.ok and res.details.get("stopped_on_tension") and res.duration_s < traj.duration_s
+        assert r.tension() > 0.6
+        np.testing.assert_array_equal(res.q_final, r.joint_positions())
         assert r.set_gripper("left", False) is False and r.set_gripper("right", False) is False
         w.robot.wait(2.0)
         assert w.ground_truth.node_positions()[:, 2].max() < 0.12
