@@ -53,9 +53,13 @@ class SimParams:
                 raise InvalidParameterError(f"sim.{key}", v, f"a number in [{lo}, {hi}]")
         if self.dt_s is not None and not (isinstance(self.dt_s, (int, float)) and 1e-4 <= self.dt_s <= 1 / 400):
             raise InvalidParameterError("sim.dt_s", self.dt_s, "None or a step in [1e-4, 1/400] s (1/240 explodes)")
-        lo, hi = self.reset_drop_height_m
-        if not (0.1 <= lo <= hi <= 0.6):
+        h = self.reset_drop_height_m
+        ok = isinstance(h, (tuple, list)) and len(h) == 2 and all(isinstance(v, (int, float)) for v in h)
+        if not ok or not (0.1 <= h[0] <= h[1] <= 0.6):
             raise InvalidParameterError("sim.reset_drop_height_m", self.reset_drop_height_m, "0.1 <= lo <= hi <= 0.6")
+        for key in ("self_collision", "freeze_at_rest", "reset_random_pose"):
+            if not isinstance(getattr(self, key), bool):
+                raise InvalidParameterError(f"sim.{key}", getattr(self, key), "True or False")
         if not isinstance(self.rest_checks, int) or not 1 <= self.rest_checks <= 20:
             raise InvalidParameterError("sim.rest_checks", self.rest_checks, "an int in [1, 20]")
         return self
