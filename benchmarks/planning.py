@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -59,38 +60,45 @@ def main(argv=None) -> int:
             mp.plan_cartesian(p, HOME_Q)
         except MotionError:
             pass
-    times, durations, fails = [], [], []
+    times, cpu, durations, fails = [], [], [], []
     for p in prims:
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         try:
             tr = mp.plan_cartesian(p, HOME_Q)
         except MotionError as e:
             fails.append(type(e).__name__)
             continue
         times.append((time.perf_counter() - t) * 1e3)
+        cpu.append((time.process_time() - c) * 1e3)
         durations.append(tr.duration_s)
     times = np.array(times)
-    mask_s = None
+    load = os.getloadavg()[0]
+    mask_s = mask_cpu_s = None
     if not args.skip_masks:
         import tempfile
 
         from skills.motion.reachability import load_or_build
         with tempfile.TemporaryDirectory() as d:
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             masks = load_or_build(mp, cache_dir=d, rebuild=True)
-            mask_s = time.perf_counter() - t
+            mask_s, mask_cpu_s = time.perf_counter() - t, time.process_time() - c
         mask_fill = float(masks.mean())
     print(f"{'figure':32s} value")
     print(f"{'planner construction (ms)':32s} {init_ms:.0f}")
     print(f"{'primitives planned / refused':32s} {len(times)} / {len(fails)} {sorted(set(fails))}")
     print(f"{'plan time median (ms)':32s} {np.median(times):.1f}")
     print(f"{'plan time p95 (ms)':32s} {np.percentile(times, 95):.1f}")
+    print(f"{'plan CPU time median (ms)':32s} {np.median(cpu):.1f}   (load average {load:.1f} on {os.cpu_count()} cores)")
     print(f"{'robot time per primitive (s)':32s} {np.median(durations):.2f}")
     if mask_s is not None:
-        print(f"{'mask build, 2 x 20 masks (s)':32s} {mask_s:.1f} (reachable fraction {mask_fill:.2f})")
+        print(f"{'mask build, 2 x 20 masks (s)':32s} {mask_s:.1f} wall, {mask_cpu_s:.1f} CPU "
+              f"(reachable fraction {mask_fill:.2f})")
     print(json.dumps({"plan_ms_median": round(float(np.median(times)), 2),
                       "plan_ms_p95": round(float(np.percentile(times, 95)), 2),
                       "mask_build_s": None if mask_s is None else round(mask_s, 1),
+                      "plan_cpu_ms_median": round(float(np.median(cpu)), 2),
+                      "mask_build_cpu_s": None if mask_s is None else round(mask_cpu_s, 1),
+                      "load_average": round(load, 1),
                       "planned": len(times), "refused": len(fails),
                       "robot_time_s_median": round(float(np.median(durations)), 3)}))
     return 0

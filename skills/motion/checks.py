@@ -53,6 +53,13 @@ class TrajectoryChecker:
 
     def __post_init__(self):
         self.reach = joint_reach(self.fk, self.collisions)
+        from skills.motion.collision import _arm_of
+
+        def group(pair):
+            arms = {_arm_of(x) for x in pair} - {None}
+            return 2 if len(arms) == 2 else (0 if arms == {"left"} else 1)
+        g = np.array([group(p) for p in self.collisions.pair_names])
+        self._groups = [np.nonzero(g == k)[0] for k in range(3)]
 
     def check(self, traj: JointTrajectory, tcp_speed_limits: dict | None = None,
               check_workspace: bool = True) -> JointTrajectory:
@@ -116,19 +123,39 @@ class TrajectoryChecker:
                 raise LimitViolation("tcp_speed", i, f"{arm}_tcp", v[i], float(np.asarray(lim)[i]), t[i])
 
     def _collisions(self, t, q):
+        """Exact distances at some samples, Lipschitz certificates for the rest (see the module docstring).
+
+        Pairs are grouped by which arm's joints can move them (left-only, right-only, both), each group with its own
+        bound, which is about half as loose as one bound over all 14 joints."""
         n = len(q)
-        w = np.r_[0.0, np.cumsum(np.abs(np.diff(q, axis=0)) @ self.reach)]  # (n,) cumulative motion bound (m)
+        dq = np.abs(np.diff(q, axis=0)) * self.reach  # (n-1, 14) per-joint motion bound (m)
+        w_l, w_r = (np.r_[0.0, np.cumsum(dq[:, s].sum(axis=1))] for s in (slice(0, 7), slice(7, 14)))
+        w = np.stack([w_l, w_r, w_l + w_r])  # (3, n): groups left-only, right-only, both
         m = self.collision_margin_m
-        d = np.full(n, np.nan)
+        d = np.full((3, n), np.nan)
         todo = np.unique(np.r_[np.linspace(0, n - 1, min(n, 17)).astype(int), n - 1])
         while len(todo):
-            dist, pairs = self.collisions.min_distance(q[todo])
-            d[todo] = dist
-            bad = np.nonzero(dist < m)[0]
+            dist = self.collisions.distances(q[todo])  # (k, P)
+            k_min = np.argmin(dist, axis=1)
+            bad = np.nonzero(dist[np.arange(len(todo)), k_min] < m)[0]
             if len(bad):
-                k = todo[bad[0]]
-                raise LimitViolation("collision", int(k), " vs ".join(pairs[bad[0]]), float(dist[bad[0]]), m, t[k])
-            known = np.nonzero(~np.isnan(d))[0]
+                i = bad[0]
+                pair = self.collisions.pair_names[k_min[i]]
+                raise LimitViolation("collision", int(todo[i]), " vs ".join(pair), float(dist[i, k_min[i]]), m,
+                                     t[todo[i]])
+            for g in range(3):
+                cols = self._groups[g]
+                d[g, todo] = dist[:, cols].min(axis=1) if len(cols) else np.inf
+            known = np.nonzero(~np.isnan(d[0]))[0]
             a, b = known[:-1], known[1:]
-            open_ = (b - a > 1) & (d[a] + d[b] - (w[b] - w[a]) < 2 * m)
-            todo = np.unique((a[open_] + b[open_]) // 2)
+            need = np.zeros(len(a), dtype=int)
+            for g in range(3):
+                slack = d[g, a] + d[g, b] - 2 * m  # certified when the motion bound is below this
+                span = w[g, b] - w[g, a]
+                need = np.maximum(need, np.where(span > slack, np.ceil(span / np.maximum(slack, 1e-3)), 0).astype(int))
+            need = np.minimum(need, b - a)
+            open_ = (b - a > 1) & (need > 0)
+            todo = np.unique(np.concatenate([np.linspace(ai, bi, k + 1)[1:-1].round().astype(int)
+                                             for ai, bi, k in zip(a[open_], b[open_], need[open_])] + [[]])
+                             ).astype(int)
+            todo = todo[np.isnan(d[0, todo])]

@@ -188,7 +188,7 @@ def _joint_constraints(vmax: tuple, amax: tuple) -> tuple:
 
 def time_path(fk: BatchFK, knots_s: list[np.ndarray], knots_q: list[np.ndarray], speeds: list[Speed],
               arms: list[tuple[str, ...]], vmax: np.ndarray, amax: np.ndarray, dt_s: float,
-              safety: float, grid_per_rad: float = 12.0, min_grid: int = 6, max_grid: int = 60,
+              safety: float, grid_per_rad: float = 8.0, min_grid: int = 5, max_grid: int = 60,
               monotone: bool = False) -> TimedPath:
     """TOPP-RA over the piecewise path; rest at every waypoint; samples every ``dt_s``.
 
