@@ -2,8 +2,9 @@
 
 Used by the skills and by every world backend (sim and hardware)::
 
-    from skills.motion import MotionPlanner, Waypoint, FULL_SPEED, HALF_SPEED
-    mp = MotionPlanner(dt_s=0.004)                      # or planner_for() for the shared per-process one
+    from skills.motion import planner_for, Waypoint, FULL_SPEED
+    from world.types import HOME_Q
+    mp = planner_for(dt_s=0.004)                        # the shared per-process planner (or MotionPlanner(...))
     T = mp.fk(HOME_Q)                                   # {"left": 4x4, "right": 4x4} TCP poses
     traj = mp.plan_cartesian([Waypoint(left=T_l, right=T_r, speed=FULL_SPEED)], q_start=HOME_Q)
     traj.is_checked                                     # True: limits, workspace, collisions verified

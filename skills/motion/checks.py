@@ -21,7 +21,7 @@ import numpy as np
 
 from skills.motion.collision import CollisionModel
 from skills.motion.errors import LimitViolation
-from skills.motion.kinematics import BatchFK, rotation_angle
+from skills.motion.kinematics import BatchFK
 from world.types import ARMS, JOINT_NAMES, MATTRESS_TOP_Z_M, WORKSPACE_M, JointTrajectory
 
 TCP_Z_MIN_M = MATTRESS_TOP_Z_M - 0.005

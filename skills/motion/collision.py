@@ -80,7 +80,8 @@ def segment_box_distance(p0, p1, lo, hi, refine_below_m: float = 0.15, iters: in
 
     Cheap bound first (centre distance minus half length). Where that is below ``refine_below_m``: the distance to a
     convex set is convex along the segment, so golden-section search, then subtract the remaining interval's worst
-    case (the distance is 1-Lipschitz in arc length). The result never overestimates; under-estimate < 1.2 mm when refined.
+    case (the distance is 1-Lipschitz in arc length). The result never overestimates; it underestimates by
+    < 1.2 mm when refined.
     """
     d = p1 - p0
     half = np.linalg.norm(d, axis=-1) / 2

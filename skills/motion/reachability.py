@@ -5,10 +5,10 @@ Per pixel: deproject to the mattress plane (``perception.camera.pixel_to_table``
 (``image_angle_to_world_yaw``), build the reference's final tilted grasp pose (``poses.grasp_sequence``: tool z down,
 yaw flip, 0.25 rad tilt, 18 mm push), and ask: inside the workspace box (x, y), the gripper clear of the body and of
 the other arm at home by 5 mm (computed from the pose alone, batched), and PlaCo IK converges (one arm, the other at
-home). Collisions of the arm's own links depend on the IK branch and are left to the planner's check at run time. Instead of all 256x192 pixels, a coarse grid (16 px) is
-evaluated and cells whose corners disagree are split down to single pixels (a quadtree boundary search, the same
-assumption as the paper's: the region has no holes/islands smaller than a coarse cell). Each IK is seeded with a
-solved neighbour (warm start), falling back to the home posture.
+home). Collisions of the arm's own links depend on the IK branch and are left to the planner's check at run time.
+Instead of all 256x192 pixels, a coarse grid (16 px) is evaluated and cells whose corners disagree are split down
+to single pixels (a quadtree boundary search; like the paper's, it assumes no holes/islands smaller than a coarse
+cell). Each IK is seeded with a solved neighbour (warm start), else with the home posture.
 
 Masks are cached as .npz keyed by a hash of the URDF, collision pairs, camera calibration and grasp parameters. The
 default masks are committed under ``skills/motion/data/`` so a fresh clone needs no rebuild; any other setting is
