@@ -26,9 +26,10 @@ class SimGroundTruth(GroundTruth):
         return self.scene.model.triangles.copy()
 
     def coverage(self, camera) -> float:
-        """Cloth pixels seen by ``camera`` / pixels of the flat template (pybullet_cloth.md §7)."""
+        """Cloth pixels seen by ``camera`` (robot not drawn) / pixels of the flat template (pybullet_cloth.md §7)."""
         from world import render
+        from world.sim.camera import render_scene
 
-        f = camera.frame()
+        f = render_scene(self.scene, camera.renderer, None)
         tmpl = self.scene.model.template_mask(camera.K, camera.T_world_camera, self.scene.cloth.pose)
         return float((f.ids == render.ID_CLOTH).sum() / max(1, tmpl.sum()))
