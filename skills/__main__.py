@@ -27,9 +27,9 @@ def setup_scene(world, primitive: str, seed: int) -> None:
     elif primitive == "move":
         world.lay_flat(FlatPose(x_m=0.53, y_m=0.10))
     elif primitive in ("fold", "pick_and_place", "two_second_fold"):
-        from skills.oracle import FOLD_FLAT_POSE_X_M
+        from skills.oracle import FOLD_FLAT_POSE_X_M, TWO_SECOND_FLAT_POSE_X_M
 
-        world.lay_flat(FlatPose(x_m=FOLD_FLAT_POSE_X_M))
+        world.lay_flat(FlatPose(x_m=TWO_SECOND_FLAT_POSE_X_M if primitive == "two_second_fold" else FOLD_FLAT_POSE_X_M))
     else:
         world.lay_flat()
 
@@ -88,8 +88,9 @@ def run(args) -> int:
     res = skill.run_first(actions, ctx)
     action = actions[res.details.get("candidate", 0)] if actions else None
     wall = time.perf_counter() - w0
-    if args.primitive != "home":
-        Home().run(HomeAction(), ctx)
+    home = Home().run(HomeAction(), ctx) if args.primitive != "home" else None
+    if home is not None and not home.ok:
+        print(f"  (home afterwards failed: {home.reason.value} {home.message[:120]})")
     cov1 = coverage(world)
     obs1 = world.camera.capture()
     status = "ok" if res.ok else f"FAILED {res.reason.value}"

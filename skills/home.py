@@ -6,7 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from skills.base import Skill, SkillContext
+from skills.base import RETRYABLE, Skill, SkillContext
+from skills.errors import SkillFailure
 from skills.types import FULL_SPEED, MotionPlan, Speed
 from world.types import ARMS, HOME_Q
 
@@ -42,14 +43,22 @@ class Home(Skill):
         q_home = np.asarray(p.q_home, dtype=float)
         if np.max(np.abs(b.q - q_home)) < p.already_home_rad:
             return b.plan
-        tcp = b.tcp()
         lift = {}
-        for arm in ARMS:
-            if tcp[arm][2, 3] < p.min_height_m:
-                T = tcp[arm].copy()
+        for arm, T in b.tcp().items():
+            if T[2, 3] < p.min_height_m:
+                T = T.copy()
                 T[2, 3] = p.min_height_m
                 lift[arm] = T
-        if lift:
-            b.move("home: lift clear", p.speed, **lift)
-        b.joint("home", q_home, p.speed)
+        q0, n0 = b.q.copy(), len(b.plan.steps)
+        try:
+            if lift:
+                b.move("home: lift clear", p.speed, **lift)
+            b.joint("home", q_home, p.speed)
+        except SkillFailure as f:  # a straight lift can fail beside the body: go home in joint space directly
+            if f.reason not in RETRYABLE:
+                raise
+            del b.plan.steps[n0:]
+            b.q = q0
+            b.plan.notes["lift_failed"] = f.detail
+            b.joint("home (joint space)", q_home, p.speed)
         return b.plan

@@ -22,7 +22,8 @@ from world.types import MATTRESS_TOP_Z_M
 
 MOVE_TARGET_XY = (0.41, -0.01)
 SINGLE_ARM_FOLD_M = 0.2  # fold picks closer than this (on one side of the garment) go to one arm at their middle
-FOLD_FLAT_POSE_X_M = 0.42  # flat start for folds: the far corners within the tilted grasp's reach (x <= 0.58)  # reference move heuristic's "centre before the robot" (derived)
+FOLD_FLAT_POSE_X_M = 0.42  # flat start for folds: the far corners within the tilted grasp's reach (x <= 0.58)
+TWO_SECOND_FLAT_POSE_X_M = 0.36  # the 0.5 m shirt's shoulder (0.61) and hem (0.11) both near the reach band  # reference move heuristic's "centre before the robot" (derived)
 
 
 def cloth_mask(world) -> np.ndarray:
@@ -170,7 +171,8 @@ def move(world, target_xy=MOVE_TARGET_XY) -> MoveAction:
     for s in (1.0, -1.0):
         band = np.abs(b - s * half) < 0.03
         idx = np.flatnonzero(band)
-        picks.append(X[idx[np.argmax(a[idx])]])  # the edge facing the target, in that band
+        # on the half facing the target, halfway to its edge (the edge itself can end beside the robot's body)
+        picks.append(X[idx[np.argmin(np.abs(a[idx] - 0.5 * a[idx].max()))]])
     p1, p2 = (grasp_at(q, -u) for q in picks)
     return MoveAction(p1, p2, (float(shift[0]), float(shift[1])))
 
@@ -206,8 +208,8 @@ def two_second_fold(world) -> TwoSecondFoldAction:
     near_line = np.abs(X[:, 1] - y) < 0.02
     xs = X[near_line]
     far, near = xs[np.argmax(xs[:, 0])], xs[np.argmin(xs[:, 0])]
-    return TwoSecondFoldAction(PlanarPose(float(far[0]) - 0.02, float(y), np.pi, float(far[2])),
-                               PlanarPose(float(near[0]) + 0.02, float(y), 0.0, float(near[2])))
+    return TwoSecondFoldAction(PlanarPose(float(far[0]) - 0.035, float(y), np.pi, float(far[2])),
+                               PlanarPose(float(near[0]) + 0.03, float(y), 0.0, float(near[2])))
 
 
 def reset(world, rng: np.random.Generator) -> ResetAction:

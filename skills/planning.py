@@ -156,7 +156,7 @@ class MotionLayerBackend:
             raise
 
 
-def make_motion_backend(dt_s: float = 0.004, ik_posture_weight: float | None = 1e-6) -> MotionLayerBackend:
+def make_motion_backend(dt_s: float = 0.004, ik_posture_weight: float | None = None) -> MotionLayerBackend:
     """The real motion layer (PlaCo + TOPP-RA).
 
     ``ik_posture_weight``: the motion layer's IK (posture weight 1e-5) leaves a steady-state TCP error that grows

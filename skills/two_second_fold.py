@@ -17,6 +17,7 @@ from skills.base import Skill, SkillContext
 from skills.fling import hand_pose
 from skills.geometry import as_planar, PlanarPose, top_down, tool, transform
 from skills.grasp import GraspParams, grasp_waypoints, gripper_yaw
+from world.types import WORKSPACE_M
 from skills.types import FLING_SPEED, FULL_SPEED, MOVE_CLOTHES_SPEED, MotionPlan
 
 
@@ -71,9 +72,10 @@ class TwoSecondFold(Skill):
         z_mid = 0.5 * (action.p1.z + action.p2.z)
         sgn = -1.0 if line[1] < 0 else 1.0  # which side of the line the pinch sits
         gl = grasp_waypoints(PlanarPose(action.p1.x, action.p1.y, line_yaw, action.p1.z), p.grasp)
-        ryaw, _ = gripper_yaw(line_yaw + np.pi / 2)
+        ryaw, _ = gripper_yaw(line_yaw)  # reference: the pinch frame is the line frame turned by pi
         pinch = tool(top_down(mid[0], mid[1], z_mid, ryaw), x=-p.pinch_back_m, y=-sgn * p.pinch_side_m,
                      z=p.pinch_depth_m)
+        pinch[2, 3] = max(pinch[2, 3], WORKSPACE_M["z"][0] + 0.003)  # the mattress is soft; the workspace box is not
         b.plan.grasp_poses.update(left=[gl.push], right=[pinch])
         b.move("2s: approach", FULL_SPEED, left=gl.approach, right=tool(pinch, z=-p.pinch_approach_m))
         b.move("2s: grasp p1 + pinch middle", p.grasp.grasp_speed, left=[gl.tilt, gl.push], right=pinch)
