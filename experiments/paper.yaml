@@ -87,9 +87,3 @@ cells:
     tree: trees/instruction_fold.yaml
     garment: [tshirt, towel, tshirt_unseen]
     policy: oracle
-  - name: oracle-f2f-tshirt
-    method: Oracle (sim ground truth)
-    approach: Fling-to-fold
-    tree: trees/fling_to_fold.yaml
-    garment: tshirt
-    policy: oracle

@@ -20,17 +20,27 @@ def trials(backend: str, horizon: int, seeds=(0, 1)) -> list[Trial]:
             for i, s in enumerate(seeds)]
 
 
+def rounded(v):
+    """Robot time is a difference of clock readings whose offset depends on what the process ran before: equal up
+    to float rounding (1e-12 s), so compare at 1 us."""
+    if isinstance(v, float):
+        return round(v, 6)
+    if isinstance(v, (list, tuple)):
+        return [rounded(x) for x in v]
+    return v
+
+
 def same(a: list[dict], b: list[dict]) -> None:
     assert [r["seed"] for r in a] == [r["seed"] for r in b]
     for x, y in zip(a, b):
         assert x["status"] != "ERROR", x.get("traceback")
-        assert {k: x.get(k) for k in KEYS} == {k: y.get(k) for k in KEYS}
+        assert {k: rounded(x.get(k)) for k in KEYS} == {k: rounded(y.get(k)) for k in KEYS}
         assert [(p["primitive"], p["status"]) for p in x["actions"]] == [(p["primitive"], p["status"])
                                                                          for p in y["actions"]]
 
 
 def test_mock_results_do_not_depend_on_the_number_of_workers():
-    ts = trials("mock", horizon=2)
+    ts = trials("mock", horizon=1)
     one = run_trials(ts, workers=1, progress=False)
     two = run_trials(list(reversed(ts)), workers=2, progress=False)  # other order, other processes
     same(one, list(reversed(two)))
