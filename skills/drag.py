@@ -84,7 +84,7 @@ class Drag(Skill):
             T = tcp[arm].copy()
             T[2, 3] += p.retreat_up_m
             up[arm] = T
-        b.move("retreat up", FULL_SPEED, **up)
+        b.move("retreat up", FULL_SPEED, free_space=True, **up)
         return b.plan
 
 

@@ -174,7 +174,7 @@ def grasp_lift_stretch(b: PlanBuilder, pose_1: PlanarPose, pose_2: PlanarPose, p
     for x, z, pb in p.lift:
         lifts_l.append(hand_pose(x, d / 2, z, pb))
         lifts_r.append(hand_pose(x, -d / 2, z, pb))
-    b.move(f"{label}: lift", p.lift_speed, left=lifts_l, right=lifts_r)
+    b.move(f"{label}: lift", p.lift_speed, free_space=True, left=lifts_l, right=lifts_r)
     b.check_hold("left", "right", label="after lift")
     b.wait(p.settle_before_stretch_s, "before stretch")
     y = min(d / 2 + p.stretch_extra_m, p.stretch_max_half_width_m)
@@ -199,7 +199,7 @@ def release(b: PlanBuilder, settle_s: float, retreat_up_m: float, arms=("left", 
             T[2, 3] += retreat_up_m
             T[0, 3] = max(T[0, 3], min_x_m)
             up[arm] = T
-        b.move("retreat up", FULL_SPEED, **up)
+        b.move("retreat up", FULL_SPEED, free_space=True, **up)
 
 
 def _group_by_speed(wps: list[Waypoint]) -> list[tuple[Speed, list[tuple[float, float, float]]]]:

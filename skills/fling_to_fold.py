@@ -84,7 +84,7 @@ class FlingToFold(Skill):
         b.move("fling-to-fold: lay down", FLING_SPEED, **wps)
         release(b, p.settle_after_release_s, 0.0)
         x, z, pb = p.retreat
-        b.move("retreat", FLING_SPEED, left=hand_pose(x, ys["left"], z, pb), right=hand_pose(x, ys["right"], z, pb))
+        b.move("retreat", FLING_SPEED, free_space=True, left=hand_pose(x, ys["left"], z, pb), right=hand_pose(x, ys["right"], z, pb))
 
     def replan_tail(self, plan: MotionPlan, index: int, q_now: np.ndarray, ctx: SkillContext) -> list[Step]:
         b = PlanBuilder(plan.skill, ctx.motion, q_now)

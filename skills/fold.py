@@ -92,5 +92,5 @@ class Fold(Skill):
         b.wait(p.settle_after_release_s, "cloth settles")
         up = {arm: top_down(g.x, g.y, g.z + h / 2 + p.retreat_up_m, gripper_yaw(by_arm[arm][0].yaw)[0])
               for arm, g in goals.items()}
-        b.move("retreat up", FULL_SPEED, **up)
+        b.move("retreat up", FULL_SPEED, free_space=True, **up)
         return b.plan

@@ -20,10 +20,10 @@ from skills.reset import ResetAction
 from skills.two_second_fold import TwoSecondFoldAction
 from world.types import MATTRESS_TOP_Z_M
 
-MOVE_TARGET_XY = (0.41, -0.01)
+MOVE_TARGET_XY = (0.41, -0.01)  # reference move heuristic's "centre before the robot" (derived)
 SINGLE_ARM_FOLD_M = 0.2  # fold picks closer than this (on one side of the garment) go to one arm at their middle
 FOLD_FLAT_POSE_X_M = 0.42  # flat start for folds: the far corners within the tilted grasp's reach (x <= 0.58)
-TWO_SECOND_FLAT_POSE_X_M = 0.36  # the 0.5 m shirt's shoulder (0.61) and hem (0.11) both near the reach band  # reference move heuristic's "centre before the robot" (derived)
+TWO_SECOND_FLAT_POSE_X_M = 0.37  # the 0.5 m shirt's shoulder (0.62) and hem (0.12) both near the reach band
 
 
 def cloth_mask(world) -> np.ndarray:
@@ -204,12 +204,12 @@ def two_second_fold(world) -> TwoSecondFoldAction:
     """The classic line at a third of the body width: p1 at the shoulder end (far), p2 at the hem (near)."""
     X = _nodes(world)
     c = mask_centre_xy(world)
-    y = c[1] + 0.39 / 6
+    y = c[1] - 0.39 / 6
     near_line = np.abs(X[:, 1] - y) < 0.02
     xs = X[near_line]
     far, near = xs[np.argmax(xs[:, 0])], xs[np.argmin(xs[:, 0])]
     return TwoSecondFoldAction(PlanarPose(float(far[0]) - 0.035, float(y), np.pi, float(far[2])),
-                               PlanarPose(float(near[0]) + 0.03, float(y), 0.0, float(near[2])))
+                               PlanarPose(float(near[0]) + 0.08, float(y), 0.0, float(near[2])))
 
 
 def reset(world, rng: np.random.Generator) -> ResetAction:

@@ -82,7 +82,7 @@ class PickAndPlace(Skill):
             approach[hold_arm] = tool(H, z=-p.hold_approach_m)
             press[hold_arm] = [half, down]
             b.plan.grasp_poses[hold_arm] = [down]
-        b.move("pick: approach (+ hold)", p.grasp.approach_speed, **approach)
+        b.move("pick: approach (+ hold)", p.grasp.approach_speed, free_space=True, **approach)
         b.move("pick: tilt + push in (+ hold press)", p.grasp.grasp_speed, **press)
         b.gripper(pick_arm, True, require_hold=True, label="pick")
         b.wait(p.grasp.close_wait_s, "after closing")
@@ -100,5 +100,5 @@ class PickAndPlace(Skill):
             T = tcp[arm].copy()
             T[2, 3] += p.retreat_up_m
             up[arm] = T
-        b.move("retreat up", FULL_SPEED, **up)
+        b.move("retreat up", FULL_SPEED, free_space=True, **up)
         return b.plan

@@ -15,7 +15,7 @@ from skills.errors import SkillFailure
 from skills.grasp import GraspParams, GraspWaypoints
 from skills.types import (CartesianSegment, CheckHoldStep, GripperStep, MotionPlan, Reason, Speed,
                           TrajectoryStep, WaitStep)
-from world.types import JointTrajectory
+from world.types import HOME_Q, JointTrajectory, arm_slice
 
 
 class MotionBackend(Protocol):
@@ -26,6 +26,9 @@ class MotionBackend(Protocol):
     def plan_joint(self, q_goal: np.ndarray, q_start: np.ndarray, speed: Speed, label: str) -> JointTrajectory: ...
 
     def fk(self, q: np.ndarray) -> dict[str, np.ndarray]:  # arm -> (4, 4) T_world_tcp
+        ...
+
+    def ik(self, targets: dict[str, np.ndarray], seed: np.ndarray) -> np.ndarray:  # (14,) or raises
         ...
 
 
@@ -56,12 +59,40 @@ class PlanBuilder:
         """TCP poses at the current end of the plan."""
         return self.motion.fk(self.q)
 
-    def move(self, label: str, speed: Speed, stop_on_tension_n: float | None = None,
+    def move(self, label: str, speed: Speed, stop_on_tension_n: float | None = None, free_space: bool = False,
              **waypoints: list[np.ndarray] | np.ndarray) -> TrajectoryStep | None:
-        """A synchronised Cartesian move; keyword per arm (``left=[T1, T2]``), a single 4x4 is one waypoint."""
+        """A synchronised Cartesian move; keyword per arm (``left=[T1, T2]``), a single 4x4 is one waypoint.
+
+        ``free_space``: nothing constrains the path between the poses (approaches, retreats, moves above the
+        cloth), so if the straight TCP lines cannot be tracked (IK stuck on a branch, a collision on the way) the
+        move falls back to IK at the last waypoints + a joint-space line.
+        """
         wps = {arm: tuple([w] if np.ndim(w) == 2 else list(w)) for arm, w in waypoints.items() if w is not None}
         seg = CartesianSegment(wps, speed, label, stop_on_tension_n)
-        return self.add_segment(seg)
+        if not free_space:
+            return self.add_segment(seg)
+        try:
+            return self.add_segment(seg)
+        except SkillFailure as f:
+            if f.reason not in (Reason.IK_FAILED, Reason.COLLISION):
+                raise
+            goal = {arm: w[-1] for arm, w in wps.items()}
+            home_seed = self.q.copy()
+            for arm in goal:
+                home_seed[arm_slice(arm)] = HOME_Q[arm_slice(arm)]
+            q_goal, err = None, None
+            for seed in (self.q, home_seed):  # the current branch first, then the home posture's
+                try:
+                    q_goal = self.motion.ik(goal, seed)
+                    break
+                except Exception as exc:
+                    err = exc
+            if q_goal is None:
+                raise failure_from_exception(err, f"{label} (joint-space fallback IK)") from err
+            step = self.joint(f"{label} (joint space)", q_goal, speed)
+            if step is not None:
+                self.plan.steps[-1] = TrajectoryStep(step.traj, seg, step.label)
+            return step
 
     def add_segment(self, seg: CartesianSegment) -> TrajectoryStep | None:
         try:
@@ -103,11 +134,12 @@ class PlanBuilder:
         for arm, g in grasps.items():
             self.plan.grasp_poses.setdefault(arm, []).append(g.push)
         if synchronised_approach:
-            self.move(f"{label}: approach", p.approach_speed, **{a: g.approach for a, g in grasps.items()})
+            self.move(f"{label}: approach", p.approach_speed, free_space=True,
+                      **{a: g.approach for a, g in grasps.items()})
             self.move(f"{label}: tilt + push in", p.grasp_speed, **{a: [g.tilt, g.push] for a, g in grasps.items()})
         else:  # one arm after the other (the reference's pick-and-place grasps each arm separately)
             for arm, g in grasps.items():
-                self.move(f"{label}: approach {arm}", p.approach_speed, **{arm: g.approach})
+                self.move(f"{label}: approach {arm}", p.approach_speed, free_space=True, **{arm: g.approach})
             for arm, g in grasps.items():
                 self.move(f"{label}: tilt + push in {arm}", p.grasp_speed, **{arm: [g.tilt, g.push]})
         for arm in grasps:
@@ -134,6 +166,9 @@ class MotionLayerBackend:
 
     def fk(self, q: np.ndarray) -> dict[str, np.ndarray]:
         return self.planner.fk(q)
+
+    def ik(self, targets: dict[str, np.ndarray], seed: np.ndarray) -> np.ndarray:
+        return self.planner.ik(targets, seed).q
 
     def plan_segment(self, segment: CartesianSegment, q_start: np.ndarray) -> JointTrajectory:
         n = max(len(w) for w in segment.waypoints.values())

@@ -92,7 +92,7 @@ class Reset(Skill):
         release = transform(rng.uniform(*p.release_x_m), rng.uniform(*p.release_y_m), rng.uniform(*p.release_z_m),
                             np.pi + rng.uniform(-na, na) + sgn * p.release_roll_rad, rng.uniform(-nb, nb),
                             sgn * np.pi + rng.uniform(-nc, nc))
-        b.move("reset: lift", FULL_SPEED, **{arm: release})
+        b.move("reset: lift", FULL_SPEED, free_space=True, **{arm: release})
         b.gripper(arm, False, label="drop")
         sweep = tool(release, a=sgn * p.sweep_roll_rad)
         sweep[2, 3] = p.sweep_z_m

@@ -102,6 +102,14 @@ class FakeMotion:
             knots.append(q)
         return self._traj(knots, segment.speed, segment.label)
 
+    def ik(self, targets: dict[str, np.ndarray], seed: np.ndarray) -> np.ndarray:
+        q = np.asarray(seed, dtype=float).copy()
+        for arm, T in targets.items():
+            if np.linalg.norm(T[:3, 3] - SHOULDER[arm]) > self.reach_m:
+                raise FakeUnreachableError(f"{arm} target {T[:3, 3].round(3)} out of reach")
+            q[slice(0, 7) if arm == "left" else slice(7, 14)] = encode(T)
+        return q
+
     def plan_joint(self, q_goal, q_start, speed: Speed, label: str) -> JointTrajectory:
         self.calls += 1
         return self._traj([np.asarray(q_start, float), np.asarray(q_goal, float)], speed, label)

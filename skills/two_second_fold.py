@@ -39,7 +39,8 @@ class TwoSecondFoldParams:
     pinch_depth_m: float = 0.014  # ... and this far below the surface: a pinch from the top
     pinch_approach_m: float = 0.06
     pinch_roll_rad: float = 0.85  # right wrist roll about tool x after pinching
-    carry_height_m: float = 0.10  # left arm passes this high above the midpoint
+    carry_height_m: float = 0.20  # left arm passes this high above the midpoint (reference 0.10) ...
+    carry_side_m: float = 0.12  # ... and this far beside it, away from the pinch (our capsule model is fatter)
     regrasp_open_offset_m: float = 0.01  # release p1 at p2 + this along tool x, rolled by ...
     regrasp_open_roll_rad: float = 0.2
     regrasp_close_offset_m: float = 0.04  # ... then close this far along tool x, pitched by ...
@@ -77,7 +78,7 @@ class TwoSecondFold(Skill):
                      z=p.pinch_depth_m)
         pinch[2, 3] = max(pinch[2, 3], WORKSPACE_M["z"][0] + 0.003)  # the mattress is soft; the workspace box is not
         b.plan.grasp_poses.update(left=[gl.push], right=[pinch])
-        b.move("2s: approach", FULL_SPEED, left=gl.approach, right=tool(pinch, z=-p.pinch_approach_m))
+        b.move("2s: approach", FULL_SPEED, free_space=True, left=gl.approach, right=tool(pinch, z=-p.pinch_approach_m))
         b.move("2s: grasp p1 + pinch middle", p.grasp.grasp_speed, left=[gl.tilt, gl.push], right=pinch)
         b.gripper("left", True, require_hold=True, label="p1")
         b.gripper("right", True, require_hold=True, label="pinch")
@@ -85,13 +86,18 @@ class TwoSecondFold(Skill):
         rolled = tool(pinch, a=sgn * p.pinch_roll_rad)
         b.move("2s: roll pinch, lift p1", MOVE_CLOTHES_SPEED, left=gl.approach, right=rolled)
         lyaw = float(np.arctan2(gl.approach[1, 0], gl.approach[0, 0]))
-        over = top_down(mid[0], mid[1], z_mid + p.carry_height_m, lyaw)
+        away = mid - pinch[:2, 3]  # pass beside the pinching gripper, not straight above it
+        away = away / np.linalg.norm(away) if np.linalg.norm(away) > 1e-6 else np.array([0.0, 1.0])
+        o = mid + p.carry_side_m * away
+        over = top_down(o[0], o[1], z_mid + p.carry_height_m, lyaw)
         regrasp = top_down(action.p2.x, action.p2.y, action.p2.z, lyaw)
-        b.move("2s: over the middle", FULL_SPEED, left=over)
-        b.move("2s: lay p1 on p2", MOVE_CLOTHES_SPEED,
+        b.move("2s: lift p1 high", MOVE_CLOTHES_SPEED, free_space=True,
+               left=top_down(action.p1.x, action.p1.y, z_mid + p.carry_height_m, lyaw))
+        b.move("2s: over the middle", FULL_SPEED, free_space=True, left=over)
+        b.move("2s: lay p1 on p2", MOVE_CLOTHES_SPEED, free_space=True,
                left=tool(regrasp, x=p.regrasp_open_offset_m, a=p.regrasp_open_roll_rad))
         b.gripper("left", False, label="lay p1")
-        b.move("2s: regrasp both layers", FULL_SPEED,
+        b.move("2s: regrasp both layers", FULL_SPEED, free_space=True,
                left=tool(regrasp, x=p.regrasp_close_offset_m, b=p.regrasp_close_pitch_rad))
         b.gripper("left", True, require_hold=True, label="regrasp")
         b.wait(p.regrasp_wait_s)
@@ -99,10 +105,10 @@ class TwoSecondFold(Skill):
         yl, yr = d / 2 - p.hang_half_width_inset_m + 0.0, -(d / 2 - p.hang_half_width_inset_m)
         xl, xr, zl = p.hang_low
         xh, zh = p.hang_high
-        b.move("2s: to hang", MOVE_CLOTHES_SPEED,
+        b.move("2s: to hang", MOVE_CLOTHES_SPEED, free_space=True,
                left=[over, top_down(xl, yl, zl, np.pi / 2 + 0.4)],
                right=[tool(rolled, z=-0.05), top_down(xr, yr, zl, -np.pi / 2)])
-        b.move("2s: hang", FULL_SPEED, left=hand_pose(xh, yl, zh, 0.0), right=hand_pose(xh, yr, zh, 0.0))
+        b.move("2s: hang", FULL_SPEED, free_space=True, left=hand_pose(xh, yl, zh, 0.0), right=hand_pose(xh, yr, zh, 0.0))
         b.check_hold("left", "right", label="hanging")
         base_l, base_r = hand_pose(xh, yl, zh, 0.0), hand_pose(xh, yr, zh, 0.0)
         shake_l = base_l @ transform(0, 0, 0, 0.15, 0.1, -0.1)
@@ -120,6 +126,6 @@ class TwoSecondFold(Skill):
         for arm in ("left", "right"):
             b.gripper(arm, False, label="release")
         b.wait(p.settle_after_release_s)
-        b.move("2s: retreat", FULL_SPEED, left=hand_pose(x2, yl, z2 + p.retreat_up_m, 0.0),
+        b.move("2s: retreat", FULL_SPEED, free_space=True, left=hand_pose(x2, yl, z2 + p.retreat_up_m, 0.0),
                right=hand_pose(x2, yr, z2 + p.retreat_up_m, 0.0))
         return b.plan
