@@ -73,13 +73,17 @@ def test_bad_target_is_refused_with_a_clear_message(mp):
 
 
 def test_ik_avoids_arm_collision(mp):
-    """Targets whose nearest solution interpenetrates the forearms: IK must come back collision-free or fail."""
+    """TCP targets 2 cm apart: the plain IK solution interpenetrates the grippers; with avoidance the solver keeps
+    the arms apart and reports how far it stayed from the target (IKError), never the colliding pose."""
     T = mp.fk(HOME_Q)
     tl, tr = T["left"].copy(), T["right"].copy()
-    tl[:3, 3] = [0.42, -0.01, 0.12]
-    tr[:3, 3] = [0.42, 0.01, 0.12]
-    try:
-        res = mp.ik({"left": tl, "right": tr}, HOME_Q)
-    except IKError:
-        return
-    assert mp.min_distance(res.q) >= 0.0
+    tl[:3, 3] = [0.42, 0.01, 0.12]
+    tr[:3, 3] = [0.42, -0.01, 0.12]
+    plain = mp.ik({"left": tl, "right": tr}, HOME_Q, avoid_collisions=False)
+    assert mp.min_distance(plain.q) < 0.0
+    with pytest.raises(IKError, match="self-colliding") as ei:
+        mp.ik({"left": tl, "right": tr}, HOME_Q)
+    assert ei.value.residual["left"][0] > 0.01  # stopped short, arms apart
+    tl[1, 3], tr[1, 3] = 0.07, -0.07  # 14 cm apart: reachable without contact
+    res = mp.ik({"left": tl, "right": tr}, HOME_Q)
+    assert mp.min_distance(res.q) > 0.01

@@ -185,12 +185,18 @@ class IK:
         return all(ep <= self.pos_tol_m and eo <= self.rot_tol_rad for ep, eo in result.residual.values())
 
     def solve(self, targets: dict[str, np.ndarray], seed: np.ndarray, collision_check=None) -> IKResult:
-        """IK or :class:`IKError`. ``collision_check(q) -> min distance`` (m) enables the collision re-solve."""
+        """IK or :class:`IKError`. ``collision_check(q) -> min distance`` (m) enables collision avoidance: a solution
+        closer than ``collision_margin_m`` is re-solved with PlaCo's hard constraint; if that cannot reach the
+        target, the first solution is kept when it still clears half the margin, else IKError."""
         r = self.solve_raw(targets, seed)
-        if self.converged(r) and collision_check is not None and collision_check(r.q) < self.collision_margin_m:
-            r = self.solve_raw(targets, seed, collisions=True)
-            if self.converged(r) and collision_check(r.q) < 0.0:
-                raise IKError(targets, r.residual, "found only self-colliding solutions")
+        if self.converged(r) and collision_check is not None:
+            d = collision_check(r.q)
+            if d < self.collision_margin_m:
+                r2 = self.solve_raw(targets, seed, collisions=True)
+                if self.converged(r2) and collision_check(r2.q) >= 0.5 * self.collision_margin_m:
+                    r = r2
+                elif d < 0.5 * self.collision_margin_m:
+                    raise IKError(targets, r2.residual, "reached only self-colliding poses; nearest collision-free")
         if not self.converged(r):
             raise IKError({a: targets[a] for a in r.residual}, r.residual)
         return r
