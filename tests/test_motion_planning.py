@@ -167,7 +167,7 @@ def test_a_colliding_fast_plan_is_replanned_collision_free(mp):
             Waypoint(pose(0.224, 0.164, 0.151, yaw), pose(0.224, -0.164, 0.151, -yaw), MOVE_CLOTH_SPEED),
             Waypoint(pose(0.224, 0.164, 0.201, yaw), pose(0.224, -0.164, 0.201, -yaw), FULL_SPEED)]
     try:
-        mp._plan_cartesian(segs, HOME_Q, "", collisions=False)
+        mp._plan_cartesian(segs, HOME_Q, "", collisions=set())
         fast_collides = False
     except LimitViolation as e:
         fast_collides = e.kind == "collision"

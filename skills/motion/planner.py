@@ -115,23 +115,28 @@ class MotionPlanner:
         """As :meth:`plan_cartesian`, plus the waypoint sample indices and the joint knots.
 
         Fast path: IK without collision constraints, then the full check. If the check finds a self-collision,
-        the motion is re-planned once with PlaCo's hard self-collision constraint in every IK (about 10x slower)
-        and checked again; a remaining violation is raised."""
-        try:
-            return self._plan_cartesian(segments, q_start, label, collisions=False)
-        except LimitViolation as e:
-            if e.kind != "collision":
-                raise
-            log.info("plan collides (%s); re-planning with collision-aware IK", e)
-            return self._plan_cartesian(segments, q_start, label, collisions=True)
+        the segment it is in is re-planned with PlaCo's hard self-collision constraint in its IK (about 10x slower),
+        up to 3 segments, then every segment; a violation that remains is raised."""
+        careful: set[int] | bool = set()
+        while True:
+            try:
+                return self._plan_cartesian(segments, q_start, label, collisions=careful)
+            except LimitViolation as e:
+                if e.kind != "collision" or careful is True:
+                    raise
+                log.info("plan collides (%s); collision-aware IK for segment %s", e, e.segment)
+                if e.segment is None or e.segment in careful or len(careful) >= 3:
+                    careful = True
+                else:
+                    careful.add(e.segment)
 
-    def _plan_cartesian(self, segments, q_start, label, collisions: bool) -> PlannedMotion:
+    def _plan_cartesian(self, segments, q_start, label, collisions: set[int] | bool = False) -> PlannedMotion:
         q0 = self._validate_q(q_start)
         if not segments:
             raise PlanRefused("no segments given")
         T_cur = self.fk(q0)
         q_cur = q0
-        knots_s, knots_q, speeds, arms = [], [], [], []
+        knots_s, knots_q, speeds, arms, kept = [], [], [], [], []
         s_off = 0.0
         for k, seg in enumerate(segments):
             if isinstance(seg, dict):
@@ -140,13 +145,15 @@ class MotionPlanner:
             if not targets:
                 raise PlanRefused("segment has no target (give left and/or right)", k)
             lines = {a: Line(T_cur[a], targets[a]) for a in targets}
-            lam, q = track_line(self.ik_solver, lines, q_cur, segment=k, collisions=collisions)
+            careful = collisions if isinstance(collisions, bool) else k in collisions
+            lam, q = track_line(self.ik_solver, lines, q_cur, segment=k, collisions=careful)
             chord = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(q, axis=0), axis=1))]
             keep = np.r_[True, np.diff(chord) > 1e-7]
             q, chord = q[keep], chord[keep]
             if len(q) < 2:  # already there
                 T_cur.update(targets)
                 continue
+            kept.append(k)
             knots_s.append(s_off + chord)
             knots_q.append(q)
             speeds.append(seg.speed)
@@ -156,7 +163,12 @@ class MotionPlanner:
             T_cur = self.fk(q_cur)
         if not knots_s:
             raise PlanRefused("every segment ends where it starts; nothing to plan")
-        return self._finish(knots_s, knots_q, speeds, arms, label)
+        try:
+            return self._finish(knots_s, knots_q, speeds, arms, label)
+        except LimitViolation as e:
+            if e.segment is not None:
+                e.segment = kept[e.segment]  # index into the caller's segments
+            raise
 
     def plan_joint(self, q_goal: np.ndarray, q_start: np.ndarray, speed: Speed = FULL_SPEED,
                    velocity_scale: float = 1.0, label: str = "", check_workspace: bool = True) -> JointTrajectory:
@@ -206,7 +218,11 @@ class MotionPlanner:
                 if arm in arms[k]:
                     lim[a:b + 1] = speeds[k].linear_mps
             limits[arm] = lim
-        checked = self.checker.check(traj, tcp_speed_limits=limits, check_workspace=check_workspace)
+        try:
+            checked = self.checker.check(traj, tcp_speed_limits=limits, check_workspace=check_workspace)
+        except LimitViolation as e:  # which segment: for the collision-aware re-plan
+            e.segment = int(np.clip(np.searchsorted(timed.waypoint_samples, e.sample) - 1, 0, len(knots_q) - 1))
+            raise
         return PlannedMotion(checked, timed.waypoint_samples, list(knots_q))
 
 
