@@ -40,6 +40,16 @@ class SkillContext:
     garment: str = "tshirt"
 
 
+def motion_of(ctx) -> MotionBackend:
+    """``ctx.motion``, or the process-wide motion layer if the context brings none."""
+    m = getattr(ctx, "motion", None)
+    if m is None:
+        from skills.planning import default_motion_backend
+
+        m = default_motion_backend()
+    return m
+
+
 class Skill(abc.ABC):
     """Base of every primitive. ``params`` is the primitive's frozen params dataclass."""
 
@@ -63,7 +73,7 @@ class Skill(abc.ABC):
                                 ctx: SkillContext) -> list[Step]:
         """Steps to run after step ``index`` (a stretch that stopped early on tension, or a ReplanStep) from the
         measured ``q_now``; default: replan the remaining Cartesian segments from ``q_now``."""
-        b = PlanBuilder(plan.skill, ctx.motion, q_now)
+        b = PlanBuilder(plan.skill, motion_of(ctx), q_now)
         for s in plan.steps[index + 1:]:
             if isinstance(s, TrajectoryStep) and s.segment is not None:
                 b.add_segment(s.segment)
@@ -92,7 +102,7 @@ class Skill(abc.ABC):
         if not isinstance(action, self.action_type):
             raise BadActionError(self.name, self.action_type, action)
         q0 = ctx.robot.joint_positions() if q_start is None else np.asarray(q_start, dtype=float)
-        return PlanBuilder(self.name, ctx.motion, q0)
+        return PlanBuilder(self.name, motion_of(ctx), q0)
 
     def run(self, action: Any, ctx: SkillContext) -> SkillResult:
         """Plan ``action`` and execute it; every expected failure comes back as a failed SkillResult."""
@@ -206,7 +216,7 @@ class Skill(abc.ABC):
                 t = robot.now()
                 robot.set_gripper(arm, False)
                 ph["gripper"] += robot.now() - t
-            b = PlanBuilder(self.name, ctx.motion, robot.joint_positions())
+            b = PlanBuilder(self.name, motion_of(ctx), robot.joint_positions())
             tcp = b.tcp()
             lifted = {}
             for arm in ARMS:

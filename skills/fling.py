@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from skills.arms import assign_to_arm, crossed, require_in_workspace
-from skills.base import Skill, SkillContext
+from skills.base import Skill, SkillContext, motion_of
 from skills.errors import SkillFailure
 from skills.geometry import as_planar, PlanarPose, top_down
 from skills.grasp import GraspParams, grasp_waypoints
@@ -126,7 +126,7 @@ class Fling(Skill):
     def replan_tail(self, plan: MotionPlan, index: int, q_now: np.ndarray, ctx: SkillContext) -> list[Step]:
         """After the stretch: fling at the measured hand positions if it stopped on tension (the reference reads
         the poses after its contact move), else the no-tension fallback."""
-        b = PlanBuilder(plan.skill, ctx.motion, q_now)
+        b = PlanBuilder(plan.skill, motion_of(ctx), q_now)
         if stretched_on_tension(b, plan):
             tcp = b.tcp()
             plan.notes["stretched_y"] = (float(tcp["left"][1, 3]), float(tcp["right"][1, 3]))

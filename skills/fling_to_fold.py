@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from skills.base import Skill, SkillContext
+from skills.base import Skill, SkillContext, motion_of
 from skills.fling import FlingParams, grasp_lift_stretch, hand_pose, plan_nominal_tail, release, stretched_on_tension
 from skills.geometry import as_planar, PlanarPose
 from skills.planning import PlanBuilder
@@ -87,7 +87,7 @@ class FlingToFold(Skill):
         b.move("retreat", FLING_SPEED, free_space=True, left=hand_pose(x, ys["left"], z, pb), right=hand_pose(x, ys["right"], z, pb))
 
     def replan_tail(self, plan: MotionPlan, index: int, q_now: np.ndarray, ctx: SkillContext) -> list[Step]:
-        b = PlanBuilder(plan.skill, ctx.motion, q_now)
+        b = PlanBuilder(plan.skill, motion_of(ctx), q_now)
         if stretched_on_tension(b, plan):
             tcp = b.tcp()
             self.tail(b, tcp["left"][1, 3], tcp["right"][1, 3], plan.notes["sleeve_arm"])

@@ -7,6 +7,7 @@ planned from the joint state the previous one ends in, so the whole plan exists 
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Protocol
 
 import numpy as np
@@ -189,6 +190,12 @@ class MotionLayerBackend:
             if "nothing to plan" in str(e):
                 raise NothingToPlan(str(e)) from e
             raise
+
+
+@lru_cache(maxsize=1)
+def default_motion_backend() -> "MotionLayerBackend":
+    """The process-wide backend used when a context brings none (``ctx.motion is None``)."""
+    return make_motion_backend()
 
 
 def make_motion_backend(dt_s: float = 0.004, ik_posture_weight: float | None = None) -> MotionLayerBackend:

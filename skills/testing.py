@@ -25,6 +25,10 @@ class FakeCollisionError(Exception):
     pass
 
 
+class FakeIKError(Exception):
+    """Stands in for the motion layer's IKError ("IK did not converge")."""
+
+
 def _quat_from_R(R: np.ndarray) -> np.ndarray:
     w = np.sqrt(max(0.0, 1 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
     x = np.sqrt(max(0.0, 1 + R[0, 0] - R[1, 1] - R[2, 2])) / 2
@@ -60,8 +64,10 @@ SHOULDER = {"left": np.array([0.05, 0.2, 0.4]), "right": np.array([0.05, -0.2, 0
 class FakeMotion:
     """Implements skills.planning.MotionBackend without IK (see module doc)."""
 
-    def __init__(self, dt_s: float = 0.02, reach_m: float = 0.8, min_hand_distance_m: float = 0.04):
+    def __init__(self, dt_s: float = 0.02, reach_m: float = 0.8, min_hand_distance_m: float = 0.04,
+                 fail_labels: tuple[str, ...] = ()):
         self.dt_s, self.reach_m, self.min_hand_distance_m = dt_s, reach_m, min_hand_distance_m
+        self.fail_labels = fail_labels  # Cartesian segments whose label contains one of these fail with IK
         self.calls = 0
 
     def fk(self, q: np.ndarray) -> dict[str, np.ndarray]:
@@ -88,6 +94,8 @@ class FakeMotion:
 
     def plan_segment(self, segment: CartesianSegment, q_start: np.ndarray) -> JointTrajectory:
         self.calls += 1
+        if any(f in segment.label for f in self.fail_labels):
+            raise FakeIKError(f"IK did not converge on {segment.label!r}")
         n = max(len(w) for w in segment.waypoints.values())
         knots = [np.asarray(q_start, dtype=float)]
         for i in range(n):

@@ -121,3 +121,31 @@ def test_generic_action_objects_are_coerced():
     assert res.plan.notes["direction"] == pytest.approx([-1.0, 0.0])
     with pytest.raises(BadActionError):
         Drag().run(SimpleNamespace(pose_1=(0.4, 0.1, 0.0), pose_2=(0.4, -0.1, 0.0), details={}), c)
+
+
+def test_free_space_moves_fall_back_to_joint_space():
+    c = SkillContext(robot=FakeRobot(), motion=FakeMotion(fail_labels=("approach",)))
+    res = Fling().run(FlingAction(P1, P2), c)
+    assert res.ok, res.message
+    assert res.plan.steps[0].label == "fling: grasp: approach (joint space)"
+    # a contact move (the push-in) has no fallback
+    c = SkillContext(robot=FakeRobot(), motion=FakeMotion(fail_labels=("push in",)))
+    res = Fling().run(FlingAction(P1, P2), c)
+    assert res.reason == Reason.IK_FAILED and c.robot.executed == []
+
+
+def test_unplannable_nominal_strokes_are_planned_after_the_stretch():
+    from skills.types import ReplanStep
+    c = SkillContext(robot=FakeRobot(taut_width_m=0.40), motion=FakeMotion(fail_labels=("no tension",)))
+    plan = Fling().plan(FlingAction(P1, P2), c)
+    assert isinstance(plan.steps[-1], ReplanStep) and "no tension" in plan.notes["nominal_tail"]
+    res = Fling().run(FlingAction(P1, P2), c)
+    assert res.ok, res.message
+    assert res.plan.waypoints("left")[-2][0, 3] == pytest.approx(0.15)  # flung from the measured stretch
+
+
+def test_failed_replan_drops_the_cloth():
+    c = SkillContext(robot=FakeRobot(), motion=FakeMotion(fail_labels=("no tension", "fling @")))
+    res = Fling().run(FlingAction(P1, P2), c)  # no tension: the stretch runs to its end, then nothing plans
+    assert res.reason == Reason.IK_FAILED
+    assert res.holding == {"left": False, "right": False}
