@@ -3,10 +3,11 @@
 Checked at every sample: shape/finiteness, joint position limits, joint velocity limits (both the reported ``qd`` and
 the finite difference of ``q``, so an edited ``q`` cannot hide a jump), TCPs inside the workspace box, optional TCP
 speed limits, and no self-collision. The collision test evaluates the exact capsule/box distances
-(``collision.py``) at a subset of samples and certifies the rest with a Lipschitz bound: a joint moving by dq
-moves any geometry downstream of it by at most ``reach_j * |dq|`` (``reach_j`` = the farthest collision point
-beyond joint j, from the URDF), so between two evaluated samples i < j every sample m keeps
-``d_m >= (d_i + d_j - W_ij) / 2`` with ``W_ij`` the weighted joint motion; uncertified stretches are bisected.
+(``collision.py``) at a subset of samples and certifies the rest with a Lipschitz bound per pair: a joint j moving
+by dq moves a link downstream of it by at most ``reach_jL * |dq|`` (``reach_jL`` = distance from joint j to the
+farthest point of link L, from the URDF), so between two evaluated samples i < k every sample m in between keeps
+``d_m >= (d_i + d_k - W_ik) / 2`` with ``W_ik`` the pair's weighted joint travel; uncertified stretches are split
+into as many pieces as the bound asks for and evaluated in one batch.
 
 Workspace choice: x and y from ``WORKSPACE_M``; z from ``MATTRESS_TOP_Z_M - 5 mm`` (grasps put the TCP 3-4 mm below
 the cloth surface, i.e. into the soft mattress under thin cloth; the TCP sits 3.4 mm inside the fingertips) up to
@@ -28,17 +29,23 @@ TCP_Z_MIN_M = MATTRESS_TOP_Z_M - 0.005
 _TOL = 1e-6  # relative slack for floating point
 
 
-def joint_reach(fk: BatchFK, collisions: CollisionModel) -> np.ndarray:
-    """(14,) upper bound (m) of the distance from joint j's origin to any collision point downstream of it."""
-    reach = np.zeros(len(JOINT_NAMES))
+def capsule_reach(fk: BatchFK, collisions: CollisionModel) -> np.ndarray:
+    """(C, 14): bound (m) of the distance from joint j's origin to any point of capsule c (0 if j does not move c)."""
+    reach = np.zeros((len(collisions._cap_link), len(JOINT_NAMES)))
     for k, link in enumerate(collisions._cap_link):
-        ext = max(np.linalg.norm(collisions._p0[k]), np.linalg.norm(collisions._p1[k])) + collisions._r[k]
-        acc = ext
+        acc = max(np.linalg.norm(collisions._p0[k]), np.linalg.norm(collisions._p1[k])) + collisions._r[k]
         for T, kind, axis, idx, val in reversed(fk.chain(link)):
             if idx is not None:
-                reach[idx] = max(reach[idx], acc)
+                reach[k, idx] = acc
             acc += np.linalg.norm(T[:3, 3]) + (abs(val) * np.linalg.norm(axis) if kind == "prismatic" else 0.0)
     return reach
+
+
+def pair_reach(fk: BatchFK, collisions: CollisionModel) -> np.ndarray:
+    """(P, 14) in ``pair_names`` order: how fast each pair's distance can change per radian of each joint (m/rad)."""
+    cap = capsule_reach(fk, collisions)
+    cc, cb = collisions._cc, collisions._cb
+    return np.vstack([cap[cc[:, 0]] + cap[cc[:, 1]], cap[cb[:, 0]]])
 
 
 @dataclasses.dataclass
@@ -52,14 +59,7 @@ class TrajectoryChecker:
     z_min_m: float = TCP_Z_MIN_M
 
     def __post_init__(self):
-        self.reach = joint_reach(self.fk, self.collisions)
-        from skills.motion.collision import _arm_of
-
-        def group(pair):
-            arms = {_arm_of(x) for x in pair} - {None}
-            return 2 if len(arms) == 2 else (0 if arms == {"left"} else 1)
-        g = np.array([group(p) for p in self.collisions.pair_names])
-        self._groups = [np.nonzero(g == k)[0] for k in range(3)]
+        self.pair_reach = pair_reach(self.fk, self.collisions)  # (P, 14)
 
     def check(self, traj: JointTrajectory, tcp_speed_limits: dict | None = None,
               check_workspace: bool = True) -> JointTrajectory:
@@ -125,14 +125,12 @@ class TrajectoryChecker:
     def _collisions(self, t, q):
         """Exact distances at some samples, Lipschitz certificates for the rest (see the module docstring).
 
-        Pairs are grouped by which arm's joints can move them (left-only, right-only, both), each group with its own
-        bound, which is about half as loose as one bound over all 14 joints."""
+        Each pair has its own bound: only the joints that move one of its two links count, each with the distance
+        from that joint to the link, so a pair near the shoulder is bounded far more tightly than the TCP."""
         n = len(q)
-        dq = np.abs(np.diff(q, axis=0)) * self.reach  # (n-1, 14) per-joint motion bound (m)
-        w_l, w_r = (np.r_[0.0, np.cumsum(dq[:, s].sum(axis=1))] for s in (slice(0, 7), slice(7, 14)))
-        w = np.stack([w_l, w_r, w_l + w_r])  # (3, n): groups left-only, right-only, both
+        c = np.vstack([np.zeros((1, 14)), np.cumsum(np.abs(np.diff(q, axis=0)), axis=0)])  # (n, 14) rad travelled
         m = self.collision_margin_m
-        d = np.full((3, n), np.nan)
+        d = {}  # sample -> (P,) distances
         todo = np.unique(np.r_[np.linspace(0, n - 1, min(n, 17)).astype(int), n - 1])
         while len(todo):
             dist = self.collisions.distances(q[todo])  # (k, P)
@@ -143,19 +141,16 @@ class TrajectoryChecker:
                 pair = self.collisions.pair_names[k_min[i]]
                 raise LimitViolation("collision", int(todo[i]), " vs ".join(pair), float(dist[i, k_min[i]]), m,
                                      t[todo[i]])
-            for g in range(3):
-                cols = self._groups[g]
-                d[g, todo] = dist[:, cols].min(axis=1) if len(cols) else np.inf
-            known = np.nonzero(~np.isnan(d[0]))[0]
+            d.update(zip(todo.tolist(), dist))
+            known = np.array(sorted(d))
             a, b = known[:-1], known[1:]
-            need = np.zeros(len(a), dtype=int)
-            for g in range(3):
-                slack = d[g, a] + d[g, b] - 2 * m  # certified when the motion bound is below this
-                span = w[g, b] - w[g, a]
-                need = np.maximum(need, np.where(span > slack, np.ceil(span / np.maximum(slack, 1e-3)), 0).astype(int))
+            dk = np.array([d[k] for k in known])  # (K, P)
+            slack = dk[:-1] + dk[1:] - 2 * m  # (intervals, P): certified when the motion bound is below this
+            span = (c[b] - c[a]) @ self.pair_reach.T  # (intervals, P) bound of the distance change
+            need = np.where(span > slack, np.ceil(span / np.maximum(slack, 1e-3)), 0).max(axis=1).astype(int)
             need = np.minimum(need, b - a)
             open_ = (b - a > 1) & (need > 0)
             todo = np.unique(np.concatenate([np.linspace(ai, bi, k + 1)[1:-1].round().astype(int)
                                              for ai, bi, k in zip(a[open_], b[open_], need[open_])] + [[]])
                              ).astype(int)
-            todo = todo[np.isnan(d[0, todo])]
+            todo = np.array([k for k in todo.tolist() if k not in d], dtype=int)
