@@ -9,6 +9,13 @@ from pathlib import Path
 
 from executive.bench.stats import TIMING_ORDER, curves, summarise_cell
 
+# The paper's timing figure (s per trial, real robot, computing included): instruction, 2-second fold, fling-to-fold.
+PAPER_TIMING = {
+    "paper: Instruction": {"fling": 47.11, "drag": 14.91, "pick_and_place": 4.24, "move": 6.67, "fold": 35.90},
+    "paper: 2-second fold": {"fling": 47.11, "drag": 14.91, "pick_and_place": 4.24, "move": 5.80, "fold": 25.60},
+    "paper: Fling-to-fold": {"fling": 25.54, "fling_to_fold": 23.17, "move": 6.58, "fold": 26.24},
+}
+
 
 def _pm(m, se, fmt="{:.1f}") -> str:
     if m is None or (isinstance(m, float) and not math.isfinite(m)):
@@ -104,18 +111,20 @@ def plot_timing(cells: list[dict], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    done = [c for c in cells if not c.get("skipped") and c["summary"]["timing_s"]]
-    fig, ax = plt.subplots(figsize=(9, 0.5 + 0.45 * max(1, len(done))))
-    prims = [p for p in TIMING_ORDER if any(p in c["summary"]["timing_s"] for c in done)]
-    prims += sorted({p for c in done for p in c["summary"]["timing_s"]} - set(prims))
-    left = [0.0] * len(done)
+    rows = [(c["name"], c["summary"]["timing_s"]) for c in cells
+            if not c.get("skipped") and c["summary"]["timing_s"]] + list(PAPER_TIMING.items())
+    fig, ax = plt.subplots(figsize=(9, 1.2 + 0.4 * len(rows)))
+    prims = [p for p in TIMING_ORDER if any(p in t for _, t in rows)]
+    prims += sorted({p for _, t in rows for p in t} - set(prims))
+    left = [0.0] * len(rows)
     for p in prims:
-        w = [c["summary"]["timing_s"].get(p, 0.0) for c in done]
-        ax.barh(range(len(done)), w, left=left, label=p)
+        w = [t.get(p, 0.0) for _, t in rows]
+        ax.barh(range(len(rows)), w, left=left, label=p)
         left = [a + b for a, b in zip(left, w)]
-    ax.set_yticks(range(len(done)), [c["name"] for c in done], fontsize=7)
-    ax.set_xlabel("robot time per trial [s]")
-    ax.legend(fontsize=7, ncol=4, loc="lower right")
+    ax.set_yticks(range(len(rows)), [n for n, _ in rows], fontsize=7)
+    ax.invert_yaxis()
+    ax.set_xlabel("robot time per trial [s] (ours: simulator, execution only; paper: real robot incl. computing)")
+    ax.legend(fontsize=7, ncol=len(prims), loc="lower center", bbox_to_anchor=(0.5, 1.0))
     ax.grid(axis="x", alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -144,3 +153,19 @@ def write_results(out: Path, meta: dict, cells: list[dict], horizon: int) -> dic
     plot_smoothing(groups, out / "smoothing.png")
     plot_timing(cells, out / "timing.png")
     return {"cells": cells, "curves": groups}
+
+
+def rewrite(out: str | Path) -> None:
+    """Recompute the summaries, table and plots of an existing results folder from its results.json."""
+    out = Path(out)
+    data = json.loads((out / "results.json").read_text())
+    cells = data.pop("cells")
+    data.pop("curves", None)
+    write_results(out, data, cells, int(data.get("horizon", 10)))
+
+
+if __name__ == "__main__":  # python -m executive.bench.report RESULTS_DIR
+    import sys
+
+    for d in sys.argv[1:]:
+        rewrite(d)
