@@ -82,3 +82,23 @@ def test_transform_convention():
     np.testing.assert_allclose(T[:3, 2], [0, 0, -1], atol=1e-12)
     np.testing.assert_allclose(T[:3, 0], [0, 1, 0], atol=1e-12)
     np.testing.assert_allclose(top_down(0, 0, 0, np.pi, 1.5)[:3, 2], [np.sin(1.5), 0, -np.cos(1.5)], atol=1e-12)
+
+
+@pytest.mark.parametrize("h", [0, 3, 5, 10, 17])
+def test_pixel_pose_round_trip(h):
+    from perception.camera import rotation_index_to_angle, world_to_pixel, world_yaw_to_image_angle
+    from skills.pixels import pose_from_pixel
+    from world.types import MATTRESS_TOP_Z_M, PHOXI_T_WORLD_CAMERA, Observation, network_intrinsics
+
+    K = network_intrinsics()
+    obs = Observation(np.zeros((K.height, K.width), np.uint8), np.zeros((K.height, K.width), np.float32), K,
+                      PHOXI_T_WORLD_CAMERA, 0.0)
+    pose = pose_from_pixel(120.0, 80.0, h, obs)  # no depth: the mattress plane
+    assert pose.z == pytest.approx(MATTRESS_TOP_Z_M)
+    np.testing.assert_allclose(world_to_pixel(np.array([[pose.x, pose.y, pose.z]]), K, PHOXI_T_WORLD_CAMERA)[0],
+                               [120.0, 80.0], atol=1e-3)  # the calibration R is orthonormal to ~1e-4
+    theta = world_yaw_to_image_angle(np.array([[pose.x, pose.y]]), pose.yaw, K, PHOXI_T_WORLD_CAMERA)[0]
+    d = np.angle(np.exp(1j * (theta - rotation_index_to_angle(h))))
+    assert abs(d) < 0.02
+    if h == 0:  # image-up is away from the robot: world +x
+        assert abs(pose.yaw) < 0.1
