@@ -46,3 +46,36 @@ def xy_from_pixel(u: float, v: float, obs: Observation) -> tuple[float, float]:
     """World (x, y) on the table plane under pixel (u, v) (mask centres, targets)."""
     p = pixel_to_table(np.array([[u, v]]), obs.intrinsics, obs.T_world_camera, MATTRESS_TOP_Z_M)[0]
     return float(p[0]), float(p[1])
+
+
+def skill_action_from_pixels(action, obs: Observation):
+    """The typed skill action for a policy's pixel action (``models.action.Action``: primitive, pose1, pose2).
+
+    fling -> FlingAction; fling_to_fold -> FlingToFoldAction(sleeve = pose1, corner = pose2); drag -> DragAction
+    with the mask centre from perception's segmentation; pick_and_place -> PickAndPlaceAction with perception's
+    hold point (None when the heuristic finds no garment behind the pick).
+    """
+    from skills.drag import DragAction
+    from skills.errors import UnknownSkillError
+    from skills.fling import FlingAction
+    from skills.fling_to_fold import FlingToFoldAction
+    from skills.pick_and_place import PickAndPlaceAction
+
+    prim = str(getattr(action.primitive, "value", action.primitive))
+    p1, p2 = pose_from_pixel_pose(action.pose1, obs), pose_from_pixel_pose(action.pose2, obs)
+    if prim == "fling":
+        return FlingAction(p1, p2)
+    if prim == "fling_to_fold":
+        return FlingToFoldAction(p1, p2)
+    if prim in ("drag", "pick_and_place"):
+        from perception.segmentation import segment_observation
+
+        seg = segment_observation(obs)
+        if prim == "drag":
+            return DragAction(p1, p2, xy_from_pixel(*seg.centroid, obs) if not seg.empty else (p1.x, p1.y))
+        from perception.heuristics import hold_point
+
+        hold = hold_point(seg, (action.pose1.u, action.pose1.v), (action.pose2.u, action.pose2.v))
+        hp = None if hold.point is None else pose_from_pixel(*hold.point, None, obs, theta=hold.angle)
+        return PickAndPlaceAction(p1, p2, hp)
+    raise UnknownSkillError(prim, ("fling", "fling_to_fold", "drag", "pick_and_place"))

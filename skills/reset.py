@@ -14,7 +14,7 @@ import numpy as np
 from skills.arms import arm_for_point, require_in_workspace
 from skills.base import Skill, SkillContext
 from skills.errors import SkillFailure
-from skills.geometry import as_planar, PlanarPose, top_down, tool
+from skills.geometry import PlanarPose, as_planar, top_down, tool, transform
 from skills.grasp import gripper_yaw
 from skills.types import FULL_SPEED, MotionPlan, Reason, SkillResult
 
@@ -48,6 +48,7 @@ class ResetParams:
     sweep_z_m: float = 0.07
     sweep_dy_m: float = 0.1
     settle_s: float = 1.5
+    centroid_offset_px: int = 9  # no pick given: mask centroid + U[-9, 9) network px (reference: 30 full-res px)
 
 
 class Reset(Skill):
@@ -72,9 +73,7 @@ class Reset(Skill):
     def plan(self, action: ResetAction, ctx: SkillContext, q_start=None) -> MotionPlan:
         p = self.params
         b = self.builder(action, ctx, q_start)
-        if action.pick is None:
-            raise SkillFailure(Reason.UNREACHABLE, "the robot reset needs a pick pose")
-        pick = action.pick
+        pick = action.pick if action.pick is not None else self.pick_from_camera(ctx)
         require_in_workspace("pick", pick)
         depth = p.extra_depth_m + next((dz for z, dz in p.bunched_depth_m if pick.z > z), 0.0)
         arm = arm_for_point(pick)
@@ -88,7 +87,6 @@ class Reset(Skill):
         rng = ctx.rng
         sgn = -1.0 if arm == "right" else 1.0
         na, nb, nc = p.release_noise_rad
-        from skills.geometry import transform
         release = transform(rng.uniform(*p.release_x_m), rng.uniform(*p.release_y_m), rng.uniform(*p.release_z_m),
                             np.pi + rng.uniform(-na, na) + sgn * p.release_roll_rad, rng.uniform(-nb, nb),
                             sgn * np.pi + rng.uniform(-nc, nc))
@@ -100,8 +98,27 @@ class Reset(Skill):
         sweep2[1, 3] += sgn * p.sweep_dy_m
         b.move("reset: sweep", FULL_SPEED, **{arm: [sweep, sweep2]})
         b.wait(p.settle_s, "cloth settles")
-        b.plan.notes.update(arm=arm, release=release)
+        b.plan.notes.update(arm=arm, release=release, pick=pick)
         return b.plan
+
+    def pick_from_camera(self, ctx: SkillContext) -> PlanarPose:
+        """The reference's pick: segment the camera image, mask centroid + a random pixel offset, random yaw."""
+        from perception.segmentation import segment_observation
+        from skills.pixels import pose_from_pixel
+
+        camera = getattr(ctx.world, "camera", None) if ctx.world is not None else None
+        if camera is None:
+            raise SkillFailure(Reason.UNREACHABLE, "the robot reset needs a pick pose or a world with a camera")
+        obs = camera.capture()
+        seg = segment_observation(obs)
+        if seg.empty:
+            raise SkillFailure(Reason.GRASP_FAILED, "no garment in the camera image")
+        n = self.params.centroid_offset_px
+        for _ in range(50):
+            u, v = (int(round(c)) + int(ctx.rng.integers(-n, n)) for c in seg.centroid)
+            if 0 <= v < seg.mask.shape[0] and 0 <= u < seg.mask.shape[1] and seg.mask[v, u]:
+                break
+        return pose_from_pixel(u, v, None, obs, theta=float(ctx.rng.uniform(0, 2 * np.pi)))
 
 
 RandomDrop = Reset  # the executive's registry name for the same primitive

@@ -102,3 +102,21 @@ def test_pixel_pose_round_trip(h):
     assert abs(d) < 0.02
     if h == 0:  # image-up is away from the robot: world +x
         assert abs(pose.yaw) < 0.1
+
+
+def test_pixel_actions_become_skill_actions():
+    from types import SimpleNamespace
+
+    from skills import DragAction, FlingAction
+    from skills.pixels import skill_action_from_pixels
+    from world.types import PHOXI_T_WORLD_CAMERA, Observation, network_intrinsics
+
+    K = network_intrinsics()
+    gray = np.zeros((K.height, K.width), np.uint8)
+    gray[60:130, 80:180] = 220  # a bright garment on the dark mattress
+    obs = Observation(gray, np.zeros_like(gray, dtype=np.float32), K, PHOXI_T_WORLD_CAMERA, 0.0)
+    px = SimpleNamespace(u=90.0, v=70.0, h=10), SimpleNamespace(u=170.0, v=70.0, h=10)
+    a = skill_action_from_pixels(SimpleNamespace(primitive="fling", pose1=px[0], pose2=px[1]), obs)
+    assert isinstance(a, FlingAction) and a.pose_1.y > a.pose_2.y  # image left = world +y
+    d = skill_action_from_pixels(SimpleNamespace(primitive="drag", pose1=px[0], pose2=px[1]), obs)
+    assert isinstance(d, DragAction) and d.mask_centre_xy[0] < a.pose_1.x  # rows below = closer to the robot
