@@ -152,37 +152,40 @@ class IK:
         frames = {a: TCP_FRAMES[a] for a in active}
         flat = {a: np.asarray(targets[a], dtype=float).ravel().tolist() for a in active}
         history, it, soft, polish = [], 0, False, False
-        res = {}
-        for it in range(1, self.max_iters + 1):
-            try:
-                self.solver.solve(True)
-            except RuntimeError as e:  # infeasible QP with the hard collision constraint: soften and go on
-                if not collisions or soft:
-                    raise
-                log.debug("IK QP infeasible (%s); collision constraint made soft", e)
-                self._collision.configure("self_collisions", "soft", 1.0)
-                soft = True
-                continue
-            self.robot.update_kinematics()
-            res = {a: pose_error(self.robot.get_T_world_frame(f), flat[a]) for a, f in frames.items()}
-            err = max(ep / self.pos_tol_m + eo / self.rot_tol_rad for ep, eo in res.values())
-            if all(ep <= self.pos_tol_m and eo <= self.rot_tol_rad for ep, eo in res.values()):
-                break
-            if not polish and err < 50.0:  # within ~5 mm: drop the posture pull so it cannot bias the optimum
-                self.posture.configure("posture", "soft", 0.0)
-                polish = True
-            history.append(err)
-            if len(history) > 12 and history[-1] > 0.98 * history[-12]:
-                break  # stalled (joint limit, out of reach)
-        q = self._get_q()
-        if polish:
-            self.posture.configure("posture", "soft", self.posture_weight)
-        if collisions:
-            self._enable_collisions(False)
+        res = {a: pose_error(self.robot.get_T_world_frame(f), flat[a]) for a, f in frames.items()}
+        try:
+            for it in range(1, self.max_iters + 1):
+                try:
+                    self.solver.solve(True)
+                except RuntimeError as e:  # infeasible QP: soften the collision constraint once, else give up
+                    if not collisions or soft:
+                        log.debug("IK QP failed (%s); returning the unconverged state", e)
+                        break
+                    log.debug("IK QP infeasible (%s); collision constraint made soft", e)
+                    self._collision.configure("self_collisions", "soft", 1.0)
+                    soft = True
+                    continue
+                self.robot.update_kinematics()
+                res = {a: pose_error(self.robot.get_T_world_frame(f), flat[a]) for a, f in frames.items()}
+                err = max(ep / self.pos_tol_m + eo / self.rot_tol_rad for ep, eo in res.values())
+                if all(ep <= self.pos_tol_m and eo <= self.rot_tol_rad for ep, eo in res.values()):
+                    break
+                if not polish and err < 50.0:  # within ~5 mm: drop the posture pull so it cannot bias the optimum
+                    self.posture.configure("posture", "soft", 0.0)
+                    polish = True
+                history.append(err)
+                if len(history) > 12 and history[-1] > 0.98 * history[-12]:
+                    break  # stalled (joint limit, out of reach)
+            q = self._get_q()
+        finally:
+            if polish:
+                self.posture.configure("posture", "soft", self.posture_weight)
+            if collisions:
+                self._enable_collisions(False)
         return IKResult(q, res, it)
 
     def converged(self, result: IKResult) -> bool:
-        return all(ep <= self.pos_tol_m and eo <= self.rot_tol_rad for ep, eo in result.residual.values())
+        return bool(result.residual) and all(ep <= self.pos_tol_m and eo <= self.rot_tol_rad for ep, eo in result.residual.values())
 
     def solve(self, targets: dict[str, np.ndarray], seed: np.ndarray, collision_check=None) -> IKResult:
         """IK or :class:`IKError`. ``collision_check(q) -> min distance`` (m) enables collision avoidance: a solution
