@@ -182,6 +182,7 @@ def test_watchdog_detects_an_exploded_cloth(towel):
     cloth.check(X, 0)
     for bad, msg in ((np.where(np.arange(len(X))[:, None] == 3, np.nan, X), "non-finite"),
                      (X + [0, 0, 5.0], "from the origin"), (X - [0, 0, 0.1], "tunnelled"),
+                     (X + [0.5, 0, 0], "left the mattress"),
                      (X * [1, 1, 1] + np.c_[np.zeros((len(X), 2)), np.arange(len(X)) * 0.2 % 1.0], "strain")):
         with pytest.raises(ClothUnstableError, match=msg):
             cloth.check(bad, 7)

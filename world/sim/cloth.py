@@ -73,6 +73,11 @@ class Cloth:
         zmin = X[:, 2].min()
         if zmin < TABLE_TOP_Z_M - 0.05 or (zmin < MATTRESS_TOP_Z_M - 0.02 and self._over_mattress(X)):
             raise ClothUnstableError(f"node at z={zmin:.3f} m tunnelled through the mattress/table", step)
+        from world.sim.scene import MATTRESS_CENTER_XY_M, MATTRESS_HALF_M
+
+        c = X[:, :2].mean(axis=0) - np.asarray(MATTRESS_CENTER_XY_M)
+        if abs(c[0]) > MATTRESS_HALF_M[0] or abs(c[1]) > MATTRESS_HALF_M[1]:
+            raise ClothUnstableError(f"cloth centroid {X[:, :2].mean(axis=0).round(2)} left the mattress", step)
         s = self.strain(X).max()
         if s > prm.max_strain:
             raise ClothUnstableError(f"edge strain {s:.1f} > {prm.max_strain}", step)

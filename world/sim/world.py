@@ -104,6 +104,8 @@ class SimWorld(World):
             sc.step({arm: (release - 2 * sweep + 2 * sweep * (k / n) ** 2, orn)})
         sc.open_gripper(arm)
         sc.settle()
+        if self.coverage() < 0.1:  # seen with self_collision: the pile skated out of the camera's view
+            raise ClothUnstableError(f"reset left the garment out of view (coverage {self.coverage():.3f})", sc.steps)
         for a in ARMS:  # the arms stayed home (the reset drives the gripper bodies directly)
             sc.grippers[a].move_to(*sc.tcp_pose(a), sc.dt_s)
         sc.set_q(HOME_Q)
