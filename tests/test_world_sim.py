@@ -80,10 +80,15 @@ def test_reset_drops_into_a_pile_deterministically():
         w.reset_scene(3)
         np.testing.assert_array_equal(w.ground_truth.node_positions(), X1)  # bit-identical
         assert w.robot.now() == t1
-        w.reset_scene(4)
-        assert np.abs(w.ground_truth.node_positions() - X1).max() > 0.01
     finally:
         w.close()
+
+
+def test_another_seed_gives_another_pile(towel):
+    towel.reset_scene(1)
+    X1 = towel.ground_truth.node_positions()
+    towel.reset_scene(2)
+    assert np.abs(towel.ground_truth.node_positions() - X1).max() > 0.01
 
 
 def test_two_worlds_coexist(towel):
