@@ -81,7 +81,7 @@ def show(args) -> int:
         _label(depth, f"depth {lo:.3f}-{hi:.3f} m (near = bright)")
         _label(side, f"side view  t = {world.robot.now():.2f} s robot time")
         img = np.vstack([np.hstack([gray, depth]), side])
-        if not cv2.imwrite(args.out, img):
+        if not cv2.imwrite(args.out, img, [cv2.IMWRITE_PNG_COMPRESSION, 9]):
             print(f"error: could not write {args.out}", file=sys.stderr)
             return 2
         print(f"wrote {args.out}: {args.garment}, seed {args.seed}, coverage {cov:.3f}, "
