@@ -32,7 +32,9 @@ class SimWorld(World):
         self.ground_truth = SimGroundTruth(self.scene)
 
     def connect(self) -> None:
-        self.scene.build(FlatPose())
+        """Start the physics client with the garment flat (no-op when already connected)."""
+        if self.scene.cid is None:
+            self.scene.build(FlatPose())
 
     def close(self) -> None:
         self.scene.disconnect()
