@@ -151,10 +151,8 @@ class NetRunner:
         self.channels_last = precision == "bf16" or compile
         if self.channels_last:
             self.net = self.net.to(memory_format=torch.channels_last)
-        if compile:
-            import torch._inductor.config as inductor_config
-            inductor_config.freezing = True  # constant-fold weights, pre-pack them for oneDNN (inference only)
-        wrap = torch.compile if compile else (lambda m: m)
+        # inductor "freezing": constant-fold the weights and pre-pack them for oneDNN (inference only)
+        wrap = (lambda m: torch.compile(m, options={"freezing": True})) if compile else (lambda m: m)
         self.encoder = wrap(self.net.encoder)
         self.decoders = {name: wrap(d) for name, d in self.net.decoders.items()}
 

@@ -8,7 +8,7 @@ from models.action import Primitive
 from models.baselines import MaxValueMapPolicy, OnlyFlingsPolicy
 from models.config import get_config
 from models.network import BiMaMaNet
-from models.policy import BiMaMaPolicy, Max, NetRunner, TopN, full_masks, preprocess
+from models.policy import BiMaMaPolicy, Max, NetRunner, TopN, preprocess
 from models.sampling import sample_without_replacement
 from world.types import Observation, network_intrinsics
 
