@@ -29,7 +29,8 @@ def setup_scene(world, primitive: str, seed: int) -> None:
     elif primitive in ("fold", "pick_and_place", "two_second_fold"):
         from skills.oracle import FOLD_FLAT_POSE_X_M, TWO_SECOND_FLAT_POSE_X_M
 
-        world.lay_flat(FlatPose(x_m=TWO_SECOND_FLAT_POSE_X_M if primitive == "two_second_fold" else FOLD_FLAT_POSE_X_M))
+        x_m = FOLD_FLAT_POSE_X_M.get(world.model.spec.kind, 0.42)
+        world.lay_flat(FlatPose(x_m=TWO_SECOND_FLAT_POSE_X_M if primitive == "two_second_fold" else x_m))
     else:
         world.lay_flat()
 

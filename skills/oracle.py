@@ -22,7 +22,8 @@ from world.types import MATTRESS_TOP_Z_M
 
 MOVE_TARGET_XY = (0.41, -0.01)  # reference move heuristic's "centre before the robot" (derived)
 SINGLE_ARM_FOLD_M = 0.2  # fold picks closer than this (on one side of the garment) go to one arm at their middle
-FOLD_FLAT_POSE_X_M = 0.42  # flat start for folds: the far corners within the tilted grasp's reach (x <= 0.58)
+FOLD_FLAT_POSE_X_M = {"towel": 0.42, "tshirt": 0.39}  # flat start for folds: far picks within the tilted
+# grasp's reach (x <= 0.58 m; the shirt's sleeve tips stick out beside the shoulders)
 TWO_SECOND_FLAT_POSE_X_M = 0.37  # the 0.5 m shirt's shoulder (0.62) and hem (0.12) both near the reach band
 
 
@@ -53,6 +54,14 @@ def mask_centre_xy(world) -> np.ndarray:
 
 def _nodes(world) -> np.ndarray:
     return world.ground_truth.node_positions()
+
+
+REACH_BOX_M = ((0.20, 0.56), (-0.32, 0.32))  # (x, y) where both arms reach with the tilted grasp (measured)
+
+
+def _reachable(X: np.ndarray) -> np.ndarray:
+    (x0, x1), (y0, y1) = REACH_BOX_M
+    return (X[:, 0] > x0) & (X[:, 0] < x1) & (X[:, 1] > y0) & (X[:, 1] < y1)
 
 
 def grasp_at(point: np.ndarray, push_dir_xy: np.ndarray, g: GraspParams = GraspParams()) -> PlanarPose:
@@ -133,7 +142,7 @@ def fold(world, index: int = 0) -> FoldAction:
     p, d, n = fold_line(world, index)
     rel = X[:, :2] - p
     dist, along = rel @ n, rel @ d
-    side = dist > 0.0
+    side = (dist > 0.0) & _reachable(X)
     picks = []
     mid = np.median(along[side])
     for half in (along > mid, along <= mid):
@@ -177,14 +186,25 @@ def move(world, target_xy=MOVE_TARGET_XY) -> MoveAction:
     return MoveAction(p1, p2, (float(shift[0]), float(shift[1])))
 
 
-def drag(world) -> DragAction:
-    """Grasp near the two near-side corners (toward the robot) and drag away from the centre."""
+def drag_candidates(world) -> list[DragAction]:
+    """Grasp near the two corners of one side and drag away from the centre: the near side (toward the robot)
+    first, then the far, left and right sides."""
     X = _nodes(world)
     c = mask_centre_xy(world)
     rel = X[:, :2] - c
-    picks = [X[int(np.argmax(-rel[:, 0] + s * 0.8 * rel[:, 1]))] for s in (1.0, -1.0)]
-    p1, p2 = (grasp_at(q, c - q[:2]) for q in picks)
-    return DragAction(p1, p2, (float(c[0]), float(c[1])))
+    ok = _reachable(X)
+    out = []
+    for axis, sgn in ((0, -1.0), (0, 1.0), (1, 1.0), (1, -1.0)):
+        other = 1 - axis
+        score = [np.where(ok, sgn * rel[:, axis] + s * 0.8 * rel[:, other], -np.inf) for s in (1.0, -1.0)]
+        picks = [X[int(np.argmax(sc))] for sc in score]
+        p1, p2 = (grasp_at(q, c - q[:2]) for q in picks)
+        out.append(DragAction(p1, p2, (float(c[0]), float(c[1]))))
+    return out
+
+
+def drag(world) -> DragAction:
+    return drag_candidates(world)[0]
 
 
 def pick_and_place(world, offset_m: float = 0.10) -> PickAndPlaceAction:
@@ -228,6 +248,8 @@ def candidates(world, primitive: str, index: int = 0, rng: np.random.Generator |
         return fling_to_fold_candidates(world)
     if primitive == "fold":
         return [fold(world, index)]
+    if primitive == "drag":
+        return drag_candidates(world)
     if primitive == "reset":
         return [reset(world, rng if rng is not None else np.random.default_rng(index))]
     return [ORACLES[primitive](world)]

@@ -96,7 +96,7 @@ def _flat_area_fraction(w) -> float:
 @pytest.mark.slow
 def test_towel_fold_halves_then_quarters(make):
     w, ctx = make("towel")
-    w.lay_flat(FlatPose(x_m=oracle.FOLD_FLAT_POSE_X_M))
+    w.lay_flat(FlatPose(x_m=oracle.FOLD_FLAT_POSE_X_M["towel"]))
     res = Fold().run(oracle.fold(w, 0), ctx)
     assert res.ok, res.message
     Home().run(HomeAction(), ctx)
@@ -124,7 +124,7 @@ def test_move_brings_the_mask_centre_to_the_target(make):
 @pytest.mark.slow
 def test_pick_and_place_moves_the_corner_to_the_place(make):
     w, ctx = make("towel")
-    w.lay_flat(FlatPose(x_m=oracle.FOLD_FLAT_POSE_X_M))
+    w.lay_flat(FlatPose(x_m=oracle.FOLD_FLAT_POSE_X_M["towel"]))
     far = w.ground_truth.keypoints()["corner_top_right"].copy()
     act = oracle.pick_and_place(w)
     res = PickAndPlace().run(act, ctx)
