@@ -56,6 +56,16 @@ def preflight(cell, backend: str) -> str:
     return ""
 
 
+def _commit() -> str:
+    import subprocess
+
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return ""
+
+
 def cmd_bench(a) -> int:
     from executive.bench.episode import Trial
     from executive.bench.experiment import load_experiment
@@ -105,7 +115,7 @@ def cmd_bench(a) -> int:
     t0 = time.perf_counter()
     for r in run_trials(trials, workers, a.ray, keep, not a.quiet):
         by_name[r["cell"]]["episodes"].append(r)
-    meta = {"experiment": exp.name, "file": exp.path, "mode": mode, "backend": backend, "horizon": exp.horizon,
+    meta = {"experiment": exp.name, "file": exp.path, "commit": _commit(), "mode": mode, "backend": backend, "horizon": exp.horizon,
             "seeds": f"{exp.seed}..{exp.seed + n_max - 1}", "workers": a.ray or workers,
             "command": "python -m executive " + " ".join(shlex.quote(x) for x in sys.argv[1:])
             if sys.argv and sys.argv[0].endswith("__main__.py") else f"bench {a.experiment}",

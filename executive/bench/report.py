@@ -142,7 +142,8 @@ def write_results(out: Path, meta: dict, cells: list[dict], horizon: int) -> dic
                                                  default=str))
     md = [f"# {meta['experiment']}: {meta['mode']}", "", f"Command: `{meta['command']}`  ",
           f"Backend: {meta['backend']}, H = {horizon}, seeds {meta['seeds']}, {meta['workers']} worker(s), "
-          f"{meta['date']}, wall {meta['wall_s'] / 60:.1f} min. All times are robot (simulator) time.", "",
+          f"{meta['date']}, wall {meta['wall_s'] / 60:.1f} min, commit {meta.get('commit') or '?'}. All times are "
+          "robot (simulator) time.", "",
           "## Table I layout (mean ± standard error)", "", table_md(cells), "",
           "## Robot time per primitive (mean per trial, s)", "", timing_md(cells), "",
           "![smoothing](smoothing.png)", "", "![timing](timing.png)", ""]
