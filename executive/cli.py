@@ -123,12 +123,15 @@ def cmd_run(a) -> int:
     for kind, name in (("policy", a.policy), ("perception", a.perception)):  # before opening a world
         if name not in components.names(kind):
             raise ComponentUnavailableError(kind, name, None, "unknown name", components.names(kind))
+    if a.backend == "yumi" and not a.config:
+        raise ExecutiveError("--backend yumi needs --config FILE (example: world/yumi_hw/yumi_example.yaml)")
     if a.config and a.backend != "yumi":
         raise ExecutiveError(f"--config is for --backend yumi (the hardware configuration), not {a.backend!r}")
     world = open_world(a.backend, a.garment, a.seed, config_path=a.config)
     recorder = RerunRecorder(a.record) if a.record else Recorder()
     try:
         kw = {"checkpoint": a.checkpoint} if a.checkpoint else {}
+        kw.update(_params(a.policy_param))
         policy = components.resolve("policy", a.policy, world=world, **kw)
         perception = components.resolve("perception", a.perception, world=world)
         try:
@@ -137,8 +140,9 @@ def cmd_run(a) -> int:
             log.info("no motion backend for skills: %s", e)
             motion = None
         progress = Progress(not a.quiet)
+        events = None if a.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
         cfg = RunConfig(episodes=a.episodes, seed=a.seed, garment=a.garment, max_ticks=a.max_ticks,
-                        progress=progress, reset_before_episode=not a.no_reset)
+                        progress=progress, events=events, reset_before_episode=not a.no_reset)
         episodes = []
         for i in range(a.episodes):
             progress.prefix = f"[{spec.name} ep {i + 1}/{a.episodes} seed {a.seed + i}]"
@@ -188,6 +192,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--policy", default="heuristic", help="policy name in executive.components: heuristic (default, "
                    "image only), bimama (--checkpoint), max_value_map, oracle (sim ground truth: data collection)")
     r.add_argument("--checkpoint", help="policy checkpoint (passed to the policy as checkpoint=)")
+    r.add_argument("--policy-param", action="append", default=[], metavar="NAME=VALUE",
+                   help="keyword for the policy, e.g. done_coverage=0.8 (heuristic)")
     r.add_argument("--perception", default="default", help="perception component name")
     r.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="override a tree param")
     r.add_argument("--max-ticks", type=int, default=20000, help="stop an episode after this many ticks")
@@ -219,9 +225,12 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
     x.set_defaults(fn=cmd_export)
 
-    from executive.bench.cli import add_parser as add_bench_parser  # evaluation: python -m executive bench
-
-    add_bench_parser(sub)
+    try:  # evaluation: python -m executive bench (executive/bench, the evaluation helper's package)
+        from executive.bench.cli import add_parser as add_bench_parser
+    except ImportError as e:
+        log.debug("no bench subcommand: %s", e)
+    else:
+        add_bench_parser(sub)
     return p
 
 

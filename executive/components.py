@@ -14,9 +14,10 @@ from executive.errors import ComponentUnavailableError
 
 TARGETS: dict[str, dict[str, str]] = {
     "policy": {
+        "heuristic": "executive.adapters.heuristic:HeuristicPolicy",  # DEFAULT: image-only models.heuristic
         "bimama": "executive.adapters.policy:bimama_policy",  # models.policy.BiMaMaPolicy + --checkpoint
         "max_value_map": "executive.adapters.policy:max_value_map_policy",  # models.baselines.MaxValueMapPolicy
-        "oracle": "executive.adapters.policy:OraclePolicy",  # ground truth via skills.oracle (sim/mock only)
+        "oracle": "executive.adapters.policy:OraclePolicy",  # GROUND TRUTH (sim/mock): data collection only
     },
     "skill": {
         "fling": "skills.fling:Fling",

@@ -20,6 +20,11 @@ class ActionRecord:
     robot_time_s: float
     phase_times_s: dict
 
+    @property
+    def executed(self) -> bool:
+        """The robot moved: anything but a plan refused before motion (unreachable/collision at 0 s)."""
+        return self.status == "ok" or self.robot_time_s > 1e-6
+
 
 @dataclass
 class EpisodeMetrics:
@@ -44,7 +49,7 @@ class EpisodeMetrics:
 
     def add_action(self, rec: ActionRecord) -> None:
         self.actions.append(rec)
-        if rec.primitive in SMOOTHING_PRIMITIVES:
+        if rec.primitive in SMOOTHING_PRIMITIVES and rec.executed:
             self._pending_coverage = True
 
     def add_coverage(self, c: float) -> None:
@@ -55,7 +60,13 @@ class EpisodeMetrics:
 
     @property
     def smoothing_actions(self) -> int:
-        return sum(1 for a in self.actions if a.primitive in SMOOTHING_PRIMITIVES)
+        """Executed smoothing primitives (retries included; plans refused before any motion not counted)."""
+        return sum(1 for a in self.actions if a.primitive in SMOOTHING_PRIMITIVES and a.executed)
+
+    @property
+    def refused_attempts(self) -> int:
+        """Candidates the skills refused before moving (IK/collision/workspace): tried, not executed."""
+        return sum(1 for a in self.actions if not a.executed)
 
     @property
     def grasp_failures(self) -> int:
@@ -73,7 +84,7 @@ class EpisodeMetrics:
         d = asdict(self)
         d.pop("_pending_coverage", None)
         d.update(smoothing_actions=self.smoothing_actions, duration_s=self.duration_s, cycle_time_s=self.cycle_time_s,
-                 grasp_failures=self.grasp_failures)
+                 grasp_failures=self.grasp_failures, refused_attempts=self.refused_attempts)
         return d
 
 

@@ -25,9 +25,9 @@ PRIMITIVES = ("fling", "pick_and_place", "drag", "fling_to_fold", "move", "fold"
               "reset", "home")
 SMOOTHED = "sufficiently_smoothed"  # the policy's "done" answer (the primitive classifier's argmax)
 # Skill outcomes (SkillResult.status).
-OK, GRASP_FAILED, UNREACHABLE, COLLISION, CANCELLED, ERROR = (
-    "ok", "grasp_failed", "unreachable", "collision", "cancelled", "error")
-OUTCOMES = (OK, GRASP_FAILED, UNREACHABLE, COLLISION, CANCELLED, ERROR)
+OK, GRASP_FAILED, UNREACHABLE, COLLISION, CLOTH_UNSTABLE, CANCELLED, ERROR = (
+    "ok", "grasp_failed", "unreachable", "collision", "cloth_unstable", "cancelled", "error")
+OUTCOMES = (OK, GRASP_FAILED, UNREACHABLE, COLLISION, CLOTH_UNSTABLE, CANCELLED, ERROR)
 
 
 @runtime_checkable
@@ -86,7 +86,7 @@ class SkillResult:
 
 
 _REASON_TO_STATUS = {"": OK, "ik_failed": UNREACHABLE, "unreachable": UNREACHABLE, "collision": COLLISION,
-                     "grasp_failed": GRASP_FAILED, "cancelled": CANCELLED}
+                     "grasp_failed": GRASP_FAILED, "cloth_unstable": CLOTH_UNSTABLE, "cancelled": CANCELLED}
 
 
 def as_skill_result(obj: Any) -> SkillResult:

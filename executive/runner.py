@@ -56,6 +56,7 @@ class RunConfig:
     poll_s: float = 0.05  # longest wait on a worker thread between ticks (wall)
     reset_before_episode: bool = True
     progress: Callable[[str], None] | None = None
+    events: Callable[[str], None] | None = None  # one line per finished primitive (CLI: stderr unless --quiet)
     params: dict = field(default_factory=dict)
 
 
@@ -87,10 +88,17 @@ def run_episode(tree_spec: TreeSpec, ctx: EpisodeContext, cfg: RunConfig) -> Epi
     tree.setup(timeout=py_trees.common.Duration.INFINITE, context=ctx)
     m = ctx.metrics
     m.start_s = ctx.now()
+    n_seen = 0
     try:
         for tick in range(cfg.max_ticks):
             tree.tick()
             m.ticks = tick + 1
+            if cfg.events is not None and len(m.actions) > n_seen:
+                for a in m.actions[n_seen:]:
+                    cfg.events(f"  t={a.start_s - m.start_s:7.1f} s  {a.primitive:<15} {a.status:<12} "
+                               f"{a.robot_time_s:5.1f} s  coverage before {m.coverage[-1] if m.coverage else float('nan'):.2f}"
+                               + (f"  {a.reason[:110]}" if a.reason else ""))
+                n_seen = len(m.actions)
             if cfg.progress is not None:
                 tip = tree.tip()
                 cfg.progress(f"tick {tick + 1:5d}  robot {ctx.now() - m.start_s:7.1f} s  actions "
@@ -120,7 +128,8 @@ def make_context(world, policy, skills, perception, recorder: Recorder | None, s
                           seed=seed, garment=garment, motion=motion)
 
 
-def open_world(backend: str, garment: str, seed: int):
+def open_world(backend: str, garment: str, seed: int, config_path: str | None = None):
+    """Build and connect the world. ``config_path`` goes to ``make_world`` (the yumi backend's configuration)."""
     if backend in components.names("backend"):
         world = components.resolve("backend", backend, garment=garment, seed=seed)
         world.connect()
@@ -129,11 +138,19 @@ def open_world(backend: str, garment: str, seed: int):
         from world.backends import make_world
     except ImportError as e:
         raise ComponentUnavailableError("backend", backend, "world.backends:make_world", str(e)) from None
+    kw = {"config_path": config_path} if config_path else {}
     try:
-        world = make_world(backend, garment=garment, seed=seed)
+        world = make_world(backend, garment=garment, seed=seed, **kw)
     except (ValueError, KeyError) as e:
         raise ExecutiveError(f"cannot open world backend {backend!r}: {e}") from None
-    world.connect()
+    try:
+        world.connect()
+    except Exception as e:  # no robot / no simulator: one clear line, nothing left half-open
+        try:
+            world.close()
+        except Exception:
+            pass
+        raise ExecutiveError(f"cannot connect to world backend {backend!r}: {type(e).__name__}: {e}") from None
     return world
 
 

@@ -41,7 +41,9 @@ class FakeClock:
         self.t += d
 
     def joint_positions(self):
-        return np.zeros(14)
+        from world.types import HOME_Q
+
+        return np.asarray(HOME_Q, float)  # the robot stands at home (GoHome has nothing to do)
 
 
 class FakeCamera:

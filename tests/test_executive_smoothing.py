@@ -124,9 +124,11 @@ def test_exit_after_fling_to_fold_ends_smoothing():
 def test_action_timeout_on_the_world_clock_preempts_the_skill():
     tree, ctx, nodes, skills = setup_tree({"horizon": 1, "action_timeout_s": 50.0}, script=["fling"] * 5,
                                           ticks=10, step_s=20.0)
+    cancels = []
+    ctx.cancel_event.set = lambda _set=ctx.cancel_event.set: (cancels.append(ctx.now()), _set())[1]
     assert run_to_end(tree) == F
     assert "timed out after 60.00 s robot time" in nodes["ActionTimeout"].feedback_message
-    assert nodes["Execute"].feedback_message == "preempted" and ctx.cancelled()
+    assert nodes["Execute"].feedback_message == "preempted" and cancels == [pytest.approx(60.0)]
     assert ctx.now() == pytest.approx(60.0)
 
 

@@ -3,6 +3,7 @@ doc: >
   Smooth the garment until the policy answers Sufficiently Smoothed or the horizon is used up. Each loop iteration
   observes, asks the policy, and either stops (smoothed) or acts once. Acting has bounded grasp retries, next-best
   candidates on IK/collision failures, and a move-to-centre fallback; a garment lying too far is first moved closer.
+  Every look starts with GoHome: a primitive that failed mid-way (cloth still held, arms up) is recovered first.
 params:
   horizon: {default: 10, doc: "H: smoothing actions allowed (the paper uses 10)"}
   grasp_retries: {default: 2, doc: "tries of the same action after a grasp failure"}
@@ -23,6 +24,7 @@ root:
         name: Step
         memory: true
         children:
+          - {type: GoHome, name: HomeBeforeLook}
           - {type: CaptureObservation, name: Capture, observation: "{observation}"}
           - {type: SegmentGarment, name: Segment, observation: "{observation}", mask: "{mask}",
              coverage: "{coverage}"}
@@ -99,6 +101,15 @@ root:
                                    primitive: fling, action: "{action}"}
                                 - {type: RunPrimitive, name: ExecuteFling, action: "{action}", result: "{result}"}
                             - type: Sequence
+                              name: OnUnstableCloth
+                              doc: the simulated cloth blew up (watchdog); go on from a fresh crumpled scene
+                              memory: true
+                              children:
+                                - {type: IsOutcome, name: IfClothUnstable, result: "{result}",
+                                   outcomes: cloth_unstable}
+                                - {type: GoHome, name: HomeBeforeReset}
+                                - {type: ResetGarment, name: ResetUnstableCloth}
+                            - type: Sequence
                               name: MoveToCentreFallback
                               memory: true
                               children:
@@ -115,6 +126,7 @@ root:
       doc: after the horizon, one more observation may still say Sufficiently Smoothed (as the reference does)
       memory: true
       children:
+        - {type: GoHome, name: HomeBeforeLastLook}
         - {type: CaptureObservation, name: CaptureLast, observation: "{observation}"}
         - {type: SegmentGarment, name: SegmentLast, observation: "{observation}", mask: "{mask}",
            coverage: "{coverage}"}

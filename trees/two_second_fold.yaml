@@ -13,6 +13,7 @@ root:
       name: Smooth
       remap: {observation: observation, mask: mask, coverage: coverage, action: action, steps: steps}
       params: {horizon: $horizon}
+    - {type: GoHome, name: HomeBeforeFold}
     - {type: CaptureObservation, name: CaptureForFold, observation: "{observation}"}
     - {type: SegmentGarment, name: SegmentForFold, observation: "{observation}", mask: "{mask}",
        coverage: "{coverage}"}

@@ -25,6 +25,7 @@ class PerceptionFacade:
 
     def __init__(self, world: Any = None, flat_area_px: float | None = None, garment: str = ""):
         self.world, self.flat_area_px, self.garment = world, flat_area_px, garment
+        self._fixed_flat_area = flat_area_px
         self._seg_cache: tuple[int, Any] | None = None
 
     @classmethod
@@ -32,7 +33,8 @@ class PerceptionFacade:
         return cls(world, **kw)
 
     def bind(self, ctx) -> None:
-        self.garment = self.garment or ctx.garment
+        if ctx.garment and ctx.garment != self.garment:
+            self.garment, self.flat_area_px = ctx.garment, self._fixed_flat_area
 
     # ---- segmentation -------------------------------------------------------------------------------------------
     def seg(self, obs):
@@ -52,23 +54,29 @@ class PerceptionFacade:
         return self.seg(obs).mask
 
     def _flat_area(self, obs) -> float:
+        """The garment's instruction template (the garment model's flat mask) first; ground truth only for a
+        garment without an instruction (sim/mock)."""
         if self.flat_area_px:
             return self.flat_area_px
-        gt = getattr(self.world, "ground_truth", None)
-        if gt is not None:
-            import cv2
+        from perception.errors import PerceptionError
+        from perception.instructions import load_instruction
 
-            from perception.camera import world_to_pixel
+        try:
+            self.flat_area_px = float(load_instruction(self.garment).flat_area_net_px)
+            return self.flat_area_px
+        except PerceptionError:
+            gt = getattr(self.world, "ground_truth", None)
+            if gt is None:
+                raise
+        import cv2
 
-            uv = world_to_pixel(gt.flat_node_positions(), obs.intrinsics, obs.T_world_camera)
-            img = np.zeros(obs.gray.shape, np.uint8)
-            for tri in np.asarray(gt.triangles()):
-                cv2.fillConvexPoly(img, np.round(uv[tri]).astype(np.int32), 1)
-            self.flat_area_px = float(img.sum())
-        else:
-            from perception.instructions import load_instruction
+        from perception.camera import world_to_pixel
 
-            self.flat_area_px = float(load_instruction(self.garment).template_net().sum())
+        uv = world_to_pixel(gt.flat_node_positions(), obs.intrinsics, obs.T_world_camera)
+        img = np.zeros(obs.gray.shape, np.uint8)
+        for tri in np.asarray(gt.triangles()):
+            cv2.fillConvexPoly(img, np.round(uv[tri]).astype(np.int32), 1)
+        self.flat_area_px = float(img.sum())
         return self.flat_area_px
 
     def coverage(self, mask, obs) -> float:
@@ -98,11 +106,24 @@ class PerceptionFacade:
         return Action("move", p1, p2, 1.0, pixel_poses=(plan.picks[0], plan.picks[-1]),
                       details={"shift_xy": tuple(map(float, t - c))})
 
+    def instruction(self, name: str = ""):
+        """``name`` ('' = the garment's own), looked up as ``<name>-<garment>`` first (e.g. ``2s-tshirt`` for the
+        simulated shirt before the authors' real-shirt ``2s``), then ``<name>``."""
+        from perception.errors import InstructionError
+        from perception.instructions import load_instruction
+
+        if name and self.garment and name != self.garment:
+            try:
+                return load_instruction(f"{name}-{self.garment}")
+            except InstructionError:
+                pass
+        return load_instruction(name or self.garment)
+
     def register_instruction(self, mask, obs, instruction: str) -> FacadeRegistration:
         from perception.instructions import load_instruction
         from perception.registration import choose_alternative, register
 
-        inst = load_instruction(instruction or self.garment)
+        inst = self.instruction(instruction)
         reg = register(self._seg_of(mask, obs), inst)
         idx, alt = choose_alternative(inst, reg)
         return FacadeRegistration(inst, reg, idx, list(alt.lines))
@@ -130,5 +151,24 @@ class PerceptionFacade:
         details = {"place_1": places[0], "fold_index": index}
         if len(picks) > 1:
             details["place_2"] = places[1]
-        return Action("fold", picks[0], picks[1] if len(picks) > 1 else None, 1.0,
-                      pixel_poses=tuple(plan.picks), details=details)
+        return Action("fold", picks[0], picks[1] if len(picks) > 1 else None, 1.0, pixel_poses=tuple(plan.picks),
+                      alternatives=self._single_arm_folds(plan, index, obs) if len(picks) > 1 else (),
+                      details=details)
+
+    @staticmethod
+    def _single_arm_folds(plan, index: int, obs) -> tuple:
+        """Next-best candidates when the bimanual fold is unreachable (both picks on one side make one arm reach
+        across the body): one arm at the middle of the two picks, then at each pick alone."""
+        from skills.pixels import pose_from_pixel
+
+        (a1, a2), (q1, q2) = plan.angles[:2], plan.places[:2]
+        mid_angle = float(np.arctan2(np.sin(a1) + np.sin(a2), np.cos(a1) + np.cos(a2)))
+        options = [(tuple((np.add(plan.picks[0], plan.picks[1]) / 2).tolist()), tuple((np.add(q1, q2) / 2).tolist()),
+                    mid_angle), (plan.picks[0], q1, a1), (plan.picks[1], q2, a2)]
+        out = []
+        for k, (pick, place, ang) in enumerate(options):
+            out.append(Action("fold", pose_from_pixel(*pick, None, obs, theta=ang), None, 0.5 - 0.1 * k,
+                              pixel_poses=(tuple(pick),), details={"place_1": pose_from_pixel(*place, None, obs,
+                                                                                             theta=ang),
+                                                                   "fold_index": index, "single_arm": True}))
+        return tuple(out)

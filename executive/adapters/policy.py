@@ -35,7 +35,10 @@ class ModelPolicy:
             prop = self.policy.propose(observation, self.reach)
         prim = _name(prop.primitive)
         cands = list(itertools.islice(iter(prop), self.max_candidates))
-        if prim == SMOOTHED or not cands:
+        if prim != SMOOTHED and not cands:  # never read "no candidate" as "smoothed"
+            raise ValueError(f"policy chose {prim} but proposed no candidate"
+                             + (f" ({prop.info['reason']})" if (getattr(prop, "info", None) or {}).get("reason") else ""))
+        if prim == SMOOTHED:
             score = float(cands[0].score) if cands else 1.0
             return Action(SMOOTHED, score=score, details={"probs": getattr(prop, "primitive_probs", None)})
         actions = []
@@ -77,7 +80,8 @@ def max_value_map_policy(world: Any = None, checkpoint: str | None = None, **kw)
 
 
 class OraclePolicy:
-    """Simulation/mock only: flings at the garment's ground-truth keypoints (``skills.oracle.FLING_KEYPOINTS``, the
+    """GROUND TRUTH, for data collection/annotation and as an upper baseline only (choose it explicitly with
+    ``--policy oracle``; never the default). Simulation/mock only: flings at the garment's ground-truth keypoints (``skills.oracle.FLING_KEYPOINTS``, the
     further pairs as next-best candidates) until the perceived coverage reaches ``smoothed_coverage``, then answers
     Sufficiently Smoothed. A baseline and a
     smoke test of the product path, never a learned policy."""

@@ -155,3 +155,48 @@ class ResetGarment(WorldJob):
             return self.fail(f"reset failed: {as_skill_result(result).reason}")
         self.feedback_message = f"scene reset (seed {self._seed})"
         return Status.SUCCESS
+
+
+@leaf
+class GoHome(WorldJob):
+    """Recovery before looking: when a gripper still holds cloth or the arms stand away from home (a primitive
+    failed mid-way, or ended elsewhere), run the ``home`` skill (open, lift clear, joint move home); SUCCESS at once
+    when already home. Keeps the arms out of the camera view and every plan starting from a known state."""
+
+    INPUT_PORTS = {"tolerance_rad": port(float, "joint distance from home that counts as home", default=0.02)}
+    OUTPUT_PORTS: dict = {}
+
+    def connect(self) -> None:
+        self.ctx.skill("home")
+
+    def begin(self):
+        import numpy as np
+
+        from world.types import ARMS, HOME_Q
+
+        robot = self.ctx.robot
+        holding = [a for a in ARMS if getattr(robot, "holding", lambda _a: False)(a)]
+        dq = float(np.max(np.abs(np.asarray(robot.joint_positions(), float) - np.asarray(HOME_Q, float))))
+        self._why = (f"holding ({', '.join(holding)})" if holding else "") or (
+            f"{dq:.2f} rad from home" if dq > float(self.inp("tolerance_rad")) else "")
+        if not self._why:
+            return iter(())  # nothing to do: finishes in this tick
+        from executive.ports import Action
+
+        skill, action, ctx = self.ctx.skill("home"), Action("home", None, None, 1.0), self.ctx
+        gen = iterate_steps(skill, action, ctx)
+        return gen if gen is not None else (lambda: skill.run(action, ctx))
+
+    def finish(self, result) -> Status:
+        if result is None:
+            self.feedback_message = "at home"
+            return Status.SUCCESS
+        res = dataclasses.replace(as_skill_result(result), primitive="home")
+        self.ctx.metrics.add_action(ActionRecord("home", res.status, f"recovery: {self._why}; {res.reason}".strip(),
+                                                 self._t0, res.robot_time_s or self.ctx.now() - self._t0,
+                                                 dict(res.phase_times_s)))
+        self.recorder.log_skill("home", res)
+        if res.ok:
+            self.feedback_message = f"back home ({self._why})"
+            return Status.SUCCESS
+        return self.fail(f"cannot go home ({self._why}): {res.status} {res.reason}")

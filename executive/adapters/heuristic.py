@@ -1,0 +1,142 @@
+"""The default policy until a trained BiMaMa checkpoint ships: image-only heuristic smoothing.
+
+``models.heuristic.HeuristicSmoothingPolicy`` chooses the primitive and its first candidate; this adapter adds the
+garment's flat area, the motion layer's reachability masks and next-best fling candidates along other axes of the
+mask (the tree tries them when IK or the collision check rejects one). No ground truth is used.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Any
+
+import numpy as np
+
+from executive.adapters.policy import ModelPolicy
+from executive.ports import Action
+
+log = logging.getLogger(__name__)
+# Sufficiently Smoothed at this coverage. models.heuristic uses 0.85 (real cloth); in our PyBullet world flings land
+# less spread (no aerodynamic drag): the towel's coverage after a fling is 0.35-0.6, so 0.85 would never end
+# smoothing. Raise it with --policy-param done_coverage=0.85 for the real robot.
+DONE_COVERAGE = 0.55
+FLING_AXES_DEG = (0, 30, -30, 60, -60, 90)  # fling axes tried, relative to the mask's principal axis
+
+
+class HeuristicPolicy(ModelPolicy):
+    """The DEFAULT policy until a trained BiMaMa checkpoint ships: ``models.heuristic.HeuristicSmoothingPolicy``,
+    image only (garment mask from the grey/depth frame, no ground truth).
+
+    - coverage = mask area / the flat area of the episode's garment (its instruction template in
+      ``trees/instructions/``, i.e. the garment model, not the simulator's state);
+    - coverage >= ``done_coverage``: Sufficiently Smoothed;
+    - coverage < ``fling_below``: fling at the two mask points farthest apart along the principal axis;
+    - otherwise pick-and-place from the most folded-in side outwards.
+    Candidates are filtered by the motion layer's reachability masks; when that leaves none, the unfiltered
+    candidate is returned (the skill then reports ``unreachable`` and the tree falls back to a move).
+    """
+
+    def __init__(self, world: Any = None, garment: str = "", done_coverage: float = DONE_COVERAGE,
+                 fling_below: float = 0.5, place_px: float = 30.0, inset_px: float = 4.0,
+                 use_reachability: bool = True):
+        super().__init__(None)
+        self.garment, self.done_coverage, self.fling_below, self.place_px = garment, done_coverage, fling_below, place_px
+        self.inset_px = inset_px
+        self.use_reachability = use_reachability
+        self._flat: dict[str, float] = {}
+
+    @classmethod
+    def from_world(cls, world: Any, **kw) -> "HeuristicPolicy":
+        return cls(world, **kw)
+
+    def bind(self, ctx) -> None:
+        from models.heuristic import HeuristicParams, HeuristicSmoothingPolicy
+
+        garment = ctx.garment or self.garment
+        if garment not in self._flat:
+            self._flat[garment] = _flat_area_px(garment, ctx)
+        self.policy = HeuristicSmoothingPolicy(HeuristicParams(
+            flat_area_px=self._flat[garment], done_coverage=self.done_coverage, fling_below=self.fling_below,
+            place_px=self.place_px, inset_px=self.inset_px))
+        if self.use_reachability and self.reach is None:
+            try:
+                from skills.motion.reachability import load_or_build
+
+                self.reach = load_or_build()
+            except Exception as e:  # no committed masks for this calibration: all reachable
+                log.warning("no reachability masks (%s: %s); the heuristic policy filters nothing", type(e).__name__, e)
+                self.use_reachability = False
+
+    def act(self, observation, ctx, primitive: str | None = None):
+        if self.policy is None:
+            self.bind(ctx)
+        try:
+            action = super().act(observation, ctx, primitive)
+        except ValueError:
+            if self.reach is None:
+                raise
+            reach, self.reach = self.reach, None
+            try:
+                action = super().act(observation, ctx, primitive)  # unfiltered: the skill reports unreachable
+            finally:
+                self.reach = reach
+        if action.primitive != "fling":
+            return action
+        extra = self._fling_alternatives(observation, action)
+        return Action(action.primitive, action.pose_1, action.pose_2, action.score, action.pixel_poses,
+                      action.value_maps, tuple(action.alternatives) + tuple(extra), action.details)
+
+    def _fling_alternatives(self, observation, first: Action) -> list[Action]:
+        """Flings at the two extreme mask points along axes turned from the principal axis (FLING_AXES_DEG),
+        reachable ones first; pushes point to the centroid."""
+        from models.heuristic import _pose
+        from perception.segmentation import segment_observation
+        from skills.pixels import pose_from_pixel_pose
+
+        seg = segment_observation(observation)
+        if seg.empty:
+            return []
+        v, u = np.nonzero(seg.mask)
+        pts = np.stack([u, v], axis=1).astype(float)
+        c = pts.mean(axis=0)
+        _, vecs = np.linalg.eigh(np.cov((pts - c).T))
+        base = math.atan2(vecs[1, 1], vecs[0, 1])
+        out, seen = [], {tuple(map(tuple, first.pixel_poses or ()))}
+        for deg in FLING_AXES_DEG:
+            ang = base + math.radians(deg)
+            axis, normal = np.array([math.cos(ang), math.sin(ang)]), np.array([-math.sin(ang), math.cos(ang)])
+            t, off = (pts - c) @ axis, np.abs((pts - c) @ normal)
+            ends = [np.flatnonzero(t <= t.min() + 2.0), np.flatnonzero(t >= t.max() - 2.0)]
+            a, b = (pts[e[int(np.argmin(off[e]))]] for e in ends)
+            p1, p2 = _pose(a, c - a, self.inset_px), _pose(b, c - b, self.inset_px)
+            px = ((p1.u, p1.v, p1.h), (p2.u, p2.v, p2.h))
+            if px in seen:
+                continue
+            seen.add(px)
+            ok = self.reach is None or all(_reachable(self.reach, p, arm) for p, arm in
+                                           zip((p1, p2), ("left", "right") if p1.u <= p2.u else ("right", "left")))
+            out.append((not ok, len(out), Action("fling", pose_from_pixel_pose(p1, observation),
+                                                 pose_from_pixel_pose(p2, observation), first.score * 0.9,
+                                                 pixel_poses=px, details={"axis_deg": deg, "reachable": ok})))
+        return [a for _, _, a in sorted(out, key=lambda x: (x[0], x[1]))]
+
+
+def _flat_area_px(garment: str, ctx: Any = None) -> float:
+    """The flat garment's area in network pixels: its instruction template, else the perception facade's."""
+    from perception.errors import PerceptionError
+    from perception.instructions import load_instruction
+
+    try:
+        return float(load_instruction(garment).flat_area_net_px)
+    except PerceptionError:
+        flat = getattr(getattr(ctx, "perception", None), "flat_area_px", None)
+        if flat:
+            return float(flat)
+        raise ValueError(f"no flat area for garment {garment!r}: add trees/instructions/{garment}.yaml") from None
+
+
+def _reachable(reach, p, arm: str) -> bool:
+    from models.heuristic import _reachable as reachable
+
+    return reachable(reach, p, arm)

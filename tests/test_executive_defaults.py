@@ -1,0 +1,174 @@
+"""What `python -m executive run` does without flags, the default (image-only) policy, recovery and the shipped fold
+instructions; the yumi backend path. A full simulated episode is marked slow."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import py_trees
+import pytest
+from py_trees.common import Status
+
+from executive.build import build_tree
+from executive.cli import build_parser
+from executive.metrics import ActionRecord, EpisodeMetrics
+from executive.spec import TreeSpec  # noqa: F401  (the loader's output type)
+from executive_fakes import FakeWorld, clear_blackboard, fake_skills, make_ctx  # noqa: F401
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_run_defaults_are_the_simulator_the_tshirt_and_the_image_only_policy():
+    a = build_parser().parse_args(["run", "trees/instruction_fold.yaml"])
+    assert (a.backend, a.garment, a.policy, a.seed) == ("sim", "tshirt", "heuristic", 0)
+
+
+def test_refused_plans_are_attempts_not_smoothing_actions():
+    m = EpisodeMetrics()
+    m.add_action(ActionRecord("fling", "unreachable", "ik_failed", 0.0, 0.0, {}))
+    m.add_coverage(0.3)
+    m.add_action(ActionRecord("fling", "ok", "", 0.0, 9.0, {"motion": 9.0}))
+    m.add_action(ActionRecord("move", "grasp_failed", "", 9.0, 3.0, {"motion": 3.0}))  # moved: counts
+    m.add_coverage(0.6)
+    assert (m.smoothing_actions, m.refused_attempts) == (2, 1)
+    assert m.coverage_after_action == [0.6]
+
+
+class _AwayRobot(FakeWorld().robot.__class__):
+    """The fake clock robot, standing away from home and holding cloth in the left gripper."""
+
+    def __init__(self):
+        super().__init__()
+        self.q = np.zeros(14)
+
+    def joint_positions(self):
+        return self.q
+
+    def holding(self, arm):
+        return arm == "left"
+
+
+@pytest.mark.parametrize("away", [True, False])
+def test_go_home_recovers_only_when_needed(away, tmp_path):
+    from executive.loader import load_tree
+
+    src = tmp_path / "go_home.yaml"
+    src.write_text("root: {type: GoHome, name: Recover}\n")
+    spec = load_tree(src)
+    world = FakeWorld()
+    if away:
+        world.robot = _AwayRobot()
+    ctx = make_ctx(world=world, skills=fake_skills(ticks=1))
+    tree = py_trees.trees.BehaviourTree(build_tree(spec))
+    tree.setup(context=ctx)
+    tree.tick()
+    if away:  # Expect 1. R (the home skill takes one world step)  2. S
+        assert tree.root.status == Status.RUNNING
+        tree.tick()
+        assert [(a.primitive, a.status) for a in ctx.metrics.actions] == [("home", "ok")]
+        assert "holding (left)" in ctx.metrics.actions[0].reason and ctx.metrics.smoothing_actions == 0
+    else:  # Expect 1. S at once, nothing run
+        assert ctx.metrics.actions == [] and ctx.skills["home"].runs == []
+    assert tree.root.status == Status.SUCCESS
+
+
+@pytest.fixture(scope="module")
+def mock_towel():
+    from world.backends import make_world
+
+    w = make_world("mock", garment="towel", seed=0)
+    w.connect()
+    yield w
+    w.close()
+
+
+class _NoTruthWorld:
+    """Proof that the default policy needs no ground truth: only a camera is reachable."""
+
+    def __init__(self, camera):
+        self.camera, self.ground_truth = camera, None
+
+
+def test_default_policy_is_image_only_flings_crumpled_and_stops_when_flat(mock_towel):
+    from executive import components
+
+    policy = components.resolve("policy", "heuristic", world=None)
+    ctx = make_ctx(world=_NoTruthWorld(mock_towel.camera), garment="towel")
+    policy.bind(ctx)
+    flat = policy.act(mock_towel.camera.capture(), ctx)  # connect() laid the towel flat
+    assert flat.primitive == "sufficiently_smoothed"
+    mock_towel.reset_scene(3)
+    crumpled = policy.act(mock_towel.camera.capture(), ctx)
+    assert crumpled.primitive == "fling" and len(crumpled.alternatives) >= 2
+    poses = {(round(a.pose_1.x, 3), round(a.pose_1.y, 3)) for a in (crumpled, *crumpled.alternatives)}
+    assert len(poses) >= 3  # next-best flings along other axes, not copies
+    assert all(a.primitive == "fling" and a.pose_2 is not None for a in crumpled.alternatives)
+
+
+@pytest.mark.parametrize("name,lines,area", [("towel", 3, 0.3), ("tshirt", 3, 0.4), ("2s-tshirt", 1, 0.85)])
+def test_shipped_instruction_folds_every_line_of_the_flat_garment(name, lines, area):
+    from perception.folding import apply_fold, plan_fold
+    from perception.instructions import load_instruction
+    from perception.registration import choose_alternative, register
+    from perception.segmentation import segmentation_from_mask
+
+    inst = load_instruction(name)
+    assert Path(inst.source).parent == ROOT / "trees/instructions"
+    seg = segmentation_from_mask(inst.template_net())
+    reg = register(seg, inst)
+    _, alt = choose_alternative(inst, reg)
+    assert reg.iou > 0.95 and len(alt.lines) == lines
+    for line in alt.lines:
+        plan = plan_fold(seg, line)
+        assert plan.ok, plan.reason
+        seg = segmentation_from_mask(apply_fold(seg.mask, line))
+    assert seg.area_px < area * inst.flat_area_net_px  # the ideally folded silhouette
+
+
+def test_facade_prefers_the_garment_specific_two_second_template():
+    from executive.adapters.perception import PerceptionFacade
+
+    f = PerceptionFacade(None, garment="tshirt")
+    assert f.instruction("2s").name == "2s-tshirt" and f.instruction("").name == "tshirt"
+    assert PerceptionFacade(None, garment="towel").instruction("2s").name == "2s"  # the authors' real shirt
+
+
+def _cli(*args, timeout=120):
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "tests")}
+    return subprocess.run([sys.executable, "-m", "executive", *args], cwd=ROOT, capture_output=True, text=True,
+                          env=env, timeout=timeout)
+
+
+def test_yumi_backend_without_a_robot_is_one_clear_connection_error(tmp_path):
+    src = (ROOT / "world/yumi_hw/yumi_example.yaml").read_text()
+    cfg = tmp_path / "yumi.yaml"
+    here = ROOT / "world/yumi_hw"
+    src = src.replace("http://192.168.125.1", "http://127.0.0.1:9")  # nothing listens there
+    src = src.replace("calibration: phoxi_calibration.yaml", f"calibration: {here / 'phoxi_calibration.yaml'}")
+    src = src.replace("recorded_dir: ../../../", f"recorded_dir: {here}/../../../")
+    cfg.write_text(src)
+    r = _cli("run", "trees/instruction_fold.yaml", "--backend", "yumi", "--config", str(cfg), "--quiet")
+    assert r.returncode == 1, r.stderr
+    assert "cannot connect to world backend 'yumi'" in r.stderr and "127.0.0.1:9" in r.stderr
+    assert "Traceback" not in r.stderr
+    r = _cli("run", "trees/instruction_fold.yaml", "--backend", "yumi", "--quiet")
+    assert r.returncode == 1 and "--backend yumi needs --config FILE" in r.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("garment", ["towel"])
+def test_default_command_runs_a_simulated_episode_to_a_terminal_status(garment, tmp_path):
+    """The product path: simulator, heuristic policy, real perception/skills/motion (minutes of wall time)."""
+    out = tmp_path / "m.json"
+    r = _cli("run", "trees/instruction_fold.yaml", "--garment", garment, "--param", "horizon=3", "--quiet",
+             "--json", str(out), timeout=3000)
+    assert r.returncode in (0, 1), r.stderr[-3000:]
+    assert "Traceback" not in r.stderr
+    [ep] = json.loads(out.read_text())["episodes"]
+    assert ep["status"] in ("SUCCESS", "FAILURE") and ep["duration_s"] > 0 and ep["coverage"]
+    assert ep["smoothing_actions"] >= 1 and all(0.0 <= c <= 1.0 for c in ep["coverage"])

@@ -1,0 +1,17 @@
+# Fold instruction for the simulated towel (world.garments "towel": 0.50 m wide along garment x, 0.30 m along y).
+# Lines in garment-frame metres (x to the garment's right = image right, y to its "top" = image up, away from the
+# robot); they follow the garment model, so a resized towel keeps its instruction. A line runs start -> end; the part
+# LEFT of the travel direction (on screen) is lifted and laid over the other part (perception/folding.py).
+# Not the authors' towel.json (vertical midline, then horizontal): in our YuMi model one arm cannot carry a corner
+# across the body (y +0.28 -> -0.21 m), so after the horizontal half fold the two sides are folded in as a gate fold
+# (each quarter stays on its arm's side). Final size 0.25 x 0.15 m, as with the authors' two halvings.
+name: towel
+template:
+  garment: towel
+units: garment_m
+alternatives:
+  - name: half-then-gate
+    lines:
+      - [[-0.35, 0.0], [0.35, 0.0]]       # travels right: the far half (image top) folds down onto the near half
+      - [[-0.125, -0.25], [-0.125, 0.25]] # travels up: the left quarter folds onto the middle
+      - [[0.125, 0.25], [0.125, -0.25]]   # travels down: the right quarter folds onto the middle
