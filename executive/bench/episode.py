@@ -13,7 +13,7 @@ import logging
 import os
 import time
 import traceback
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 log = logging.getLogger(__name__)
 _WORLDS: dict = {}
@@ -138,6 +138,3 @@ def run_trial(trial: Trial) -> dict:
     rec["wall_s"] = time.perf_counter() - t0
     return rec
 
-
-def trial_dict(trial: Trial) -> dict:
-    return asdict(trial)

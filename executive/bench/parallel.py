@@ -5,7 +5,9 @@ or the completion order. A progress line with ETA goes to stderr."""
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import multiprocessing
+import os
 import sys
 import time
 from typing import Callable, Iterable
@@ -66,6 +68,20 @@ class ProgressBar:
             self.stream.write("\n")
 
 
+@contextlib.contextmanager
+def _c_stdout_to_devnull():
+    """PyBullet prints banners from C to fd 1; keep them out of the table printed on stdout."""
+    sys.stdout.flush()
+    saved, devnull = os.dup(1), os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)
+    try:
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+
+
 def _label(r: dict) -> str:
     return f"{r['cell']} seed {r['seed']} {r.get('status', '?')}{' folded' if r.get('success') else ''}"
 
@@ -89,7 +105,9 @@ def run_trials(trials: list[Trial], workers: int = 1, ray_address: str | None = 
             init_worker(silence_stdout=False)
             try:
                 for t in trials:
-                    take(run_trial(t))
+                    with _c_stdout_to_devnull():
+                        r = run_trial(t)
+                    take(r)
             finally:
                 close_worlds()
         else:
