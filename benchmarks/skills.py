@@ -41,10 +41,11 @@ def run_one(primitive: str, garment: str, seed: int, motion) -> tuple[float, flo
     rng = np.random.default_rng(seed)
     ctx = SkillContext(robot=world.robot, motion=motion, rng=rng, world=world, garment=garment)
     setup_scene(world, primitive, seed)
-    if primitive == "home":  # start somewhere else: after a fold's retreat
-        from skills.fold import Fold
+    if primitive == "home":  # start somewhere else: after a drag's retreat
         from skills import oracle
-        Fold().run(oracle.fold(world, 0), ctx)
+        from skills.drag import Drag
+
+        Drag().run_first(oracle.drag_candidates(world), ctx)
     robot_s = wall_s = 0.0
     ok, reason = True, ""
     n = FOLD_LINES.get(garment, 2) if primitive == "fold" else 1
