@@ -56,7 +56,7 @@ def _nodes(world) -> np.ndarray:
     return world.ground_truth.node_positions()
 
 
-REACH_BOX_M = ((0.20, 0.56), (-0.32, 0.32))  # (x, y) where both arms reach with the tilted grasp (measured)
+REACH_BOX_M = ((0.20, 0.58), (-0.32, 0.32))  # (x, y) where both arms reach with the tilted grasp (measured)
 
 
 def _reachable(X: np.ndarray) -> np.ndarray:
