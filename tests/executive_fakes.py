@@ -124,7 +124,10 @@ class FakePerception:
         return FakeRegistration([f"{instruction}-line{i}" for i in range(self.lines)])
 
     def fold_action(self, reg, index, mask, obs):
-        return Action("fold", (0.4, 0.1, 0.0), (0.4, -0.1, 0.0), 1.0, details={"line": reg.fold_lines[index]})
+        one_arm = tuple(Action("fold", (0.4, 0.1 * k, 0.0), None, 0.5 - 0.1 * k,
+                               details={"line": reg.fold_lines[index], "single_arm": k}) for k in range(3))
+        return Action("fold", (0.4, 0.1, 0.0), (0.4, -0.1, 0.0), 1.0, alternatives=one_arm,
+                      details={"line": reg.fold_lines[index]})
 
 
 class FakeSkill:

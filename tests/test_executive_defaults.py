@@ -77,6 +77,27 @@ def test_go_home_recovers_only_when_needed(away, tmp_path):
     assert tree.root.status == Status.SUCCESS
 
 
+@pytest.mark.parametrize("outcomes,runs,folded", [
+    (["unreachable", "ok", "ok"], [None, 0, None], True),  # line 1: bimanual refused, one arm (middle) ok
+    (["grasp_failed", "ok", "ok"], [None, None, None], True),  # a grasp failure retries the same fold
+    (["collision"] + ["unreachable"] * 3, [None, 0, 1, 2], False),  # nothing reachable: a clean FAILURE
+])
+def test_fold_line_falls_back_to_one_arm_only_when_unreachable(outcomes, runs, folded):
+    from executive.loader import load_tree
+    from executive_fakes import FakePerception
+
+    ctx = make_ctx(skills=fake_skills({"fold": outcomes}, ticks=1), perception=FakePerception(lines=2))
+    root = build_tree(load_tree(ROOT / "trees/fold_lines.yaml"))
+    tree = py_trees.trees.BehaviourTree(root)
+    tree.setup(context=ctx)
+    for _ in range(100):
+        tree.tick()
+        if root.status != Status.RUNNING:
+            break
+    assert [a.details.get("single_arm") for a in ctx.skills["fold"].runs] == runs
+    assert (root.status == Status.SUCCESS) == folded and ctx.metrics.folded == folded
+
+
 @pytest.fixture(scope="module")
 def mock_towel():
     from world.backends import make_world

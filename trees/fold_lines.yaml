@@ -5,7 +5,7 @@ doc: >
 params:
   instruction: {default: "", doc: "instruction name ('' = the episode's garment)"}
   max_fold_lines: {default: 6, doc: "upper bound on lines in one instruction"}
-  fold_retries: {default: 2, doc: "tries per fold line"}
+  fold_retries: {default: 2, doc: "retries of a fold line after a grasp failure"}
 root:
   type: Sequence
   name: FoldLines
@@ -40,11 +40,17 @@ root:
                 name: FoldWithFallbacks
                 memory: true
                 children:
-                  - type: Retry
-                    name: FoldRetries
-                    num_failures: $fold_retries
-                    child: {type: RunPrimitive, name: Fold, action: "{fold_action}", primitive: fold,
-                            result: "{fold_result}"}
+                  - {type: RunPrimitive, name: Fold, action: "{fold_action}", primitive: fold, result: "{fold_result}"}
+                  - type: Sequence
+                    name: OnFoldGraspFailure
+                    memory: true
+                    children:
+                      - {type: IsOutcome, name: IfFoldGraspFailed, result: "{fold_result}", outcomes: grasp_failed}
+                      - type: Retry
+                        name: FoldRetries
+                        num_failures: $fold_retries
+                        child: {type: RunPrimitive, name: RetryFold, action: "{fold_action}", primitive: fold,
+                                result: "{fold_result}"}
                   - type: Sequence
                     name: OnFoldUnreachable
                     doc: a bimanual fold one arm cannot reach is tried with one arm (middle, then each pick)

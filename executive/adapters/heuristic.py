@@ -20,7 +20,7 @@ log = logging.getLogger(__name__)
 # Sufficiently Smoothed at this coverage. models.heuristic uses 0.85 (real cloth); in our PyBullet world flings land
 # less spread (no aerodynamic drag): the towel's coverage after a fling is 0.35-0.6, so 0.85 would never end
 # smoothing. Raise it with --policy-param done_coverage=0.85 for the real robot.
-DONE_COVERAGE = 0.55
+DONE_COVERAGE = 0.60
 FLING_AXES_DEG = (0, 30, -30, 60, -60, 90)  # fling axes tried, relative to the mask's principal axis
 
 
