@@ -199,12 +199,11 @@ def default_motion_backend() -> "MotionLayerBackend":
 
 
 def make_motion_backend(dt_s: float = 0.004, ik_posture_weight: float | None = None) -> MotionLayerBackend:
-    """The real motion layer (PlaCo + TOPP-RA).
+    """The real motion layer (PlaCo + TOPP-RA): the shared per-process planner.
 
-    ``ik_posture_weight``: the motion layer's IK (posture weight 1e-5) leaves a steady-state TCP error that grows
-    away from home and crosses its 0.1 mm tolerance around x = 0.55-0.6 m (measured 2026-12-15: 0.12-0.17 mm at
-    the towel's far corners). Until that is fixed there, this backend gets its own planner whose IK uses a weaker
-    posture task (1e-6: 0.02-0.05 mm on the same lines). None = the shared planner unchanged.
+    ``ik_posture_weight`` (default None = shared planner unchanged) gives this backend its own planner whose IK
+    posture task has that weight. Before the motion layer's posture-free polish phase, its IK (posture 1e-5) missed
+    the 0.1 mm tolerance at the towel's far corners (0.12-0.17 mm measured 2026-12-15; 1e-6 gave 0.02-0.05 mm).
     """
     from skills.motion.planner import MotionPlanner, planner_for
 
