@@ -102,24 +102,29 @@ class Fling(Skill):
 
     def fling_tail(self, b: PlanBuilder, y_left: float, y_right: float) -> None:
         """Fling strokes at the stretched hand positions, then release. If a wide stretch puts the far stroke out of
-        reach, the far waypoints come back ``reach_backoff_m`` at a time (at most ``reach_backoff_tries``)."""
+        reach, the far waypoints come back ``reach_backoff_m`` at a time (at most ``reach_backoff_tries``); as a last
+        resort the strokes end at the reference's 4th waypoint (the final one is what fails near the body)."""
         p = self.params
-        wps = list(p.fling if p.include_final_waypoint else p.fling[:-1])
-        for k in range(p.reach_backoff_tries + 1):
+        tries = [(k, p.include_final_waypoint) for k in range(p.reach_backoff_tries + 1)]
+        if p.include_final_waypoint:  # last resort: the reference's stroke list (its final waypoint dropped)
+            tries.append((0, False))
+        for n, (k, final) in enumerate(tries):
+            wps = list(p.fling if final else p.fling[:-1])
             tail = PlanBuilder(b.plan.skill, b.motion, b.q)
-            shifted = [(min(x, p.fling[0][0] - k * p.reach_backoff_m), z, pb, v) for x, z, pb, v in wps]
+            cap = min(p.fling[0][0], MAX_HAND_X_M) - k * p.reach_backoff_m
+            shifted = [(min(x, cap), z, pb, v) for x, z, pb, v in wps]
             try:
                 for speed, group in _group_by_speed(shifted):
                     tail.move(f"fling @ {speed.linear_mps:.2f} m/s", speed,
                               left=[hand_pose(x, y_left, z, pb) for x, z, pb in group],
                               right=[hand_pose(x, y_right, z, pb) for x, z, pb in group])
             except SkillFailure as f:
-                if f.reason not in (Reason.IK_FAILED, Reason.UNREACHABLE) or k == p.reach_backoff_tries:
+                if f.reason not in (Reason.IK_FAILED, Reason.UNREACHABLE) or n == len(tries) - 1:
                     raise
                 continue
             b.plan.steps.extend(tail.plan.steps)
             b.q = tail.q
-            b.plan.notes["fling_backoff_m"] = k * p.reach_backoff_m
+            b.plan.notes.update(fling_backoff_m=k * p.reach_backoff_m, fling_final_waypoint=final)
             break
         release(b, p.settle_after_release_s, p.retreat_up_m, min_x_m=p.retreat_min_x_m)
 

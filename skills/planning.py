@@ -171,17 +171,22 @@ class MotionLayerBackend:
     def ik(self, targets: dict[str, np.ndarray], seed: np.ndarray) -> np.ndarray:
         return self.planner.ik(targets, seed).q
 
+    SPEED_RETRY_SCALES = (1.0, 0.9, 0.8)  # a timing that overshoots a speed limit is retried slower
+
     def plan_segment(self, segment: CartesianSegment, q_start: np.ndarray) -> JointTrajectory:
         n = max(len(w) for w in segment.waypoints.values())
-        speed = self._speed(segment.speed)
-        wps = [self._Waypoint(**{a: (w[i] if i < len(w) else None) for a, w in segment.waypoints.items()},
-                              speed=speed, label=f"{segment.label} [{i}]") for i in range(n)]
-        try:
-            return self.planner.plan_cartesian(wps, q_start, label=segment.label)
-        except Exception as e:
-            if "nothing to plan" in str(e):
-                raise NothingToPlan(str(e)) from e
-            raise
+        for k, scale in enumerate(self.SPEED_RETRY_SCALES):
+            speed = self._speed(Speed(segment.speed.linear_mps * scale, segment.speed.angular_radps * scale))
+            wps = [self._Waypoint(**{a: (w[i] if i < len(w) else None) for a, w in segment.waypoints.items()},
+                                  speed=speed, label=f"{segment.label} [{i}]") for i in range(n)]
+            try:
+                return self.planner.plan_cartesian(wps, q_start, label=segment.label)
+            except Exception as e:
+                if "nothing to plan" in str(e):
+                    raise NothingToPlan(str(e)) from e
+                overshoot = getattr(e, "kind", "") in ("tcp_speed", "joint_velocity", "joint_acceleration")
+                if not overshoot or k == len(self.SPEED_RETRY_SCALES) - 1:
+                    raise
 
     def plan_joint(self, q_goal: np.ndarray, q_start: np.ndarray, speed: Speed, label: str) -> JointTrajectory:
         try:
