@@ -103,7 +103,15 @@ def main(argv=None) -> int:
     ap.add_argument("--policies", default=",".join(POLICIES))
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--jsonl", default=None, help="append each episode as a JSON line here")
+    ap.add_argument("--from-jsonl", default=None, help="only print the table of the episodes in this file")
     a = ap.parse_args(argv)
+    if a.from_jsonl:
+        eps = [json.loads(line) for line in Path(a.from_jsonl).read_text().splitlines() if line.strip()]
+        by = {}
+        for e in eps:
+            by.setdefault(e["policy"], []).append(e)
+        report({n: summarise(v, a.horizon) for n, v in by.items()}, a, 0.0)
+        return 0
     import logging
 
     import torch
@@ -126,32 +134,35 @@ def main(argv=None) -> int:
     world = make_sim_world("tshirt", seed=a.seed0)
     cam = world.camera
     flat_px = float(world.scene.model.template_mask(cam.K, cam.T_world_camera, world.scene.cloth.pose).sum())
-    results, t0 = {}, time.time()
-    for name in names:
-        eps = []
-        for s in range(a.seed0, a.seed0 + a.seeds):
+    eps, t0 = {n: [] for n in names}, time.time()
+    for s in range(a.seed0, a.seed0 + a.seeds):  # seed-major: a cut-short run still compares every policy
+        for name in names:
             e = episode(world, make_policy(name, net, flat_px, s), reach, s, a.horizon, a.candidates)
             e["policy"] = name
-            eps.append(e)
+            eps[name].append(e)
             print(f"{name:14s} seed {s}: {e['actions']} actions, declared {e['declared']}, coverage "
                   f"{' '.join(f'{c:.2f}' for c in e['coverage'])}, smoothness {e['smoothness']:.2f} "
                   f"[{', '.join(e['steps'])}] ({time.time() - t0:.0f} s)", flush=True)
             if a.jsonl:
                 with open(a.jsonl, "a") as f:
                     f.write(json.dumps(e) + "\n")
-        results[name] = summarise(eps, a.horizon)
+    results = {n: summarise(v, a.horizon) for n, v in eps.items()}
     world.close()
-    print(f"\npolicy quality, t-shirt, {a.seeds} seeds from {a.seed0}, horizon {a.horizon}, "
-          f"{time.time() - t0:.0f} s wall, load {os.getloadavg()[0]:.1f} (shared 2-core machine)")
+    report(results, a, time.time() - t0)
+    return 0
+
+
+def report(results: dict, a, wall_s: float) -> None:
+    n_seeds = max(r["episodes"] for r in results.values())
+    print(f"\npolicy quality, t-shirt, {n_seeds} seeds from {a.seed0}, horizon {a.horizon}, "
+          f"{wall_s:.0f} s wall, load {os.getloadavg()[0]:.1f} (shared 2-core machine)")
     print(f"{'policy':14s} {'actions to SS':>14s} {'declared':>9s} {'GT smoothed':>12s} "
           f"{'cov0':>6s} {'cov1':>6s} {'cov2':>6s} {'cov3':>6s}")
     for name, r in results.items():
         print(f"{name:14s} {r['actions_mean']:8.2f} ± {r['actions_se']:.2f} {r['declared']:9.2f} "
               f"{r['smoothed_gt']:12.2f} {r['cov0']:6.3f} {r['cov1']:6.3f} {r['cov2']:6.3f} {r['cov3']:6.3f}")
-    flat = {f"{n}_{k}": round(v, 4) for n, r in results.items() for k, v in r.items()}
-    print(json.dumps({"seeds": a.seeds, "seed0": a.seed0, "horizon": a.horizon, **flat,
-                      "wall_s": round(time.time() - t0, 1)}))
-    return 0
+    flat = {f"{name}_{k}": round(v, 4) for name, r in results.items() for k, v in r.items()}
+    print(json.dumps({"seeds": n_seeds, "seed0": a.seed0, "horizon": a.horizon, **flat, "wall_s": round(wall_s, 1)}))
 
 
 if __name__ == "__main__":
