@@ -131,7 +131,8 @@ def test_default_policy_is_image_only_flings_crumpled_and_stops_when_flat(mock_t
     assert all(a.primitive == "fling" and a.pose_2 is not None for a in crumpled.alternatives)
 
 
-@pytest.mark.parametrize("name,lines,area", [("towel", 3, 0.3), ("tshirt", 3, 0.4), ("2s-tshirt", 1, 0.85)])
+@pytest.mark.parametrize("name,lines,area", [("towel", 3, 0.3), ("tshirt", 3, 0.4), ("tshirt_unseen", 3, 0.4),
+                                             ("2s-tshirt", 1, 0.85)])
 def test_shipped_instruction_folds_every_line_of_the_flat_garment(name, lines, area):
     from perception.folding import apply_fold, plan_fold
     from perception.instructions import load_instruction
