@@ -7,7 +7,7 @@ import math
 import pytest
 
 from executive.bench.report import table_md, timing_md
-from executive.bench.stats import curves, grasp_success, summarise_cell
+from executive.bench.stats import curves, executed_smoothing_actions, grasp_success, summarise_cell
 
 
 def ep(success, duration, n_actions, cov, smoothed, actions, status=None):
@@ -59,6 +59,15 @@ def test_cycle_time_matches_the_papers_relation():
 def test_no_success_means_infinite_cycle_and_zero_fph():
     s = summarise_cell([EPISODES[3]])
     assert s["cycle_s"] is None and s["fph"] == 0.0 and s["duration_s"] is None and s["success_rate"] == 0.0
+
+
+def test_refused_candidates_are_not_actions():
+    acts = [{"primitive": F, "status": "unreachable", "robot_time_s": 0.0},
+            {"primitive": "move", "status": "collision", "robot_time_s": 0.0},
+            {"primitive": "move", "status": "collision", "robot_time_s": 1.5},  # hit something while moving
+            {"primitive": F, "status": "grasp_failed", "robot_time_s": 9.0}, {"primitive": F, "status": "ok"},
+            {"primitive": D, "status": "ok", "robot_time_s": 30.0}]  # folding is not smoothing
+    assert executed_smoothing_actions(acts) == 3
 
 
 def test_grasp_success_counts_grasping_actions_that_held():

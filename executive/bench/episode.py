@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 
 log = logging.getLogger(__name__)
 _WORLDS: dict = {}
-NOT_EXECUTED = ("unreachable",)  # refused before the robot moved: a next-best candidate follows
 
 
 @dataclass(frozen=True)
@@ -102,7 +101,7 @@ def run_trial(trial: Trial) -> dict:
     from executive import components
     from executive.bench.policies import policy_kwargs, register_bench_policies
     from executive.errors import ComponentUnavailableError
-    from executive.metrics import SMOOTHING_PRIMITIVES
+    from executive.bench.stats import executed_smoothing_actions
     from executive.runner import RunConfig, run_episodes
 
     register_bench_policies()
@@ -128,10 +127,9 @@ def run_trial(trial: Trial) -> dict:
         within_h = m.steps <= trial.horizon
         rec["success"] = bool(m.folded and within_h and (rule_ok if "error" not in rec["fold_rule"] else
                                                           rec["fold_rule"]["error"].startswith("no ground truth")))
-        rec["smoothing_actions_executed"] = sum(1 for a in m.actions if a.primitive in SMOOTHING_PRIMITIVES
-                                                and a.status not in NOT_EXECUTED)
         rec["actions"] = [{"primitive": a["primitive"], "status": a["status"], "robot_time_s": a["robot_time_s"],
                            "reason": a["reason"]} for a in rec["actions"]]
+        rec["smoothing_actions_executed"] = executed_smoothing_actions(rec["actions"])
     except Exception as e:  # recorded, reported, left out of the statistics
         rec.update(status="ERROR", success=False, failure=f"{type(e).__name__}: {e}",
                    traceback=traceback.format_exc(limit=-3))

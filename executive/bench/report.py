@@ -7,7 +7,7 @@ import math
 from collections import defaultdict
 from pathlib import Path
 
-from executive.bench.stats import TIMING_ORDER, curves, summarise_cell
+from executive.bench.stats import TIMING_ORDER, curves, executed_smoothing_actions, summarise_cell
 
 # The paper's timing figure (s per trial, real robot, computing included): instruction, 2-second fold, fling-to-fold.
 PAPER_TIMING = {
@@ -162,6 +162,10 @@ def rewrite(out: str | Path) -> None:
     data = json.loads((out / "results.json").read_text())
     cells = data.pop("cells")
     data.pop("curves", None)
+    for c in cells:
+        for e in c.get("episodes", []):
+            if "actions" in e:
+                e["smoothing_actions_executed"] = executed_smoothing_actions(e["actions"])
     write_results(out, data, cells, int(data.get("horizon", 10)))
 
 

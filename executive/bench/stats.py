@@ -3,7 +3,7 @@
 Definitions (all robot time; the paper's, checked against its Table I where cycle = duration / success rate):
 
 - smoothing actions: executed smoothing primitives (fling, pick-and-place, drag, fling-to-fold, move; candidates
-  refused as unreachable before the robot moved do not count), mean +- standard error over the cell's trials;
+  refused as unreachable or colliding before the robot moved do not count), mean +- standard error over the cell's trials;
 - duration: mean +- SE of the episode time of the successful folds (the scene reset is not part of it);
 - fold success: successful trials / trials (a trial succeeds when the tree folded every line within H actions AND
   the fold-success rule of :mod:`executive.bench.fold_success` accepts the final state);
@@ -26,6 +26,7 @@ from collections import defaultdict
 
 import numpy as np
 
+SMOOTHING = ("fling", "pick_and_place", "drag", "fling_to_fold", "move")  # executive.metrics.SMOOTHING_PRIMITIVES
 GRASPING = ("fling", "pick_and_place", "drag", "fling_to_fold", "move", "fold", "two_second_fold")
 TIMING_ORDER = ("fling", "drag", "pick_and_place", "fling_to_fold", "move", "fold", "two_second_fold")
 
@@ -35,6 +36,13 @@ def mean_se(xs) -> tuple[float | None, float | None]:
     if len(x) == 0:
         return None, None
     return float(x.mean()), (float(x.std(ddof=1) / math.sqrt(len(x))) if len(x) > 1 else None)
+
+
+def executed_smoothing_actions(actions: list[dict]) -> int:
+    """Smoothing primitives the robot executed: ok or grasp-failed, or any that took robot time (refused candidates,
+    unreachable or colliding before the robot moved, are not actions)."""
+    return sum(1 for a in actions if a["primitive"] in SMOOTHING
+               and (a["status"] in ("ok", "grasp_failed") or float(a.get("robot_time_s", 0.0)) > 0.0))
 
 
 def n_actions(e: dict) -> int:
