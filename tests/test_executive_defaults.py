@@ -118,7 +118,8 @@ class _NoTruthWorld:
 def test_default_policy_is_image_only_flings_crumpled_and_stops_when_flat(mock_towel):
     from executive import components
 
-    policy = components.resolve("policy", "heuristic", world=None)
+    # the reachability masks cost ~4 s (the planner is built to key the cache); the slow episode test uses them
+    policy = components.resolve("policy", "heuristic", world=None, use_reachability=False)
     ctx = make_ctx(world=_NoTruthWorld(mock_towel.camera), garment="towel")
     policy.bind(ctx)
     flat = policy.act(mock_towel.camera.capture(), ctx)  # connect() laid the towel flat
