@@ -12,8 +12,9 @@ Definitions (all robot time; the paper's, checked against its Table I where cycl
 - FPH: 3600 / cycle time = 3600 x folds / total time; SE = FPH x SE(cycle) / cycle;
 - grasp success: actions whose grasp still held after the action / actions that grasped (reset and home excluded);
 - robot-time breakdown: mean robot time per primitive per successful trial (all trials if none succeeded);
-- curves: coverage after k actions (k = 0 is the first look; a finished episode keeps its last value) and the rate of
-  trials declared Sufficiently Smoothed within k actions, k = 0..H.
+- curves: coverage after k action steps (k = 0 is the first look; a finished episode keeps its last value) and the
+  rate of trials declared Sufficiently Smoothed within k steps, k = 0..H (a step is one policy decision and its
+  execution, grasp retries included; the coverage is measured once per step).
 
 Trials that end in an exception of our own code (status ERROR) are left out and counted separately, as the paper
 left out trials that ended in motion-planning errors.
@@ -66,7 +67,7 @@ def curves(episodes: list[dict], horizon: int) -> dict:
     eps = valid(episodes)
     series = [s for s in (coverage_series(e, horizon) for e in eps) if s]
     cov = np.asarray(series, dtype=float).reshape(len(series), horizon + 1)
-    smoothed = np.array([[bool(e.get("sufficiently_smoothed")) and n_actions(e) <= k
+    smoothed = np.array([[bool(e.get("sufficiently_smoothed")) and len(e.get("coverage_after_action", [])) <= k
                           for k in range(horizon + 1)] for e in eps], dtype=float).reshape(len(eps), horizon + 1)
 
     def se(a):
