@@ -153,6 +153,26 @@ def test_shipped_instruction_folds_every_line_of_the_flat_garment(name, lines, a
     assert seg.area_px < area * inst.flat_area_net_px  # the ideally folded silhouette
 
 
+@pytest.mark.parametrize("rotated", [False, True])
+def test_two_second_fold_grasps_p1_on_the_robots_left(rotated):
+    """The skill's left arm takes p1: the facade picks the 2s line whose shoulder lies image-left, however the
+    shirt lies (an upright shirt's left line, a 180-degree turned shirt's right one)."""
+    from executive.adapters.perception import PerceptionFacade
+    from perception.instructions import load_instruction
+    from world.types import PHOXI_T_WORLD_CAMERA, Observation, network_intrinsics
+
+    mask = load_instruction("tshirt").template_net()
+    mask = mask[::-1, ::-1].copy() if rotated else mask
+    obs = Observation((mask * 200).astype(np.uint8), np.full(mask.shape, 1.0, np.float32), network_intrinsics(),
+                      PHOXI_T_WORLD_CAMERA, 0.0)
+    f = PerceptionFacade(None, garment="tshirt", flat_area_px=float(mask.sum()))
+    reg = f.register_instruction(mask, obs, "2s")
+    a = f.fold_action(reg, 0, mask, obs)
+    assert a.primitive == "two_second_fold" and reg.alternative == (1 if rotated else 0)
+    assert a.pose_1.y > 0.05 and a.pixel_poses[0][0] < 128  # p1 on the robot's left (+y, image left)
+    assert (a.pixel_poses[0][1] > a.pixel_poses[1][1]) == rotated  # p1 is the shoulder: far unless turned
+
+
 def test_facade_prefers_the_garment_specific_two_second_template():
     from executive.adapters.perception import PerceptionFacade
 

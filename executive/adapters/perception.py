@@ -124,9 +124,27 @@ class PerceptionFacade:
         from perception.registration import choose_alternative, register
 
         inst = self.instruction(instruction)
-        reg = register(self._seg_of(mask, obs), inst)
+        seg = self._seg_of(mask, obs)
+        reg = register(seg, inst)
         idx, alt = choose_alternative(inst, reg)
+        if inst.name.startswith("2s") and len(inst.alternatives) > 1:
+            idx, alt = self._two_second_side(inst, reg, seg, idx, alt)
         return FacadeRegistration(inst, reg, idx, list(alt.lines))
+
+    @staticmethod
+    def _two_second_side(inst, reg, seg, idx, alt):
+        """The 2-second fold's LEFT arm grasps p1 (where the line enters the shirt): of the template's lines, take the
+        one whose p1 lies furthest image-left (the robot's left, +y), so the left wrist never crosses the right."""
+        from perception.registration import transform_alternative
+        from perception.two_second import two_second_grasps
+
+        best = None
+        for i, a in enumerate(inst.alternatives):
+            ta = transform_alternative(a, reg.transform)
+            g = two_second_grasps(seg, ta.lines[0])
+            if g.ok and (best is None or g.pick_left[0] < best[0]):
+                best = (g.pick_left[0], i, ta)
+        return (best[1], best[2]) if best is not None else (idx, alt)
 
     def fold_action(self, registration: FacadeRegistration, index: int, mask, obs) -> Action:
         from perception.folding import plan_fold
