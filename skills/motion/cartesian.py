@@ -82,7 +82,12 @@ def track_line(ik: IK, lines: dict[str, Line], q_start: np.ndarray, pos_tol_m: f
         la = lams[-1]
         lb = min(1.0, la + step)
         target = {arm: line(lb) for arm, line in lines.items()}
-        r = ik.solve_raw(target, qs[-1], collisions=collisions)
+        seed = qs[-1]
+        # extrapolate along the last chord: fewer IK iterations (not with the hard collision constraint, whose QP
+        # needs a collision-free seed)
+        if not collisions and len(qs) > 1:
+            seed = qs[-1] + (qs[-1] - qs[-2]) * ((lb - la) / (lams[-1] - lams[-2]))
+        r = ik.solve_raw(target, seed, collisions=collisions)
         ok = ik.converged(r)
         worst = 0.0  # largest deviation / tolerance seen
         if ok:

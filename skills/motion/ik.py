@@ -153,6 +153,9 @@ class IK:
         flat = {a: np.asarray(targets[a], dtype=float).ravel().tolist() for a in active}
         history, it, soft, polish = [], 0, False, False
         res = {a: pose_error(self.robot.get_T_world_frame(f), flat[a]) for a, f in frames.items()}
+        if max(ep / self.pos_tol_m + eo / self.rot_tol_rad for ep, eo in res.values()) < 50.0:
+            self.posture.configure("posture", "soft", 0.0)  # seed within ~5 mm: polish from the first iteration
+            polish = True
         try:
             for it in range(1, self.max_iters + 1):
                 try:

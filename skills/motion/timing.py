@@ -153,16 +153,18 @@ class TcpSpeedAndStops(constraint.LinearConstraint):
 
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
         q, dq = path(gridpoints), path(gridpoints, 1)
+        n = len(gridpoints)
         h = 1e-4 / np.maximum(np.abs(dq).max(axis=1, keepdims=True), 1e-9)  # a 1e-4 rad step along q'
-        T0, T1 = self.fk.tcp(q), self.fk.tcp(q + h * dq)
+        T = self.fk.tcp(np.vstack([q, q + h * dq]))  # one batched FK pass for both ends of the difference
         seg = np.clip(np.searchsorted(self.pp.bounds, gridpoints, side="right") - 1, 0, len(self.speeds) - 1)
-        vlin = np.array([self.speeds[k].linear_mps for k in seg]) * self.safety
-        vang = np.array([self.speeds[k].angular_radps for k in seg]) * self.safety
-        xmax = np.full(len(gridpoints), 1e8)
+        vlin = np.array([sp.linear_mps for sp in self.speeds])[seg] * self.safety
+        vang = np.array([sp.angular_radps for sp in self.speeds])[seg] * self.safety
+        xmax = np.full(n, 1e8)
         for arm in ("left", "right"):
-            moving = np.array([arm in self.arms[k] for k in seg])
-            dp = np.linalg.norm(T1[arm][:, :3, 3] - T0[arm][:, :3, 3], axis=1) / h[:, 0]
-            dr = rotation_angle(T0[arm][:, :3, :3], T1[arm][:, :3, :3]) / h[:, 0]
+            moving = np.array([arm in a for a in self.arms])[seg]
+            T0, T1 = T[arm][:n], T[arm][n:]
+            dp = np.linalg.norm(T1[:, :3, 3] - T0[:, :3, 3], axis=1) / h[:, 0]
+            dr = rotation_angle(T0[:, :3, :3], T1[:, :3, :3]) / h[:, 0]
             for rate, lim in ((dp, vlin), (dr, vang)):
                 bound = np.where(rate > 1e-9, (lim / np.maximum(rate, 1e-12)) ** 2, 1e8)
                 xmax = np.where(moving, np.minimum(xmax, bound), xmax)
