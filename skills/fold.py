@@ -7,13 +7,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import logging
+
 import numpy as np
 
 from skills.arms import assign_to_arm, require_in_workspace
 from skills.base import Skill, SkillContext
 from skills.geometry import arc, as_planar, PlanarPose, top_down
-from skills.grasp import PLACE_GRASP, GraspParams, grasp_waypoints, gripper_yaw, held_place
-from skills.types import FULL_SPEED, MotionPlan, Speed
+from skills.grasp import PLACE_GRASP, GraspParams, grasp_waypoints, held_place
+from skills.errors import SkillFailure
+from skills.types import FULL_SPEED, MotionPlan, Reason, Speed
 
 
 @dataclass(frozen=True)
@@ -44,8 +47,17 @@ class FoldParams:
     # straight carry (3 interior waypoints). The reference carried flat at h (ratio 0); in simulation a flat carry
     # drags the whole towel ~9 cm across the mattress; 0.5 folds it in place (measured, see docs/skills.md).
     arc_apex_ratio: float = 0.5
+    # If the carry (or the retreat after it) cannot be planned, try these lower arcs, then the same arcs with the
+    # wrist turned during the carry so the gripper points back at the robot (yaw pi): near the body (places at
+    # x ~ 0.2 m, the t-shirt's horizontal fold) the kept pick yaw is out of reach. The reference kept the pick yaw.
+    fallback_apex_ratios: tuple[float, ...] = (0.25, 0.1)
+    turn_wrist_fallback: bool = True
+    # ... and last the first fold's approach height: near the body (x < 0.21 m) the YuMi cannot hold the tool
+    # vertical 0.15 m above the mattress (measured with our IK), which the third fold's h = 0.10 asks for.
+    fallback_approach_height_m: float | None = 0.04
     settle_after_release_s: float = 0.3
     retreat_up_m: float = 0.10  # reference: 10 cm above the place
+    retreat_min_x_m: float = 0.25  # ... and forward to at least this x (10 cm up at x < 0.21 m is out of reach)
     compensate_push_in: bool = True  # the pick point lands on the place (reference: the held point, 18 mm on)
 
 
@@ -75,22 +87,44 @@ class Fold(Skill):
         h = self.approach_height(action.fold_index)
         grasps = {arm: grasp_waypoints(pick, p.grasp) for arm, (pick, _) in by_arm.items()}
         b.grasp(grasps, p.grasp, label="fold: grasp")
-        carry, goals = {}, {}
+        b.plan.notes.update(arms=tuple(by_arm), approach_height_m=h)
+        ratios = (p.arc_apex_ratio, *p.fallback_apex_ratios)
+        variants = [(r, False, h) for r in ratios] + ([(r, True, h) for r in ratios] if p.turn_wrist_fallback else [])
+        if p.fallback_approach_height_m is not None and p.fallback_approach_height_m < h:
+            variants += [(r, t, p.fallback_approach_height_m) for r, t, _ in variants]
+        n_steps, q0, first = len(b.plan.steps), b.q.copy(), None
+        for k, (ratio, turn, hk) in enumerate(variants):
+            try:
+                self._carry_and_release(b, by_arm, grasps, hk, ratio, turn)
+                if k:
+                    b.plan.notes.update(carry_variant=dict(arc_apex_ratio=ratio, turn_wrist=turn, approach_height_m=hk),
+                                        carry_rejected=str(first)[:200])
+                return b.plan
+            except SkillFailure as f:
+                if f.reason not in (Reason.IK_FAILED, Reason.COLLISION):
+                    raise
+                first = first or f
+                logging.getLogger(__name__).debug("fold carry variant %s rejected: %s", (ratio, turn, hk), f)
+                del b.plan.steps[n_steps:]
+                b.q = q0.copy()
+        raise first
+
+    def _carry_and_release(self, b, by_arm: dict, grasps: dict, h: float, ratio: float, turn_wrist: bool) -> None:
+        p = self.params
+        carry, goals, end_yaw = {}, {}, {}
         for arm, (pick, place) in by_arm.items():
             g = grasps[arm]
             yaw = float(np.arctan2(g.approach[1, 0], g.approach[0, 0]))  # the wrist keeps its pick yaw (reference)
             goal = goals[arm] = held_place(pick, place, g, p.compensate_push_in)
             x, y, z = g.push[:3, 3]
-            start, over = top_down(x, y, z + h / 2, yaw), top_down(goal.x, goal.y, goal.z + h, yaw)
-            apex = p.arc_apex_ratio * float(np.linalg.norm(over[:2, 3] - start[:2, 3]))
+            yaw_end = end_yaw[arm] = (np.pi if yaw >= 0 else -np.pi) if turn_wrist else yaw
+            start, over = top_down(x, y, z + h / 2, yaw), top_down(goal.x, goal.y, goal.z + h, yaw_end)
+            apex = ratio * float(np.linalg.norm(over[:2, 3] - start[:2, 3]))
             carry[arm] = [start, *(arc(start, over, apex) if apex > 0.005 else []), over,
-                          top_down(goal.x, goal.y, goal.z + h / 2, yaw)]
-        b.plan.notes.update(arms=tuple(by_arm), approach_height_m=h)
+                          top_down(goal.x, goal.y, goal.z + h / 2, yaw_end)]
         b.move("fold: carry over the line", p.carry_speed, **carry)
         for arm in by_arm:
             b.gripper(arm, False, label="release")
         b.wait(p.settle_after_release_s, "cloth settles")
-        up = {arm: top_down(g.x, g.y, g.z + h / 2 + p.retreat_up_m, gripper_yaw(by_arm[arm][0].yaw)[0])
-              for arm, g in goals.items()}
+        up = {arm: top_down(max(g.x, p.retreat_min_x_m), g.y, g.z + h / 2 + p.retreat_up_m, end_yaw[arm]) for arm, g in goals.items()}
         b.move("retreat up", FULL_SPEED, free_space=True, **up)
-        return b.plan

@@ -1,0 +1,198 @@
+"""Fold a garment along an instruction's lines with the primitives (the reference's ``execute_fold`` loop, code
+facts 5.3 step 10), camera and perception in the loop: what ``python -m skills run fold --instruction NAME`` runs.
+
+Per line: re-image; if the garment touches the far edge (``too_far_for_folding``: bbox top < 80 full px and centroid
+above 0.65 of the frame), move it toward the robot (x only, the reference's move target with x_offset = -30) and
+shift the remaining lines by the same image translation; plan the fold with perception's folding heuristic; execute
+the first of [bimanual, one arm at each pick] that plans (``Fold.run_first``). If none plans
+(``unreachable`` / ``ik_failed`` / ``collision``: nothing moved), shift the garment ``shift_step_m`` toward the robot
+when a pick is beyond ``far_pick_x_m``, or away when a place is nearer than ``near_place_x_m``, and try once more.
+
+The executive's tree does the same with its own leaves (executive/, trees/fold_lines.yaml); this loop is the
+skills-level demonstration and test, usable without the executive.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from skills.base import SkillContext
+from skills.fold import Fold, FoldAction, FoldParams
+from skills.home import Home, HomeAction
+from skills.move import Move, MoveAction
+from skills.pixels import pose_from_pixel, xy_from_pixel
+from skills.types import Reason, SkillResult
+
+log = logging.getLogger(__name__)
+PLANNING_REASONS = (Reason.UNREACHABLE, Reason.IK_FAILED, Reason.COLLISION)
+
+
+@dataclass(frozen=True)
+class InstructionFoldParams:
+    move_before_fold: bool = True  # the reference's should_move_for_folding check before every line
+    move_target_full_px: tuple[float, float] = (1032 / 2 + 90, 772 / 2 - 30)  # reference x_offset = -30 for folds
+    # picks of the move no lower in the image than this full-frame row (the reference's 2-second fold uses
+    # margin_bottom = 260, i.e. row 512; its instruction fold 682): a hem grasp at x ~ 0.2 m dragged toward the
+    # robot is out of our IK's reach
+    move_margin_bottom_full_px: float = 772 - 260
+    shift_on_unreachable: bool = True
+    shift_step_m: float = 0.05  # one corrective move when no fold candidate plans
+    far_pick_x_m: float = 0.52  # a pick beyond this x: shift toward the robot ...
+    near_place_x_m: float = 0.24  # ... else a place nearer than this: shift away
+    fold: FoldParams = FoldParams()
+
+
+@dataclass
+class LineReport:
+    index: int
+    result: SkillResult | None = None
+    moves: list[SkillResult] = field(default_factory=list)
+    message: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.result is not None and self.result.ok
+
+
+@dataclass
+class InstructionFoldReport:
+    instruction: str
+    alternative: int
+    lines: list[LineReport]
+    area_px: list[int]  # garment mask area before the first line and after each line (network px)
+    robot_time_s: float
+
+    @property
+    def ok(self) -> bool:
+        return len(self.lines) > 0 and all(r.ok for r in self.lines)
+
+
+def _observe(ctx):
+    from perception.segmentation import segment_observation
+
+    obs = ctx.world.camera.capture()
+    return obs, segment_observation(obs)
+
+
+def _shift_line(line, du: float, dv: float):
+    from perception.types import FoldLine
+
+    return FoldLine((line.start[0] + du, line.start[1] + dv), (line.end[0] + du, line.end[1] + dv))
+
+
+def move_action_from_plan(plan, seg, obs) -> MoveAction:
+    """Perception's move plan (network px) -> MoveAction (world poses, world shift of the mask centre)."""
+    (u1, v1), (u2, v2) = plan.picks[0], plan.picks[-1]
+    p1 = pose_from_pixel(u1, v1, None, obs, theta=plan.angles[0])
+    p2 = pose_from_pixel(u2, v2, None, obs, theta=plan.angles[-1])
+    c, t = np.array(xy_from_pixel(*seg.centroid, obs)), np.array(xy_from_pixel(*plan.extra["target"], obs))
+    return MoveAction(p1, p2, tuple(map(float, t - c)))
+
+
+def fold_candidates(plan, index: int, obs) -> list[FoldAction]:
+    """[bimanual, one arm at each pick] for perception's FoldPlan of line ``index``."""
+    poses = [pose_from_pixel(u, v, None, obs, theta=a) for (u, v), a in zip(plan.picks, plan.angles)]
+    places = [pose_from_pixel(u, v, None, obs, theta=a) for (u, v), a in zip(plan.places, plan.angles)]
+    if len(poses) == 1:
+        return [FoldAction(poses[0], places[0], fold_index=index)]
+    # (the executive also tries one arm at the middle of the two picks; that point lies inside the garment, where
+    # the tilted push-in finds no edge to slide under: grasp_failed in simulation)
+    out = [FoldAction(poses[0], places[0], poses[1], places[1], index)]
+    out += [FoldAction(p, q, fold_index=index) for p, q in zip(poses, places)]
+    return out
+
+
+class InstructionFolder:
+    """Runs an instruction's lines on ``ctx`` (needs ``ctx.world.camera``); see the module docstring."""
+
+    def __init__(self, params: InstructionFoldParams = InstructionFoldParams()):
+        self.params = params
+
+    def _move(self, ctx, seg, obs, target_net) -> tuple[SkillResult | None, tuple[float, float]]:
+        from perception.heuristics import MoveParams as PMoveParams, plan_move
+
+        from perception.camera import full_to_net_points
+
+        u0, v0 = full_to_net_points(np.array([110.0, 60.0]))
+        u1, v1 = full_to_net_points(np.array([1022.0, self.params.move_margin_bottom_full_px]))
+        plan = plan_move(seg, PMoveParams(target=target_net, x_only=True,
+                                          margin=(float(u0), float(v0), float(u1), float(v1))))
+        if not plan.ok:
+            return None, (0.0, 0.0)
+        res = Move().run(move_action_from_plan(plan, seg, obs), ctx)
+        Home().run(HomeAction(), ctx)
+        log.info("move by %s px: %s %s %s", plan.extra["shift"], res.status, res.reason.value, res.message[:300])
+        return res, tuple(plan.extra["shift"]) if res.ok else (0.0, 0.0)
+
+    def _shift_target(self, seg, obs, dx_m: float) -> tuple[float, float]:
+        """Network pixel the centroid must go to for a world-x shift of ``dx_m`` (x only)."""
+        from perception.camera import world_to_pixel
+
+        c = np.array(xy_from_pixel(*seg.centroid, obs))
+        p = world_to_pixel(np.array([[c[0] + dx_m, c[1], 0.04]]), obs.intrinsics, obs.T_world_camera)[0]
+        return float(seg.centroid[0]), float(p[1])
+
+    def run(self, ctx: SkillContext, instruction: str = "tshirt") -> InstructionFoldReport:
+        from perception.camera import full_to_net_points
+        from perception.checks import too_far_for_folding
+        from perception.folding import plan_fold
+        from perception.instructions import load_instruction
+        from perception.registration import choose_alternative, register
+
+        p = self.params
+        t0 = ctx.robot.now()
+        Home().run(HomeAction(), ctx)
+        obs, seg = _observe(ctx)
+        inst = load_instruction(instruction)
+        reg = register(seg, inst)
+        alt_index, alt = choose_alternative(inst, reg)
+        lines = list(alt.lines)
+        reports, areas = [], [int(seg.area_px)]
+        target = tuple(map(float, full_to_net_points(np.array(p.move_target_full_px, float))))
+        fold = Fold(p.fold)
+        for i in range(len(lines)):
+            rep = LineReport(i)
+            reports.append(rep)
+            obs, seg = _observe(ctx)
+            if p.move_before_fold and too_far_for_folding(seg):
+                res, (du, dv) = self._move(ctx, seg, obs, target)
+                if res is not None:
+                    rep.moves.append(res)
+                lines[i:] = [_shift_line(ln, du, dv) for ln in lines[i:]]
+                obs, seg = _observe(ctx)
+            for attempt in range(2):
+                plan = plan_fold(seg, lines[i])
+                if not plan.ok:
+                    rep.message = f"no fold plan for line {i}: {plan.reason}"
+                    break
+                cands = fold_candidates(plan, i, obs)
+                rep.result = fold.run_first(cands, ctx)
+                if rep.result.ok or rep.result.reason not in PLANNING_REASONS or attempt or not p.shift_on_unreachable:
+                    break
+                xs_pick = [c.x for a in cands[:1] for c in (a.pick_1, a.pick_2) if c is not None]
+                xs_place = [c.x for a in cands[:1] for c in (a.place_1, a.place_2) if c is not None]
+                dx = -p.shift_step_m if max(xs_pick) > p.far_pick_x_m else (
+                    p.shift_step_m if min(xs_place) < p.near_place_x_m else 0.0)
+                if dx == 0.0:
+                    break
+                res, (du, dv) = self._move(ctx, seg, obs, self._shift_target(seg, obs, dx))
+                if res is None or not res.ok:
+                    break
+                rep.moves.append(res)
+                lines[i:] = [_shift_line(ln, du, dv) for ln in lines[i:]]
+                obs, seg = _observe(ctx)
+            if rep.result is not None and not rep.result.ok:
+                rep.message = f"{rep.result.reason.value}: {rep.result.message[:200]}"
+            Home().run(HomeAction(), ctx)
+            areas.append(int(_observe(ctx)[1].area_px))
+            if not rep.ok:
+                break
+        return InstructionFoldReport(inst.name, alt_index, reports, areas, ctx.robot.now() - t0)
+
+
+def fold_instruction(ctx: SkillContext, instruction: str = "tshirt",
+                     params: InstructionFoldParams = InstructionFoldParams()) -> InstructionFoldReport:
+    return InstructionFolder(params).run(ctx, instruction)
