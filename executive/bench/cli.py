@@ -79,7 +79,9 @@ def cmd_bench(a) -> int:
         import_ray()  # fail before any work when ray is missing
     exp = load_experiment(a.experiment, quick=a.quick, episodes=a.episodes)
     backend = a.backend or exp.backend
-    cells = [c for c in exp.cells if not a.cells or any(t in c.name for t in a.cells)]
+    names = {c.name for c in exp.cells}  # an exact name selects that cell only, other text any cell containing it
+    cells = [c for c in exp.cells if not a.cells or any(t == c.name or (t not in names and t in c.name)
+                                                          for t in a.cells)]
     if not cells:
         raise ExecutiveError(f"no cell matches --cells {a.cells}; cells: {', '.join(c.name for c in exp.cells)}")
     mode = "quick" if a.quick else f"{max(c.episodes for c in cells)} trials per cell"
@@ -106,6 +108,10 @@ def cmd_bench(a) -> int:
     log_path.write_text("")
 
     def keep(r: dict) -> None:
+        png = r.pop("final_png", b"")
+        if png:  # the final image with the mask (green) and the fold rule's target (red)
+            (out / "final").mkdir(exist_ok=True)
+            (out / "final" / f"{r['cell'].replace('/', '_')}-seed{r['seed']}.png").write_bytes(png)
         with log_path.open("a") as f:
             f.write(json.dumps(r, default=str) + "\n")
 

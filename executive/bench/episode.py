@@ -80,20 +80,38 @@ def _tree_params(trial: Trial):
     return spec, str(spec.params.get("instruction", "") or "")
 
 
-def judge(world, perception, garment: str, instruction: str) -> dict:
-    """The fold-success verdict of the world's current state (``{"error": ...}`` when it cannot be judged)."""
-    from executive.bench.fold_success import FoldRuleError, fold_target, judge_fold
+SETTLE_S = 3.0  # robot time the cloth rests before it is judged (the reference pauses 3 s after a fold)
+
+
+def judge(world, perception, garment: str, instruction: str) -> tuple[dict, bytes]:
+    """The fold-success verdict of the world's state after ``SETTLE_S`` (``{"error": ...}`` when it cannot be
+    judged) and a PNG of the final image: the mask outline (green) and the fitted target silhouette (red)."""
+    import cv2
+    import numpy as np
+
+    from executive.bench.fold_success import FoldRuleError, fold_target, judge_fold, rigid_fit, silhouette
 
     gt = getattr(world, "ground_truth", None)
     if gt is None:
-        return {"error": "no ground truth (not a simulated world)"}
+        return {"error": "no ground truth (not a simulated world)"}, b""
+    world.robot.wait(SETTLE_S)
     obs = world.camera.capture()
-    mask = perception.segment(obs)
+    mask = np.asarray(perception.segment(obs), bool)
+    img = cv2.cvtColor(obs.gray, cv2.COLOR_GRAY2BGR)
     try:
         target = fold_target(garment, instruction or garment)
-        return judge_fold(target, gt.node_positions(), mask, obs.intrinsics, obs.T_world_camera).to_dict()
+        nodes = gt.node_positions()
+        v = judge_fold(target, nodes, mask, obs.intrinsics, obs.T_world_camera)
+        R, t = rigid_fit(target.folded_xy[v.alternative], nodes[:, :2], v.mirrored)
+        sil = silhouette(target.folded_xy[v.alternative] @ R.T + t, target.triangles, obs.intrinsics,
+                         obs.T_world_camera)
+        for m, colour in ((sil, (0, 0, 255)), (mask, (0, 200, 0))):
+            cs, _ = cv2.findContours(m.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+            cv2.drawContours(img, cs, -1, colour, 1)
+        out = v.to_dict()
     except FoldRuleError as e:
-        return {"error": str(e)}
+        out = {"error": str(e)}
+    return out, cv2.imencode(".png", img)[1].tobytes()
 
 
 def run_trial(trial: Trial) -> dict:
@@ -122,7 +140,8 @@ def run_trial(trial: Trial) -> dict:
         m = run_episodes(spec, world, policy, perception, cfg, motion=motion)[0]
         m.episode = trial.index
         rec.update(m.to_dict())
-        rec["fold_rule"] = judge(world, perception, trial.garment, trial.judge_with or instruction)
+        rec["fold_rule"], rec["final_png"] = judge(world, perception, trial.garment,
+                                                   trial.judge_with or instruction)
         rule_ok = rec["fold_rule"].get("success")
         within_h = m.steps <= trial.horizon
         rec["success"] = bool(m.folded and within_h and (rule_ok if "error" not in rec["fold_rule"] else

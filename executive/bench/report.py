@@ -146,7 +146,8 @@ def write_results(out: Path, meta: dict, cells: list[dict], horizon: int) -> dic
           "robot (simulator) time.", "",
           "## Table I layout (mean ± standard error)", "", table_md(cells), "",
           "## Robot time per primitive (mean per trial, s)", "", timing_md(cells), "",
-          "![smoothing](smoothing.png)", "", "![timing](timing.png)", ""]
+          "![smoothing](smoothing.png)", "", "![timing](timing.png)", "",
+          "Final images (mask outline green, the fold rule's fitted target red): `final/<cell>-seed<N>.png`.", ""]
     fails = [(c["name"], s) for c in cells if not c.get("skipped") for s in c["summary"]["failures"]]
     if fails:
         md += ["## Why trials failed", ""] + [f"- {n}: {s}" for n, s in fails] + [""]
