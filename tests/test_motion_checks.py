@@ -91,3 +91,27 @@ def test_planner_refuses_a_colliding_joint_goal(mp):
 def test_refuses_bad_shapes(mp):
     with pytest.raises(LimitViolation, match="shape"):
         mp.check(JointTrajectory(np.array([0.0, 0.1]), np.zeros((2, 7)), np.zeros((2, 7))))
+
+
+def test_collision_certificate_catches_a_short_collision_between_the_coarse_samples(mp):
+    """A 20-sample dip into a collision between two of the 17 evenly spaced first samples is still found."""
+    n = 1001
+    t = np.arange(n) * 0.004
+    bump = np.clip(1.0 - np.abs(np.arange(n) - 100) / 10.0, 0.0, 1.0)  # 1 at sample 100, 0 outside 90..110
+    q = HOME_Q + bump[:, None] * (np.zeros(14) - HOME_Q)
+    assert mp.min_distance(q[100]) < 0 and not np.isin(np.arange(90, 111), np.linspace(0, n - 1, 17).astype(int)).any()
+    with pytest.raises(LimitViolation, match="collision") as ei:
+        mp.checker._collisions(t, q)
+    assert 90 < ei.value.sample < 110
+    assert mp.min_distance(q[ei.value.sample]) < mp.checker.collision_margin_m
+
+
+def test_collision_certificate_agrees_with_every_sample(mp):
+    """On planned motions that pass, the exact distance at every sample clears the margin (brute force)."""
+    from skills.motion import FULL_SPEED, Waypoint, grasp_sequence
+    for x, y in ((0.40, 0.10), (0.50, 0.20)):
+        gl, gr = grasp_sequence(x, y, 0.045, 0.8 * np.pi), grasp_sequence(x, -y, 0.045, -0.8 * np.pi)
+        tr = mp.plan_cartesian([Waypoint(gl["approach"], gr["approach"], FULL_SPEED),
+                                Waypoint(gl["grasp"], gr["grasp"], FULL_SPEED)], HOME_Q)
+        d, _ = mp.collisions.min_distance(tr.q)
+        assert d.min() >= mp.checker.collision_margin_m

@@ -126,31 +126,43 @@ class TrajectoryChecker:
         """Exact distances at some samples, Lipschitz certificates for the rest (see the module docstring).
 
         Each pair has its own bound: only the joints that move one of its two links count, each with the distance
-        from that joint to the link, so a pair near the shoulder is bounded far more tightly than the TCP."""
+        from that joint to the link, so a pair near the shoulder is bounded far more tightly than the TCP. A new
+        sample inside an interval is evaluated exactly only for the pairs that interval leaves uncertified; the
+        others get the bound max(d_a - W_am, d_m - W_mb) (>= the margin, since they are certified on [a, b]), which
+        keeps them certified on both halves."""
         n = len(q)
         c = np.vstack([np.zeros((1, 14)), np.cumsum(np.abs(np.diff(q, axis=0)), axis=0)])  # (n, 14) rad travelled
+        R = self.pair_reach.T  # W_ik = (c[k] - c[i]) @ R bounds how much each pair's distance changes on [i, k]
         m = self.collision_margin_m
-        d = {}  # sample -> (P,) distances
-        todo = np.unique(np.r_[np.linspace(0, n - 1, min(n, 17)).astype(int), n - 1])
-        while len(todo):
-            dist = self.collisions.distances(q[todo])  # (k, P)
-            k_min = np.argmin(dist, axis=1)
-            bad = np.nonzero(dist[np.arange(len(todo)), k_min] < m)[0]
-            if len(bad):
-                i = bad[0]
-                pair = self.collisions.pair_names[k_min[i]]
-                raise LimitViolation("collision", int(todo[i]), " vs ".join(pair), float(dist[i, k_min[i]]), m,
-                                     t[todo[i]])
-            d.update(zip(todo.tolist(), dist))
-            known = np.array(sorted(d))
-            a, b = known[:-1], known[1:]
-            dk = np.array([d[k] for k in known])  # (K, P)
-            slack = dk[:-1] + dk[1:] - 2 * m  # (intervals, P): certified when the motion bound is below this
-            span = (c[b] - c[a]) @ self.pair_reach.T  # (intervals, P) bound of the distance change
-            need = np.where(span > slack, np.ceil(span / np.maximum(slack, 1e-3)), 0).max(axis=1).astype(int)
-            need = np.minimum(need, b - a)
-            open_ = (b - a > 1) & (need > 0)
-            todo = np.unique(np.concatenate([np.linspace(ai, bi, k + 1)[1:-1].round().astype(int)
-                                             for ai, bi, k in zip(a[open_], b[open_], need[open_])] + [[]])
-                             ).astype(int)
-            todo = np.array([k for k in todo.tolist() if k not in d], dtype=int)
+        idx = np.unique(np.r_[np.linspace(0, n - 1, min(n, 17)).astype(int), n - 1])
+        D = self.collisions.distances(q[idx])  # (K, P) lower bounds of the distances at the samples idx
+        self._raise_collision(t, idx, D, np.arange(D.shape[1]), m)
+        while True:
+            a, b = idx[:-1], idx[1:]
+            slack = D[:-1] + D[1:] - 2 * m  # (intervals, P): certified when the motion bound is below this
+            span = (c[b] - c[a]) @ R  # (small products only: a big one wakes OpenBLAS's threads)
+            open_ = (span > slack) & (b - a > 1)[:, None]
+            rows = np.nonzero(open_.any(axis=1))[0]
+            if not len(rows):
+                return
+            need = np.where(open_[rows], np.ceil(span[rows] / np.maximum(slack[rows], 1e-3)), 0).max(axis=1)
+            need = np.minimum(need.astype(int), b[rows] - a[rows])
+            new = np.unique(np.concatenate([np.linspace(a[r], b[r], k + 1)[1:-1].round().astype(int)
+                                            for r, k in zip(rows, need)]))
+            new = new[~np.isin(new, idx)]
+            iv = np.searchsorted(idx, new) - 1  # the interval each new sample lies in (all in open rows)
+            cols = np.nonzero(open_[rows].any(axis=0))[0]  # pairs uncertified somewhere: evaluated exactly
+            Dn = np.maximum(D[iv] - (c[new] - c[idx[iv]]) @ R, D[iv + 1] - (c[idx[iv + 1]] - c[new]) @ R)
+            Dn[:, cols] = self.collisions.distances(q[new], cols)
+            self._raise_collision(t, new, Dn[:, cols], cols, m)
+            order = np.argsort(np.r_[idx, new], kind="stable")
+            idx, D = np.r_[idx, new][order], np.vstack([D, Dn])[order]
+
+    def _raise_collision(self, t, samples, dist, cols, m):
+        k_min = np.argmin(dist, axis=1)
+        dmin = dist[np.arange(len(samples)), k_min]
+        bad = np.nonzero(dmin < m)[0]
+        if len(bad):
+            i = bad[0]
+            pair = self.collisions.pair_names[cols[k_min[i]]]
+            raise LimitViolation("collision", int(samples[i]), " vs ".join(pair), float(dmin[i]), m, t[samples[i]])

@@ -153,12 +153,20 @@ class CollisionModel:
         R, t = link_T[..., :3, :3], link_T[..., :3, 3]
         return (np.matmul(R, self._p0[:, :, None])[..., 0] + t, np.matmul(R, self._p1[:, :, None])[..., 0] + t)
 
-    def distances(self, q: np.ndarray) -> np.ndarray:
-        """Signed distance of every primitive pair: (N, P), order of ``pair_names``."""
+    def distances(self, q: np.ndarray, pairs: np.ndarray | None = None) -> np.ndarray:
+        """Signed distance of every primitive pair: (N, P), order of ``pair_names``; or only of the pair indices
+        ``pairs`` (sorted, into ``pair_names``): (N, len(pairs))."""
         w0, w1 = self._segments(q)
-        i, j = self._cc[:, 0], self._cc[:, 1]
+        cc, cb = self._cc, self._cb
+        if pairs is not None:
+            pairs = np.asarray(pairs, dtype=int)
+            split = np.searchsorted(pairs, len(cc))
+            cc, cb = cc[pairs[:split]], cb[pairs[split:] - len(cc)]
+        i, j = cc[:, 0], cc[:, 1]
         d_cc = segment_distance(w0[:, i], w1[:, i], w0[:, j], w1[:, j]) - self._r[i] - self._r[j]
-        i, k = self._cb[:, 0], self._cb[:, 1]
+        if not len(cb):
+            return d_cc
+        i, k = cb[:, 0], cb[:, 1]
         d_cb = segment_box_distance(w0[:, i], w1[:, i], self._box_lo[k], self._box_hi[k],
                                     refine_below_m=self.exact_below_m + self._r[i]) - self._r[i]
         return np.concatenate([d_cc, d_cb], axis=1)
