@@ -78,16 +78,24 @@ def track_line(ik: IK, lines: dict[str, Line], q_start: np.ndarray, pos_tol_m: f
     lams, qs = [0.0], [np.asarray(q_start, float)]
     step = 1.0
     probe = (0.5, 0.25, 0.75)  # the middle deviates most: test it first
+    pending = None  # (lambda, IKResult): a solution farther on whose chord from the last knot deviated too much
     while lams[-1] < 1.0:
         la = lams[-1]
         lb = min(1.0, la + step)
-        target = {arm: line(lb) for arm, line in lines.items()}
-        seed = qs[-1]
-        # extrapolate along the last chord: fewer IK iterations (not with the hard collision constraint, whose QP
-        # needs a collision-free seed)
-        if not collisions and len(qs) > 1:
-            seed = qs[-1] + (qs[-1] - qs[-2]) * ((lb - la) / (lams[-1] - lams[-2]))
-        r = ik.solve_raw(target, seed, collisions=collisions)
+        if pending is not None and lb >= pending[0] - 1e-12:  # reached it again: reuse its IK solution
+            lb, r = pending
+            target = {arm: line(lb) for arm, line in lines.items()}
+        else:
+            target = {arm: line(lb) for arm, line in lines.items()}
+            seed = qs[-1]
+            # fewer IK iterations from a seed near the answer: interpolate toward the pending solution, else
+            # extrapolate along the last chord (not with the hard collision constraint: its QP needs a
+            # collision-free seed)
+            if pending is not None:
+                seed = qs[-1] + (pending[1].q - qs[-1]) * ((lb - la) / (pending[0] - la))
+            elif not collisions and len(qs) > 1:
+                seed = qs[-1] + (qs[-1] - qs[-2]) * ((lb - la) / (lams[-1] - lams[-2]))
+            r = ik.solve_raw(target, seed, collisions=collisions)
         ok = ik.converged(r)
         worst = 0.0  # largest deviation / tolerance seen
         if ok:
@@ -106,7 +114,11 @@ def track_line(ik: IK, lines: dict[str, Line], q_start: np.ndarray, pos_tol_m: f
             lams.append(lb)
             qs.append(r.q)
             step = min(1.0, step * 2.0)
+            if pending is not None and pending[0] <= lb:
+                pending = None
             continue
+        # a converged, jump-free solution rejected only for its chord: keep it for later (fast path only)
+        pending = (lb, r) if not collisions and ik.converged(r) and worst > 1.0 else None
         if lb - la <= min_step:
             if not ik.converged(r):
                 raise IKError(target, r.residual, f"failed on the straight line at lambda={lb:.3f}")
