@@ -83,9 +83,24 @@ def _tree_params(trial: Trial):
 SETTLE_S = 3.0  # robot time the cloth rests before it is judged (the reference pauses 3 s after a fold)
 
 
-def judge(world, perception, garment: str, instruction: str) -> tuple[dict, bytes]:
-    """The fold-success verdict of the world's state after ``SETTLE_S`` (``{"error": ...}`` when it cannot be
-    judged) and a PNG of the final image: the mask outline (green) and the fitted target silhouette (red)."""
+def retract(world, motion, garment: str) -> str:
+    """Open the grippers and send the arms home so the camera sees the garment as a reviewer would ('' or why
+    not). Not part of the episode's robot time."""
+    if motion is None:
+        return "no motion backend"
+    try:
+        from skills.base import SkillContext
+        from skills.home import Home, HomeAction
+
+        res = Home().run(HomeAction(), SkillContext(robot=world.robot, motion=motion, world=world, garment=garment))
+        return "" if getattr(res, "ok", True) else f"home: {getattr(res, 'reason', res)}"
+    except Exception as e:  # judging goes on with the arms where they are
+        return f"home: {type(e).__name__}: {e}"
+
+
+def judge(world, perception, garment: str, instruction: str, motion=None) -> tuple[dict, bytes]:
+    """Retract the arms, let the cloth settle ``SETTLE_S``, then the fold-success verdict (``{"error": ...}`` when
+    it cannot be judged) and a PNG of the final image: the mask outline (green), the fitted target (red)."""
     import cv2
     import numpy as np
 
@@ -94,6 +109,7 @@ def judge(world, perception, garment: str, instruction: str) -> tuple[dict, byte
     gt = getattr(world, "ground_truth", None)
     if gt is None:
         return {"error": "no ground truth (not a simulated world)"}, b""
+    retracted = retract(world, motion, garment)
     world.robot.wait(SETTLE_S)
     obs = world.camera.capture()
     mask = np.asarray(perception.segment(obs), bool)
@@ -108,7 +124,7 @@ def judge(world, perception, garment: str, instruction: str) -> tuple[dict, byte
         for m, colour in ((sil, (0, 0, 255)), (mask, (0, 200, 0))):
             cs, _ = cv2.findContours(m.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
             cv2.drawContours(img, cs, -1, colour, 1)
-        out = v.to_dict()
+        out = {**v.to_dict(), "retract": retracted}
     except FoldRuleError as e:
         out = {"error": str(e)}
     return out, cv2.imencode(".png", img)[1].tobytes()
@@ -141,7 +157,7 @@ def run_trial(trial: Trial) -> dict:
         m.episode = trial.index
         rec.update(m.to_dict())
         rec["fold_rule"], rec["final_png"] = judge(world, perception, trial.garment,
-                                                   trial.judge_with or instruction)
+                                                   trial.judge_with or instruction, motion)
         rule_ok = rec["fold_rule"].get("success")
         within_h = m.steps <= trial.horizon
         rec["success"] = bool(m.folded and within_h and (rule_ok if "error" not in rec["fold_rule"] else
