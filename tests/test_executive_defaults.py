@@ -215,3 +215,15 @@ def test_default_command_runs_a_simulated_episode_to_a_terminal_status(garment, 
     [ep] = json.loads(out.read_text())["episodes"]
     assert ep["status"] in ("SUCCESS", "FAILURE") and ep["duration_s"] > 0 and ep["coverage"]
     assert ep["smoothing_actions"] >= 1 and all(0.0 <= c <= 1.0 for c in ep["coverage"])
+
+
+def test_default_policy_flings_when_pick_and_place_has_no_candidate(mock_towel):
+    """A place outside the image leaves models.heuristic without a pick-and-place candidate: fling, not FAILURE."""
+    from executive import components
+
+    policy = components.resolve("policy", "heuristic", world=None, use_reachability=False, fling_below=0.0,
+                                place_px=500.0)  # every place lies outside the 256x192 view
+    ctx = make_ctx(world=_NoTruthWorld(mock_towel.camera), garment="towel")
+    policy.bind(ctx)
+    mock_towel.reset_scene(3)
+    assert policy.act(mock_towel.camera.capture(), ctx).primitive == "fling"

@@ -34,7 +34,8 @@ class HeuristicPolicy(ModelPolicy):
     - coverage < ``fling_below``: fling at the two mask points farthest apart along the principal axis;
     - otherwise pick-and-place from the most folded-in side outwards.
     Candidates are filtered by the motion layer's reachability masks; when that leaves none, the unfiltered
-    candidate is returned (the skill then reports ``unreachable`` and the tree falls back to a move).
+    candidate is returned (the skill then reports ``unreachable`` and the tree falls back to a move); when even that
+    has none (a pick-and-place whose place lies outside the image), a fling.
     """
 
     def __init__(self, world: Any = None, garment: str = "", done_coverage: float = DONE_COVERAGE,
@@ -71,16 +72,24 @@ class HeuristicPolicy(ModelPolicy):
     def act(self, observation, ctx, primitive: str | None = None):
         if self.policy is None:
             self.bind(ctx)
+        # filtered by reachability; else unfiltered (the skill reports unreachable, the tree moves the garment);
+        # else a fling: a pick-and-place whose place lies outside the image has no candidate at all, and failing
+        # the same way on every look would use up the horizon without acting
+        attempts = [(self.reach, primitive)] + ([(None, primitive)] if self.reach is not None else [])
+        attempts += [(None, "fling")] if primitive != "fling" else []
+        saved, error, action = self.reach, None, None
         try:
-            action = super().act(observation, ctx, primitive)
-        except ValueError:
-            if self.reach is None:
-                raise
-            reach, self.reach = self.reach, None
-            try:
-                action = super().act(observation, ctx, primitive)  # unfiltered: the skill reports unreachable
-            finally:
+            for reach, prim in attempts:
                 self.reach = reach
+                try:
+                    action = super().act(observation, ctx, prim)
+                    break
+                except ValueError as e:
+                    error = e
+        finally:
+            self.reach = saved
+        if action is None:
+            raise error
         if action.primitive != "fling":
             return action
         extra = self._fling_alternatives(observation, action)
