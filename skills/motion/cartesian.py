@@ -71,8 +71,12 @@ class Line:
 
 def track_line(ik: IK, lines: dict[str, Line], q_start: np.ndarray, pos_tol_m: float = 0.002,
                rot_tol_rad: float = 0.02, max_jump_rad: float = 0.6, min_step: float = 1.0 / 256,
-               segment: int | None = None, collisions: bool = False) -> tuple[np.ndarray, np.ndarray]:
+               segment: int | None = None, collisions: bool = False,
+               inner_tol_scale: float = 5.0) -> tuple[np.ndarray, np.ndarray]:
     """Knots (lambda (K,), q (K, 14)) from q_start (lambda 0) to the lines' ends (lambda 1).
+
+    The end knot meets the IK tolerances (0.1 mm / 1 mrad); inner knots ``inner_tol_scale`` times them (0.5 mm /
+    5 mrad by default: the chord test below holds the whole joint path to ``pos_tol_m``/``rot_tol_rad`` anyway).
 
     ``collisions``: IK with PlaCo's self-collision constraint (slow: ~2 ms per iteration)."""
     lams, qs = [0.0], [np.asarray(q_start, float)]
@@ -95,8 +99,9 @@ def track_line(ik: IK, lines: dict[str, Line], q_start: np.ndarray, pos_tol_m: f
                 seed = qs[-1] + (pending[1].q - qs[-1]) * ((lb - la) / (pending[0] - la))
             elif not collisions and len(qs) > 1:
                 seed = qs[-1] + (qs[-1] - qs[-2]) * ((lb - la) / (lams[-1] - lams[-2]))
-            r = ik.solve_raw(target, seed, collisions=collisions)
-        ok = ik.converged(r)
+            r = ik.solve_raw(target, seed, collisions=collisions, tol_scale=1.0 if lb >= 1.0 else inner_tol_scale)
+        tol = 1.0 if lb >= 1.0 else inner_tol_scale
+        ok = ik.converged(r, tol)
         worst = 0.0  # largest deviation / tolerance seen
         if ok:
             dq = r.q - qs[-1]
@@ -118,9 +123,9 @@ def track_line(ik: IK, lines: dict[str, Line], q_start: np.ndarray, pos_tol_m: f
                 pending = None
             continue
         # a converged, jump-free solution rejected only for its chord: keep it for later (fast path only)
-        pending = (lb, r) if not collisions and ik.converged(r) and worst > 1.0 else None
+        pending = (lb, r) if not collisions and ik.converged(r, tol) and worst > 1.0 else None
         if lb - la <= min_step:
-            if not ik.converged(r):
+            if not ik.converged(r, tol):
                 raise IKError(target, r.residual, f"failed on the straight line at lambda={lb:.3f}")
             raise PlanRefused(f"joint path not continuous along the straight line near lambda={lb:.3f} "
                               f"(singularity or branch change)", segment)

@@ -135,8 +135,11 @@ class IK:
                 self.solver.remove_constraint(self._collision)
                 self._collision = None
 
-    def solve_raw(self, targets: dict[str, np.ndarray], seed: np.ndarray, collisions: bool = False) -> IKResult:
-        """Iterate from ``seed`` until converged or stalled; no error raised (see ``residual``)."""
+    def solve_raw(self, targets: dict[str, np.ndarray], seed: np.ndarray, collisions: bool = False,
+                  tol_scale: float = 1.0) -> IKResult:
+        """Iterate from ``seed`` until converged (tolerances x ``tol_scale``) or stalled; no error raised (see
+        ``residual``)."""
+        ptol, rtol = self.pos_tol_m * tol_scale, self.rot_tol_rad * tol_scale
         active = tuple(a for a in ARMS if a in targets)
         if not active:
             raise ValueError(f"no target given; valid keys: {ARMS}")
@@ -171,7 +174,7 @@ class IK:
                 self.robot.update_kinematics()
                 res = {a: pose_error(self.robot.get_T_world_frame(f), flat[a]) for a, f in frames.items()}
                 err = max(ep / self.pos_tol_m + eo / self.rot_tol_rad for ep, eo in res.values())
-                if all(ep <= self.pos_tol_m and eo <= self.rot_tol_rad for ep, eo in res.values()):
+                if all(ep <= ptol and eo <= rtol for ep, eo in res.values()):
                     break
                 if not polish and err < 50.0:  # within ~5 mm: drop the posture pull so it cannot bias the optimum
                     self.posture.configure("posture", "soft", 0.0)
@@ -187,8 +190,9 @@ class IK:
                 self._enable_collisions(False)
         return IKResult(q, res, it)
 
-    def converged(self, result: IKResult) -> bool:
-        return bool(result.residual) and all(ep <= self.pos_tol_m and eo <= self.rot_tol_rad for ep, eo in result.residual.values())
+    def converged(self, result: IKResult, tol_scale: float = 1.0) -> bool:
+        ptol, rtol = self.pos_tol_m * tol_scale, self.rot_tol_rad * tol_scale
+        return bool(result.residual) and all(ep <= ptol and eo <= rtol for ep, eo in result.residual.values())
 
     def solve(self, targets: dict[str, np.ndarray], seed: np.ndarray, collision_check=None) -> IKResult:
         """IK or :class:`IKError`. ``collision_check(q) -> min distance`` (m) enables collision avoidance: a solution
