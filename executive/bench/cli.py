@@ -128,5 +128,8 @@ def cmd_bench(a) -> int:
             "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "wall_s": time.perf_counter() - t0}
     write_results(out, meta, records, exp.horizon)
     print(table_md(records))
+    print(json.dumps({r["name"]: ({"skipped": True} if r["skipped"] else {
+        k: r["summary"][k] for k in ("trials", "success_rate", "smoothing_actions", "duration_s", "cycle_s", "fph",
+                                     "grasp_success")}) for r in records}))  # last line: the figures
     print(f"results: {out}/table.md, results.json, smoothing.png, timing.png", file=sys.stderr)
     return 0
