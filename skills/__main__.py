@@ -68,8 +68,51 @@ def _panel(world, gray: np.ndarray, label: str, poses=()) -> np.ndarray:
     return img
 
 
+def run_instruction(args) -> int:
+    """``fold --instruction NAME``: the whole instruction from the flat garment where the world lays it."""
+    import cv2
+
+    from skills import SkillContext
+    from skills.instruction_fold import fold_instruction
+    from skills.oracle import coverage
+    from skills.planning import make_motion_backend
+    from world.sim import make_sim_world
+
+    world = make_sim_world(args.garment, seed=args.seed)
+    ctx = SkillContext(robot=world.robot, motion=make_motion_backend(), rng=np.random.default_rng(args.seed),
+                       world=world, garment=args.garment)
+    world.lay_flat()
+    cov0 = coverage(world)
+    w0 = time.perf_counter()
+    rep = fold_instruction(ctx, args.instruction)
+    wall = time.perf_counter() - w0
+    cov1 = coverage(world)
+    panels = [_panel(world, g, f"{'flat' if k == 0 else f'after line {k}'}: {a} px")
+              for k, (g, a) in enumerate(zip(rep.frames, rep.area_px))]
+    cv2.imwrite(args.out, np.hstack(panels))
+    status = "ok" if rep.ok else "FAILED"
+    print(f"fold instruction {rep.instruction} (alternative {rep.alternative}) on {args.garment}: {status}")
+    for ln in rep.lines:
+        r = ln.result
+        moves = ", ".join(f"move {m.status} {m.robot_time_s:.1f} s" for m in ln.moves) or "no move"
+        print(f"  line {ln.index}: {'ok' if ln.ok else 'FAILED ' + ln.message[:160]}; {moves}; "
+              + (f"fold candidate {r.details.get('candidate')} {r.robot_time_s:.1f} s" if r else "no fold")
+              + "".join(f"; then single-arm {e.status} {e.reason.value} {e.robot_time_s:.1f} s" for e in ln.extra))
+    a0 = rep.area_px[0]
+    print("  mask area / flat: " + " -> ".join(f"{a / a0:.2f}" for a in rep.area_px)
+          + f"; coverage {cov0:.3f} -> {cov1:.3f}; robot {rep.robot_time_s:.1f} s, wall {wall:.0f} s; strip {args.out}")
+    print(json.dumps({"primitive": "fold", "instruction": rep.instruction, "ok": rep.ok,
+                      "lines_ok": sum(ln.ok for ln in rep.lines), "area_ratio": [round(a / a0, 3) for a in rep.area_px],
+                      "robot_s": round(rep.robot_time_s, 2), "wall_s": round(wall, 1)}))
+    world.close()
+    return 0 if rep.ok else 1
+
+
 def run(args) -> int:
     import cv2
+
+    if args.instruction:
+        return run_instruction(args)
 
     from skills import SkillContext, make_skill
     from skills.home import Home, HomeAction
@@ -119,6 +162,8 @@ def main(argv=None) -> int:
     r.add_argument("--garment", default="tshirt")
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--fold-index", type=int, default=0, help="fold: which oracle folding line")
+    r.add_argument("--instruction", default="",
+                   help="fold: run this whole instruction (e.g. tshirt) with perception in the loop")
     r.add_argument("--out", default="strip.png")
     args = ap.parse_args(argv)
     if args.primitive not in PRIMITIVES:
@@ -129,6 +174,9 @@ def main(argv=None) -> int:
     if args.garment not in garment_names():
         print(f"error: unknown garment {args.garment!r}; valid choices: {', '.join(garment_names())}",
               file=sys.stderr)
+        return 2
+    if args.instruction and args.primitive != "fold":
+        print("error: --instruction only applies to fold", file=sys.stderr)
         return 2
     return run(args)
 

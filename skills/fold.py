@@ -52,6 +52,13 @@ class FoldParams:
     # x ~ 0.2 m, the t-shirt's horizontal fold) the kept pick yaw is out of reach. The reference kept the pick yaw.
     fallback_apex_ratios: tuple[float, ...] = (0.25, 0.1)
     turn_wrist_fallback: bool = True
+    # The carry's arc stays below a ceiling near the body, z <= c0 + slope * (x - x0) (measured with our IK: the
+    # tool-down TCP reaches z = 0.146 m at x >= 0.21-0.23 m only), so a fold toward the robot keeps a high arc
+    # where it can instead of flattening all of it (a flat carry drags the garment).
+    # Off by default: clipping the short carries near the body flattened them too, and the t-shirt's second line
+    # then failed to plan (measured); the variant order below (a lower release before a flatter arc) does the job.
+    near_body_ceiling: tuple[float, float, float] | None = None  # e.g. (0.21, 0.13, 1.5): (x0 m, c0 m, slope)
+    arc_points: int = 3  # interior poses of the arc
     # ... and last the first fold's approach height: near the body (x < 0.21 m) the YuMi cannot hold the tool
     # vertical 0.15 m above the mattress (measured with our IK), which the third fold's h = 0.10 asks for.
     fallback_approach_height_m: float | None = 0.04
@@ -88,10 +95,12 @@ class Fold(Skill):
         grasps = {arm: grasp_waypoints(pick, p.grasp) for arm, (pick, _) in by_arm.items()}
         b.grasp(grasps, p.grasp, label="fold: grasp")
         b.plan.notes.update(arms=tuple(by_arm), approach_height_m=h)
-        ratios = (p.arc_apex_ratio, *p.fallback_apex_ratios)
-        variants = [(r, False, h) for r in ratios] + ([(r, True, h) for r in ratios] if p.turn_wrist_fallback else [])
-        if p.fallback_approach_height_m is not None and p.fallback_approach_height_m < h:
-            variants += [(r, t, p.fallback_approach_height_m) for r, t, _ in variants]
+        # a higher arc first (a flat carry drags the garment), then at each arc: the wrist kept, turned, and the
+        # same with the first fold's (lower) approach height
+        heights = [h] + ([p.fallback_approach_height_m] if p.fallback_approach_height_m is not None
+                         and p.fallback_approach_height_m < h else [])
+        turns = (False, True) if p.turn_wrist_fallback else (False,)
+        variants = [(r, t, hk) for r in (p.arc_apex_ratio, *p.fallback_apex_ratios) for hk in heights for t in turns]
         n_steps, q0, first = len(b.plan.steps), b.q.copy(), None
         for k, (ratio, turn, hk) in enumerate(variants):
             try:
@@ -101,7 +110,7 @@ class Fold(Skill):
                                         carry_rejected=str(first)[:200])
                 return b.plan
             except SkillFailure as f:
-                if f.reason not in (Reason.IK_FAILED, Reason.COLLISION):
+                if f.reason not in (Reason.IK_FAILED, Reason.COLLISION, Reason.UNREACHABLE):
                     raise
                 first = first or f
                 logging.getLogger(__name__).debug("fold carry variant %s rejected: %s", (ratio, turn, hk), f)
@@ -120,7 +129,12 @@ class Fold(Skill):
             yaw_end = end_yaw[arm] = (np.pi if yaw >= 0 else -np.pi) if turn_wrist else yaw
             start, over = top_down(x, y, z + h / 2, yaw), top_down(goal.x, goal.y, goal.z + h, yaw_end)
             apex = ratio * float(np.linalg.norm(over[:2, 3] - start[:2, 3]))
-            carry[arm] = [start, *(arc(start, over, apex) if apex > 0.005 else []), over,
+            mid = arc(start, over, apex, n=p.arc_points) if apex > 0.005 else []
+            if p.near_body_ceiling is not None:
+                x0, c0, slope = p.near_body_ceiling
+                for T in mid:
+                    T[2, 3] = max(min(T[2, 3], c0 + slope * (T[0, 3] - x0)), over[2, 3])
+            carry[arm] = [start, *mid, over,
                           top_down(goal.x, goal.y, goal.z + h / 2, yaw_end)]
         b.move("fold: carry over the line", p.carry_speed, **carry)
         for arm in by_arm:

@@ -4,9 +4,12 @@ facts 5.3 step 10), camera and perception in the loop: what ``python -m skills r
 Per line: re-image; if the garment touches the far edge (``too_far_for_folding``: bbox top < 80 full px and centroid
 above 0.65 of the frame), move it toward the robot (x only, the reference's move target with x_offset = -30) and
 shift the remaining lines by the same image translation; plan the fold with perception's folding heuristic; execute
-the first of [bimanual, one arm at each pick] that plans (``Fold.run_first``). If none plans
+the first of [bimanual, one arm at each pick] that plans (``Fold.run_first``); after a single-arm fold the
+other pick's single-arm fold follows. If none plans
 (``unreachable`` / ``ik_failed`` / ``collision``: nothing moved), shift the garment ``shift_step_m`` toward the robot
 when a pick is beyond ``far_pick_x_m``, or away when a place is nearer than ``near_place_x_m``, and try once more.
+Moving a folded garment drags its top layer (no cloth self-collision by default), so a shift is the last resort:
+when only a single-arm candidate plans, the other pick is folded by its arm right after it.
 
 The executive's tree does the same with its own leaves (executive/, trees/fold_lines.yaml); this loop is the
 skills-level demonstration and test, usable without the executive.
@@ -50,6 +53,7 @@ class LineReport:
     index: int
     result: SkillResult | None = None
     moves: list[SkillResult] = field(default_factory=list)
+    extra: list[SkillResult] = field(default_factory=list)  # the second single-arm fold after a single-arm one
     message: str = ""
 
     @property
@@ -64,6 +68,7 @@ class InstructionFoldReport:
     lines: list[LineReport]
     area_px: list[int]  # garment mask area before the first line and after each line (network px)
     robot_time_s: float
+    frames: list = field(default_factory=list)  # grey (H, W) u8 view before the first line and after each line
 
     @property
     def ok(self) -> bool:
@@ -127,6 +132,15 @@ class InstructionFolder:
         log.info("move by %s px: %s %s %s", plan.extra["shift"], res.status, res.reason.value, res.message[:300])
         return res, tuple(plan.extra["shift"]) if res.ok else (0.0, 0.0)
 
+    def shift_for(self, action: FoldAction) -> float:
+        """World-x shift (m) after no candidate planned: toward the robot if a pick is far, away if a place is near."""
+        p = self.params
+        picks = [q for q in (action.pick_1, action.pick_2) if q is not None]
+        places = [q for q in (action.place_1, action.place_2) if q is not None]
+        if max(q.x for q in picks) > p.far_pick_x_m:
+            return -p.shift_step_m
+        return p.shift_step_m if min(q.x for q in places) < p.near_place_x_m else 0.0
+
     def _shift_target(self, seg, obs, dx_m: float) -> tuple[float, float]:
         """Network pixel the centroid must go to for a world-x shift of ``dx_m`` (x only)."""
         from perception.camera import world_to_pixel
@@ -150,7 +164,7 @@ class InstructionFolder:
         reg = register(seg, inst)
         alt_index, alt = choose_alternative(inst, reg)
         lines = list(alt.lines)
-        reports, areas = [], [int(seg.area_px)]
+        reports, areas, frames = [], [int(seg.area_px)], [obs.gray]
         target = tuple(map(float, full_to_net_points(np.array(p.move_target_full_px, float))))
         fold = Fold(p.fold)
         for i in range(len(lines)):
@@ -170,12 +184,15 @@ class InstructionFolder:
                     break
                 cands = fold_candidates(plan, i, obs)
                 rep.result = fold.run_first(cands, ctx)
+                k = rep.result.details.get("candidate", 0)
+                if rep.result.ok and k >= 1 and len(cands) > 2:
+                    # one arm folded one pick; the other pick is folded with its arm next (no re-image: the
+                    # other corner of the fold-on-top part moved little)
+                    Home().run(HomeAction(), ctx)
+                    rep.extra.append(fold.run_first([c for j, c in enumerate(cands[1:], 1) if j != k], ctx))
                 if rep.result.ok or rep.result.reason not in PLANNING_REASONS or attempt or not p.shift_on_unreachable:
                     break
-                xs_pick = [c.x for a in cands[:1] for c in (a.pick_1, a.pick_2) if c is not None]
-                xs_place = [c.x for a in cands[:1] for c in (a.place_1, a.place_2) if c is not None]
-                dx = -p.shift_step_m if max(xs_pick) > p.far_pick_x_m else (
-                    p.shift_step_m if min(xs_place) < p.near_place_x_m else 0.0)
+                dx = self.shift_for(cands[0])
                 if dx == 0.0:
                     break
                 res, (du, dv) = self._move(ctx, seg, obs, self._shift_target(seg, obs, dx))
@@ -187,10 +204,12 @@ class InstructionFolder:
             if rep.result is not None and not rep.result.ok:
                 rep.message = f"{rep.result.reason.value}: {rep.result.message[:200]}"
             Home().run(HomeAction(), ctx)
-            areas.append(int(_observe(ctx)[1].area_px))
+            obs, seg = _observe(ctx)
+            areas.append(int(seg.area_px))
+            frames.append(obs.gray)
             if not rep.ok:
                 break
-        return InstructionFoldReport(inst.name, alt_index, reports, areas, ctx.robot.now() - t0)
+        return InstructionFoldReport(inst.name, alt_index, reports, areas, ctx.robot.now() - t0, frames)
 
 
 def fold_instruction(ctx: SkillContext, instruction: str = "tshirt",

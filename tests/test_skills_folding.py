@@ -1,0 +1,102 @@
+"""Fold fallbacks (robot-free) and the t-shirt instruction fold in the simulator (slow).
+
+Robot-free: a carry the motion layer cannot track is re-planned lower / with the wrist turned / with a lower release
+before the fold gives up; a fold nothing can plan fails in planning with the robot untouched; the shift rule of
+the instruction loop. Slow: the 3-line t-shirt instruction (trees/instructions/tshirt.yaml, registered by
+perception) from the flat t-shirt where the world lays it: every line executes, the garment ends well below its flat
+area and stays on the mattress.
+"""
+
+import numpy as np
+import pytest
+
+from skills import Fold, FoldAction, PlanarPose, Reason, SkillContext
+from skills.instruction_fold import InstructionFolder
+from skills.testing import FakeMotion, FakeRobot
+
+PICK_L, PLACE_L = PlanarPose(0.50, 0.15, np.pi, 0.045), PlanarPose(0.25, 0.15, np.pi, 0.04)
+PICK_R, PLACE_R = PlanarPose(0.50, -0.15, -np.pi, 0.045), PlanarPose(0.25, -0.15, -np.pi, 0.04)
+
+
+class HighCarryFails(FakeMotion):
+    """IK fails on carries that rise above ``z_max_m`` (the motion layer near the robot's body)."""
+
+    def __init__(self, z_max_m: float, **kw):
+        super().__init__(**kw)
+        self.z_max_m = z_max_m
+
+    def plan_segment(self, segment, q_start):
+        if "carry" in segment.label:
+            z = max(T[2, 3] for w in segment.waypoints.values() for T in w)
+            if z > self.z_max_m:
+                from skills.testing import FakeIKError
+
+                raise FakeIKError(f"carry apex {z:.3f} m out of reach")
+        return super().plan_segment(segment, q_start)
+
+
+def test_nominal_fold_keeps_the_reference_carry():
+    c = SkillContext(robot=FakeRobot(), motion=HighCarryFails(z_max_m=1.0))
+    plan = Fold().plan(FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R, fold_index=2), c)
+    assert "carry_variant" not in plan.notes
+
+
+def test_carry_falls_back_to_a_lower_release_then_a_flatter_arc():
+    # the nominal carry (h = 0.10, arc 0.5 x 0.25 m) peaks at ~0.24 m; under a 0.20 m cap the same arc with the
+    # first fold's release height (0.04) plans: a high arc is kept before the release is lowered ...
+    c = SkillContext(robot=FakeRobot(), motion=HighCarryFails(z_max_m=0.20))
+    v = Fold().plan(FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R, fold_index=2), c).notes["carry_variant"]
+    assert v["arc_apex_ratio"] == 0.5 and v["approach_height_m"] == pytest.approx(0.04)
+    # ... and a lower cap also flattens the arc
+    c = SkillContext(robot=FakeRobot(), motion=HighCarryFails(z_max_m=0.12))
+    v = Fold().plan(FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R, fold_index=2), c).notes["carry_variant"]
+    assert v["arc_apex_ratio"] < 0.5 and v["approach_height_m"] == pytest.approx(0.04)
+
+
+def test_fold_that_cannot_be_carried_fails_in_planning_without_moving():
+    robot = FakeRobot()
+    c = SkillContext(robot=robot, motion=HighCarryFails(z_max_m=0.05))
+    q0 = robot.joint_positions().copy()
+    res = Fold().run(FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R, fold_index=2), c)
+    assert not res.ok and res.reason in (Reason.IK_FAILED, Reason.UNREACHABLE) and "carry" in res.message
+    np.testing.assert_allclose(robot.joint_positions(), q0)
+
+
+def test_far_pick_beyond_the_workspace_is_unreachable():
+    c = SkillContext(robot=FakeRobot(), motion=FakeMotion())
+    res = Fold().run(FoldAction(PlanarPose(0.72, 0.1, np.pi, 0.045), PLACE_L), c)
+    assert not res.ok and res.reason == Reason.UNREACHABLE and "outside the workspace" in res.message
+
+
+@pytest.mark.parametrize("pick_x, place_x, expect", [(0.56, 0.30, -0.05), (0.45, 0.20, 0.05), (0.45, 0.30, 0.0)])
+def test_shift_rule_after_nothing_planned(pick_x, place_x, expect):
+    a = FoldAction(PlanarPose(pick_x, 0.1, np.pi), PlanarPose(place_x, 0.1, np.pi))
+    assert InstructionFolder().shift_for(a) == pytest.approx(expect)
+
+
+@pytest.mark.slow
+def test_tshirt_instruction_folds_all_three_lines():
+    pytest.importorskip("placo")
+    pytest.importorskip("pybullet")
+    import torch
+
+    torch.set_num_threads(1)
+    from skills.instruction_fold import fold_instruction
+    from skills.planning import make_motion_backend
+    from world.sim import make_sim_world
+    from world.types import MATTRESS_TOP_Z_M
+
+    w = make_sim_world("tshirt", seed=0)
+    try:
+        w.lay_flat()  # where the world lays the smoothed shirt: too far for the first line (the loop moves it)
+        c = SkillContext(robot=w.robot, motion=make_motion_backend(), rng=np.random.default_rng(0), world=w)
+        rep = fold_instruction(c, "tshirt")
+        assert rep.ok, [ln.message for ln in rep.lines]
+        assert len(rep.lines) == 3
+        assert rep.lines[0].moves and rep.lines[0].moves[0].ok  # the move heuristic ran before line 1
+        ratio = np.array(rep.area_px) / rep.area_px[0]
+        assert ratio[-1] < 0.6 and np.all(np.diff(ratio) < 0.05), ratio
+        X = w.ground_truth.node_positions()
+        assert np.all(X[:, 2] > MATTRESS_TOP_Z_M - 0.01) and np.all(np.abs(X[:, 1]) < 0.6)
+    finally:
+        w.close()
