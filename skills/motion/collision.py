@@ -113,6 +113,7 @@ class CollisionModel:
 
     def __init__(self, fk: BatchFK, pairs_path: str | Path, exact_below_m: float = 0.05):
         self.exact_below_m = exact_below_m  # body distances above this are cheap lower bounds
+        self._gripper_cache: dict = {}
         pairs = [tuple(p) for p in json.loads(Path(pairs_path).read_text())]
         self.fk = fk
         caps: list[tuple[str, np.ndarray, np.ndarray, float]] = []
@@ -181,24 +182,11 @@ class CollisionModel:
         """(N,) signed clearance of ``arm``'s gripper (tool0 + fingers) placed at the TCP poses ``T_world_tcp``
         (N, 4, 4) from the body and from the other arm standing at ``q_rest`` (14,). Needs no IK: the gripper's pose
         is fixed by the TCP pose (used by the reachability masks)."""
-        side = arm[0]
-        grip = {f"{arm}_tool0", f"gripper_{side}_finger_r", f"gripper_{side}_finger_l"}
-        tcp = f"{arm}_tcp"
-        frames = self.fk.frames(q_rest[None], self.links + [tcp])
-        T_tcp_inv = np.linalg.inv(frames[tcp][0])
-        gi = [k for k, name in enumerate(self._cap_link) if name in grip]
-        other = "right" if arm == "left" else "left"
-        oi = [k for k, name in enumerate(self._cap_link) if _arm_of(name) == other]
-        # gripper capsules in the TCP frame, then at every target
-        T_rel = np.stack([T_tcp_inv @ frames[self._cap_link[k]][0] for k in gi])  # (G, 4, 4)
+        gi, T_rel, o0, o1, oi = self._gripper_setup(arm, np.asarray(q_rest, dtype=float))
         Tg = np.asarray(T_world_tcp)[:, None] @ T_rel[None]  # (N, G, 4, 4)
         R, t = Tg[..., :3, :3], Tg[..., :3, 3]
         g0 = np.matmul(R, self._p0[gi][:, :, None])[..., 0] + t
         g1 = np.matmul(R, self._p1[gi][:, :, None])[..., 0] + t
-        # the other arm at rest (world end points)
-        To = np.stack([frames[self._cap_link[k]][0] for k in oi])
-        o0 = np.einsum("cij,cj->ci", To[:, :3, :3], self._p0[oi]) + To[:, :3, 3]
-        o1 = np.einsum("cij,cj->ci", To[:, :3, :3], self._p1[oi]) + To[:, :3, 3]
         rg, ro = self._r[gi], self._r[oi]
         d_arm = segment_distance(g0[:, :, None], g1[:, :, None], o0[None, None], o1[None, None]) \
             - rg[None, :, None] - ro[None, None]
@@ -206,3 +194,26 @@ class CollisionModel:
         d_body = segment_box_distance(g0[:, :, None], g1[:, :, None], lo, hi,
                                       refine_below_m=self.exact_below_m + rg[None, :, None]) - rg[None, :, None]
         return np.minimum(d_arm.min(axis=(1, 2)), d_body.min(axis=(1, 2)))
+
+    def _gripper_setup(self, arm: str, q_rest: np.ndarray) -> tuple:
+        """What :meth:`gripper_clearance` needs that depends only on (arm, q_rest): the gripper capsules in the TCP
+        frame and the other arm's capsules at rest (cached: the masks call it thousands of times)."""
+        key = (arm, q_rest.tobytes())
+        cache = self._gripper_cache
+        if key not in cache:
+            side = arm[0]
+            grip = {f"{arm}_tool0", f"gripper_{side}_finger_r", f"gripper_{side}_finger_l"}
+            tcp = f"{arm}_tcp"
+            frames = self.fk.frames(q_rest[None], self.links + [tcp])
+            T_tcp_inv = np.linalg.inv(frames[tcp][0])
+            gi = [k for k, name in enumerate(self._cap_link) if name in grip]
+            other = "right" if arm == "left" else "left"
+            oi = [k for k, name in enumerate(self._cap_link) if _arm_of(name) == other]
+            T_rel = np.stack([T_tcp_inv @ frames[self._cap_link[k]][0] for k in gi])  # (G, 4, 4)
+            To = np.stack([frames[self._cap_link[k]][0] for k in oi])  # the other arm at rest (world end points)
+            o0 = np.einsum("cij,cj->ci", To[:, :3, :3], self._p0[oi]) + To[:, :3, 3]
+            o1 = np.einsum("cij,cj->ci", To[:, :3, :3], self._p1[oi]) + To[:, :3, 3]
+            if len(cache) > 16:
+                cache.clear()
+            cache[key] = (gi, T_rel, o0, o1, oi)
+        return cache[key]

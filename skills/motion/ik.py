@@ -47,7 +47,8 @@ def pose_error(T_a: np.ndarray, T_b) -> tuple[float, float]:
     a = T_a.ravel().tolist()
     b = T_b if isinstance(T_b, list) else np.asarray(T_b).ravel().tolist()
     ep = math.sqrt((a[3] - b[3]) ** 2 + (a[7] - b[7]) ** 2 + (a[11] - b[11]) ** 2)
-    tr = sum(a[i] * b[i] for i in (0, 1, 2, 4, 5, 6, 8, 9, 10))  # trace(Ra^T Rb)
+    tr = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[4] * b[4] + a[5] * b[5] + a[6] * b[6]
+          + a[8] * b[8] + a[9] * b[9] + a[10] * b[10])  # trace(Ra^T Rb), unrolled (called per IK iteration)
     return ep, math.acos(min(1.0, max(-1.0, (tr - 1.0) / 2.0)))
 
 
