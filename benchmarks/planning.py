@@ -45,6 +45,28 @@ def primitive(rng) -> list[Waypoint]:
             Waypoint(lifted(carry[0], 0.05), lifted(carry[1], 0.05), FULL_SPEED, "retreat")]
 
 
+def _phase_timers(mp) -> dict[str, list]:
+    """Wrap the planner's three stages with CPU timers (this thread's time): line tracking (IK), TOPP-RA timing,
+    the limit check. Returns {name: [seconds accumulated]} (reset it per plan)."""
+    import skills.motion.planner as planner_mod
+
+    acc = {"ik": [0.0], "timing": [0.0], "check": [0.0]}
+
+    def timed(fn, key):
+        def run(*a, **k):
+            t = time.thread_time()
+            try:
+                return fn(*a, **k)
+            finally:
+                acc[key][0] += time.thread_time() - t
+        return run
+
+    planner_mod.track_line = timed(planner_mod.track_line, "ik")
+    planner_mod.time_path = timed(planner_mod.time_path, "timing")
+    mp.checker.check = timed(mp.checker.check, "check")
+    return acc
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=60)
@@ -60,8 +82,12 @@ def main(argv=None) -> int:
             mp.plan_cartesian(p, HOME_Q)
         except MotionError:
             pass
+    phases = _phase_timers(mp)
     times, cpu, durations, fails = [], [], [], []
+    split = {k: [] for k in phases}
     for p in prims:
+        for k in phases:
+            phases[k][0] = 0.0
         t, c = time.perf_counter(), time.process_time()
         try:
             tr = mp.plan_cartesian(p, HOME_Q)
@@ -71,6 +97,8 @@ def main(argv=None) -> int:
         times.append((time.perf_counter() - t) * 1e3)
         cpu.append((time.process_time() - c) * 1e3)
         durations.append(tr.duration_s)
+        for k in phases:
+            split[k].append(phases[k][0] * 1e3)
     times = np.array(times)
     load = os.getloadavg()[0]
     mask_s = mask_cpu_s = None
@@ -89,6 +117,7 @@ def main(argv=None) -> int:
     print(f"{'plan time median (ms)':32s} {np.median(times):.1f}")
     print(f"{'plan time p95 (ms)':32s} {np.percentile(times, 95):.1f}")
     print(f"{'plan CPU time median (ms)':32s} {np.median(cpu):.1f}   (load average {load:.1f} on {os.cpu_count()} cores)")
+    print(f"{'  of which CPU (ms, medians)':32s} " + ", ".join(f"{k} {np.median(v):.1f}" for k, v in split.items()))
     print(f"{'robot time per primitive (s)':32s} {np.median(durations):.2f}")
     if mask_s is not None:
         print(f"{'mask build, 2 x 20 masks (s)':32s} {mask_s:.1f} wall, {mask_cpu_s:.1f} CPU "
@@ -98,6 +127,8 @@ def main(argv=None) -> int:
                       "mask_build_s": None if mask_s is None else round(mask_s, 1),
                       "plan_cpu_ms_median": round(float(np.median(cpu)), 2),
                       "mask_build_cpu_s": None if mask_s is None else round(mask_cpu_s, 1),
+                      "plan_cpu_ms_p95": round(float(np.percentile(cpu, 95)), 2),
+                      **{f"{k}_cpu_ms_median": round(float(np.median(v)), 2) for k, v in split.items()},
                       "load_average": round(load, 1),
                       "planned": len(times), "refused": len(fails),
                       "robot_time_s_median": round(float(np.median(durations)), 3)}))
