@@ -55,8 +55,8 @@ _CHILD = textwrap.dedent("""
     world.connect()
     print("ports", world.robot.egm_ports["left"], world.robot.egm_ports["right"], flush=True)
     sys.stdin.readline()
-    world.robot.execute(traj)
-    print("finished without being stopped", flush=True)
+    res = world.robot.execute(traj)
+    print("finished without being stopped:", res.ok, res.reason, res.details.get("message"), flush=True)
 """)
 
 
@@ -64,7 +64,10 @@ _CHILD = textwrap.dedent("""
 def test_sigterm_mid_motion_stops_egm_and_rapid_before_exit(tmp_path):
     arms = {"left": FakeEgmArm(HOME_LEFT), "right": FakeEgmArm(HOME_RIGHT)}
     rws = FakeRws(arms)
-    cfg = write_config(tmp_path, rws.url, **{"safety.speed_ratio": 0.2})
+    # The fakes run in this (possibly starved) process: generous watchdog/start timeouts so that only the SIGTERM
+    # can end the child's 100 s motion early; its stop path is what is under test.
+    cfg = write_config(tmp_path, rws.url, **{"safety.speed_ratio": 0.2, "egm.watchdog_timeout_s": 5.0,
+                                             "egm.start_timeout_s": 10.0})
     traj = _checked(min_jerk(HOME_Q, HOME_Q + 0.3, 20.0))  # the motion layer's check, here in the parent
     np.savez(tmp_path / "traj.npz", t_s=traj.t_s, q=traj.q, qd=traj.qd, fp=traj.checked_fingerprint)
     script = _CHILD.format(traj=str(tmp_path / "traj.npz"), cfg=cfg.source_path)
@@ -76,7 +79,7 @@ def test_sigterm_mid_motion_stops_egm_and_rapid_before_exit(tmp_path):
         arms["left"].target, arms["right"].target = ("127.0.0.1", int(line[1])), ("127.0.0.1", int(line[2]))
         child.stdin.write("go\n")
         child.stdin.flush()
-        for _ in range(500):  # bounded: up to 5 s for the motion to get going
+        for _ in range(1500):  # bounded: up to 15 s for the motion to get going (loaded machine)
             if len(arms["left"].records) >= 50:
                 break
             time.sleep(0.01)
@@ -95,9 +98,10 @@ def test_sigterm_mid_motion_stops_egm_and_rapid_before_exit(tmp_path):
         rws.close()
         for a in arms.values():
             a.close()
-    assert child.returncode == 128 + signal.SIGTERM and "finished" not in out
+    report = f"exit code {child.returncode}\n--- child stdout:\n{out}\n--- child stderr:\n{err}"
+    assert child.returncode == 128 + signal.SIGTERM and "finished" not in out, report
     posts = [c for c in rws.calls if c[0] == "POST"]
     egm_stop = [i for i, c in enumerate(posts) if c[1].endswith("/EGM_STOP") and c[2].get("lvalue") == "1"]
     rapid_stop = [i for i, c in enumerate(posts) if c[1] == "rw/rapid/execution" and c[2].get("stopmode") == "stop"]
-    assert egm_stop and rapid_stop and egm_stop[0] < rapid_stop[0], err
-    assert "stopping the arms: SystemExit" in err
+    assert egm_stop and rapid_stop and egm_stop[0] < rapid_stop[0], report
+    assert "stopping the arms: SystemExit" in err, report

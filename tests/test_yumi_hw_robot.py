@@ -280,3 +280,62 @@ def test_lagging_feedback_stops(tmp_path):
         assert r.stopped_cleanly()
     finally:
         r.close()
+
+
+class _SwallowingSocket:
+    """An EGM socket whose ``call`` (sendto / recvfrom) is hit by a signal on its ``at``-th use: the handler's
+    exception is raised inside abb-robot-client's bare ``except:``, which swallows it (as under load, for real)."""
+
+    def __init__(self, sock, call: str, at: int, signum: int):
+        self._sock, self._call, self._at, self._signum, self.uses = sock, call, at, signum, 0
+
+    def __getattr__(self, name):
+        fn = getattr(self._sock, name)
+        if name != self._call:
+            return fn
+
+        def hit(*args):
+            self.uses += 1
+            if self.uses == self._at:
+                from world.yumi_hw import safety
+                safety._unwind(self._signum, None)
+            return fn(*args)
+        return hit
+
+
+@pytest.mark.parametrize("call", ["sendto", "recvfrom"])
+def test_sigterm_swallowed_in_the_last_egm_call_is_raised_after_the_stop(rig, call):
+    """The signal lands in the bare ``except:`` of send_to_robot (the stream then sees a failed send) or of
+    receive_from_robot (a silent arm): the motion must still end in SystemExit(143) after EGM and RAPID stop,
+    never in an ExecutionResult."""
+    import signal
+    robot = rig.connect()
+    egm = robot.channels["left"]._egm
+    egm.socket = _SwallowingSocket(egm.socket, call, 40, signal.SIGTERM)
+    with pytest.raises(SystemExit) as info:
+        robot.execute(_checked(min_jerk(HOME_Q, GOAL, 1.0)))
+    assert info.value.code == 128 + signal.SIGTERM and egm.socket.uses >= 40
+    assert rig.stopped_cleanly() and "SystemExit" in robot.fault
+
+
+def test_signal_during_the_stop_does_not_skip_rapid_stop(rig):
+    """A fault's stop path interrupted by SIGTERM at its EGM stop still stops RAPID, then exits."""
+    import signal
+    from world.yumi_hw import safety
+    robot = rig.connect()
+    egm_stop = robot.controller.egm_stop
+
+    def interrupted_egm_stop():
+        egm_stop()
+        safety._unwind(signal.SIGTERM, None)
+    robot.controller.egm_stop = interrupted_egm_stop
+    def cut(cycle, t, q):
+        if cycle == 20:
+            rig.arms["left"].motors_on = False
+    robot.on_cycle = cut
+    try:
+        with pytest.raises(SystemExit):
+            robot.execute(_checked(min_jerk(HOME_Q, GOAL, 1.0)))
+    finally:
+        robot.controller.egm_stop = egm_stop
+    assert rig.stopped_cleanly() and "motors are off" in robot.fault

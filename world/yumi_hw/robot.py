@@ -98,9 +98,10 @@ class YumiRobot(Robot):
         self._connected = False
         try:
             if not self.dry_run:
-                self._best_effort("EGM stop", self.controller.egm_stop)
+                steps = [("EGM stop", self.controller.egm_stop)]
                 if self.cfg.controller.stop_rapid_on_close:
-                    self._best_effort("RAPID stop", self.controller.stop_rapid)
+                    steps.append(("RAPID stop", self.controller.stop_rapid))
+                self._stop_steps(steps)
         finally:
             for ch in self.channels.values():
                 ch.close()
@@ -110,8 +111,12 @@ class YumiRobot(Robot):
     def _at_exit(self) -> None:
         if self._connected and not self.dry_run:
             log.warning("process exits with the YuMi connected: stopping EGM and RAPID")
-            self._best_effort("EGM stop", self.controller.egm_stop)
-            self._best_effort("RAPID stop", self.controller.stop_rapid)
+            try:
+                self._stop_steps([("EGM stop", self.controller.egm_stop),
+                                  ("RAPID stop", self.controller.stop_rapid)])
+            finally:
+                self.disconnect()
+            return
         self.disconnect()
 
     def _best_effort(self, what: str, fn) -> bool:
@@ -122,13 +127,26 @@ class YumiRobot(Robot):
             log.error("%s failed: %s", what, e)
             return False
 
+    def _stop_steps(self, steps) -> None:
+        """Try every stop step in order, even if a signal (Ctrl-C, SIGTERM) interrupts one: its exception is raised
+        after the last step, never lost."""
+        interrupted: BaseException | None = None
+        for what, fn in steps:
+            try:
+                self._best_effort(what, fn)
+            except BaseException as e:  # noqa: B902 -- KeyboardInterrupt/SystemExit: finish stopping first
+                log.error("%s interrupted by %s; going on stopping", what, type(e).__name__)
+                interrupted = interrupted or e
+        if interrupted is not None:
+            safety.clear_pending()
+            raise interrupted
+
     def emergency_stop(self, why: str) -> None:
         """Hold the arms where they are, stop EGM, stop RAPID; the robot then refuses motions until reconnected."""
         log.error("stopping the arms: %s", why)
         self.fault = why
-        self._best_effort("EGM hold", lambda: hold(self.channels, 3, 2 * self.cfg.egm.period_s))
-        self._best_effort("EGM stop", self.controller.egm_stop)
-        self._best_effort("RAPID stop", self.controller.stop_rapid)
+        self._stop_steps([("EGM hold", lambda: hold(self.channels, 3, 2 * self.cfg.egm.period_s)),
+                          ("EGM stop", self.controller.egm_stop), ("RAPID stop", self.controller.stop_rapid)])
 
     # -- motion -------------------------------------------------------------------------------------------------
     def joint_positions(self) -> np.ndarray:
@@ -159,14 +177,23 @@ class YumiRobot(Robot):
                 ch.drain()  # forget feedback queued before this motion
             self.controller.egm_start()
             res = stream(self.channels, traj, self.cfg.egm, self.cfg.safety.speed_ratio, self._cycle)
+            # A signal swallowed by abb-robot-client's bare ``except:`` in its last sendto/recvfrom shows up as a
+            # failed send or a silent arm, and the stream returns normally: it is raised here, not turned into
+            # an ExecutionResult.
+            safety.raise_pending()
             if res.ok or res.reason == "refused":
                 self.controller.egm_stop()
+                safety.raise_pending()
         except BaseException as e:  # exceptions, Ctrl-C, SIGTERM: stop first, then let it propagate
             safety.clear_pending()
-            self.emergency_stop(f"{type(e).__name__} during the motion: {e}")
+            try:
+                self.emergency_stop(f"{type(e).__name__} during the motion: {e}")
+            except BaseException as during_stop:  # a second signal during the stop: the first one still ends it
+                log.error("stop interrupted by %s (after every stop step)", type(during_stop).__name__)
             raise
         if not (res.ok or res.reason == "refused"):
-            self.emergency_stop(res.message)
+            self.emergency_stop(res.message)  # raises a signal that arrives during the stop, after the stop
+            safety.raise_pending()  # ... or one that the hold's EGM calls swallowed
         errors = []
         self._best_effort("read event log", lambda: errors.extend(self.controller.new_errors()))
         return ExecutionResult(ok=res.ok, reason=res.reason, duration_s=res.controller_time_s, q_final=res.q_final,
