@@ -31,7 +31,8 @@ def _unwind(signum, frame):
 
 def raise_pending() -> None:
     """Raise again a signal's exception that a bare ``except:`` swallowed (abb-robot-client 0.4.0 wraps its EGM
-    ``recvfrom``/``sendto`` in one). The streaming loop calls this every cycle."""
+    ``recvfrom``/``sendto`` in one). The streaming loop calls this every cycle, and ``execute`` after the stream
+    and after its stop path (a swallowed ``sendto`` ends the stream early as a failed send)."""
     if _pending:
         raise _pending.pop()
 
