@@ -39,8 +39,9 @@ class TwoSecondFoldParams:
     pinch_depth_m: float = 0.014  # ... and this far below the surface: a pinch from the top
     pinch_approach_m: float = 0.06
     pinch_roll_rad: float = 0.85  # right wrist roll about tool x after pinching
-    carry_height_m: float = 0.20  # left arm passes this high above the midpoint (reference 0.10) ...
+    carry_height_m: float = 0.25  # left arm passes this high above the midpoint (reference 0.10) ...
     carry_side_m: float = 0.12  # ... and this far beside it, away from the pinch (our capsule model is fatter)
+    sequential_to_hang: bool = True  # reference: both arms in one synchronised move (collides in our model)
     regrasp_open_offset_m: float = 0.01  # release p1 at p2 + this along tool x, rolled by ...
     regrasp_open_roll_rad: float = 0.2
     regrasp_close_offset_m: float = 0.04  # ... then close this far along tool x, pitched by ...
@@ -52,7 +53,9 @@ class TwoSecondFoldParams:
     shake_cycles: int = 10
     shake_dx_m: tuple[float, float] = (-0.02, -0.03)  # left, right shake offsets in x ...
     shake_dz_m: float = 0.03  # ... and z; roll 0.15, pitch 0.1, yaw 0.1 (reference)
-    put_down: tuple[tuple[float, float], ...] = ((0.31, 0.25), (0.51, 0.05))  # (x, z) at fling speed
+    # (x, z) at fling speed; reference (0.31, 0.25), (0.51, 0.05): the hands 11 cm apart cannot reach x 0.49 at
+    # z 0.07 with our IK (measured), so the sweep ends 4 cm nearer and 1 cm higher
+    put_down: tuple[tuple[float, float], ...] = ((0.31, 0.25), (0.47, 0.06))
     retreat_up_m: float = 0.06
     settle_after_release_s: float = 0.5
 
@@ -105,9 +108,16 @@ class TwoSecondFold(Skill):
         yl, yr = d / 2 - p.hang_half_width_inset_m + 0.0, -(d / 2 - p.hang_half_width_inset_m)
         xl, xr, zl = p.hang_low
         xh, zh = p.hang_high
-        b.move("2s: to hang", MOVE_CLOTHES_SPEED, free_space=True,
-               left=[over, top_down(xl, yl, zl, np.pi / 2 + 0.4)],
-               right=[tool(rolled, z=-0.05), top_down(xr, yr, zl, -np.pi / 2)])
+        if p.sequential_to_hang:  # one arm at a time: moving together, the left arm's wrist sweeps the right's
+            b.move("2s: to hang (lift)", MOVE_CLOTHES_SPEED, free_space=True, left=over, right=tool(rolled, z=-0.05))
+            b.move("2s: to hang (right)", MOVE_CLOTHES_SPEED, free_space=True,
+                   right=top_down(xr, yr, zl, -np.pi / 2))
+            b.move("2s: to hang (left)", MOVE_CLOTHES_SPEED, free_space=True,
+                   left=top_down(xl, yl, zl, np.pi / 2 + 0.4))
+        else:
+            b.move("2s: to hang", MOVE_CLOTHES_SPEED, free_space=True,
+                   left=[over, top_down(xl, yl, zl, np.pi / 2 + 0.4)],
+                   right=[tool(rolled, z=-0.05), top_down(xr, yr, zl, -np.pi / 2)])
         b.move("2s: hang", FULL_SPEED, free_space=True, left=hand_pose(xh, yl, zh, 0.0), right=hand_pose(xh, yr, zh, 0.0))
         b.check_hold("left", "right", label="hanging")
         base_l, base_r = hand_pose(xh, yl, zh, 0.0), hand_pose(xh, yr, zh, 0.0)
