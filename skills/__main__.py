@@ -78,7 +78,7 @@ def run_instruction(args) -> int:
     from skills.planning import make_motion_backend
     from world.sim import make_sim_world
 
-    world = make_sim_world(args.garment, seed=args.seed)
+    world = make_sim_world(args.garment, seed=args.seed, self_collision=args.self_collision)
     ctx = SkillContext(robot=world.robot, motion=make_motion_backend(), rng=np.random.default_rng(args.seed),
                        world=world, garment=args.garment)
     world.lay_flat()
@@ -120,7 +120,7 @@ def run(args) -> int:
     from skills.planning import make_motion_backend
     from world.sim import make_sim_world
 
-    world = make_sim_world(args.garment, seed=args.seed)
+    world = make_sim_world(args.garment, seed=args.seed, self_collision=args.self_collision)
     rng = np.random.default_rng(args.seed)
     ctx = SkillContext(robot=world.robot, motion=make_motion_backend(), rng=rng, world=world, garment=args.garment)
     setup_scene(world, args.primitive, args.seed)
@@ -164,6 +164,8 @@ def main(argv=None) -> int:
     r.add_argument("--fold-index", type=int, default=0, help="fold: which oracle folding line")
     r.add_argument("--instruction", default="",
                    help="fold: run this whole instruction (e.g. tshirt) with perception in the loop")
+    r.add_argument("--self-collision", action="store_true",
+                   help="cloth self-collision (dt 1/1000, slower): folded layers rest on each other")
     r.add_argument("--out", default="strip.png")
     args = ap.parse_args(argv)
     if args.primitive not in PRIMITIVES:

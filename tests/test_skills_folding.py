@@ -100,3 +100,32 @@ def test_tshirt_instruction_folds_all_three_lines():
         assert np.all(X[:, 2] > MATTRESS_TOP_Z_M - 0.01) and np.all(np.abs(X[:, 1]) < 0.6)
     finally:
         w.close()
+
+
+@pytest.mark.slow
+def test_two_second_fold_folds_the_flat_tshirt_on_the_mattress():
+    pytest.importorskip("placo")
+    pytest.importorskip("pybullet")
+    import torch
+
+    torch.set_num_threads(1)
+    from skills import Home, HomeAction, TwoSecondFold, oracle
+    from skills.planning import make_motion_backend
+    from world.garments import FlatPose
+    from world.sim import make_sim_world
+    from world.types import MATTRESS_TOP_Z_M
+
+    w = make_sim_world("tshirt", seed=0)
+    try:
+        w.lay_flat(FlatPose(x_m=oracle.TWO_SECOND_FLAT_POSE_X_M))
+        c = SkillContext(robot=w.robot, motion=make_motion_backend(), rng=np.random.default_rng(0), world=w)
+        flat = oracle.coverage(w)
+        res = TwoSecondFold().run(oracle.two_second_fold(w), c)
+        assert res.ok, res.message
+        Home().run(HomeAction(), c)
+        assert oracle.coverage(w) < 0.6 * flat  # measured 0.99 -> 0.32
+        X = w.ground_truth.node_positions()
+        assert np.all(X[:, 2] > MATTRESS_TOP_Z_M - 0.01)
+        assert np.all((X[:, 0] > 0.1) & (X[:, 0] < 0.75) & (np.abs(X[:, 1]) < 0.5))  # on the mattress
+    finally:
+        w.close()
