@@ -20,8 +20,11 @@ pose.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
+import os
+import sys
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -52,6 +55,20 @@ def pose_error(T_a: np.ndarray, T_b) -> tuple[float, float]:
     return ep, math.acos(min(1.0, max(-1.0, (tr - 1.0) / 2.0)))
 
 
+@contextlib.contextmanager
+def _quiet_stderr():
+    """Silence C++ writes to stderr (fd 2) for the duration: PlaCo's load-time warning about the all-zero pose."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 2)
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 class IK:
     """PlaCo IK for the YuMi; see the module docstring. Not thread-safe (one per process via :func:`shared_ik`)."""
 
@@ -61,7 +78,8 @@ class IK:
         import placo  # heavy import, deferred
 
         self.urdf = str(urdf)
-        self.robot = placo.RobotWrapper(self.urdf)  # reads collisions.json next to the URDF
+        with _quiet_stderr():  # PlaCo lists every pair that collides at q = 0 (a known self-collision pose)
+            self.robot = placo.RobotWrapper(self.urdf)  # reads collisions.json next to the URDF
         self.q_index = np.array([self.robot.get_joint_offset(n) for n in JOINT_NAMES])  # into robot.state.q
         if not all(np.all(np.diff(self.q_index[s]) == 1) for s in (slice(0, 7), slice(7, 14))):
             raise ValueError("expected each arm's joints contiguous in PlaCo's q")
