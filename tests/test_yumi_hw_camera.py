@@ -15,7 +15,7 @@ from world.yumi_hw import CameraSourceError, OptionalDependencyError, load_calib
 from world.yumi_hw.camera import PhoXiCamera, RecordedCamera, decode_depth_image
 from world.yumi_hw.config import PhoxiConfig
 
-DATASET = Path("/work/shared/reference/speedfolding_data/dataset")
+DATASET = Path(__file__).resolve().parent / "data" / "speedfolding"  # copies of the authors' frames
 EPISODE = "2022-02-14-09-39-29-655"
 
 
@@ -48,10 +48,15 @@ def test_recorded_frame_becomes_a_network_observation(tmp_path):
 
 
 def test_recorded_camera_lists_the_dataset_in_order_and_loops(tmp_path):
-    cam = RecordedCamera(DATASET, load_calibration())
+    episodes = ("2022-02-14-09-39-29-655", "2021-12-29-14-36-38-653", "2022-02-04-15-00-19-830")
+    dataset = tmp_path / "dataset"
+    dataset.mkdir()
+    for e in episodes:
+        _one_frame_dir(dataset, e)
+    cam = RecordedCamera(dataset, load_calibration())
     cam.connect()
     names = [c.name for c, _ in cam.pairs]
-    assert len(names) == 24 and names == sorted(names) and all(n.endswith("-color.jpeg") for n in names)
+    assert len(names) == 3 and names == sorted(names) and all(n.endswith("-color.jpeg") for n in names)
     looping = RecordedCamera(_one_frame_dir(tmp_path), load_calibration(), loop=True)
     looping.connect()
     first, again = looping.capture(), looping.capture()

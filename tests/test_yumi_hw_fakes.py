@@ -19,6 +19,7 @@ import socket
 import threading
 import time
 import urllib.parse
+from pathlib import Path
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import numpy as np
@@ -27,6 +28,8 @@ from abb_robot_client._egm_protobuf import egm_pb2
 
 from world.types import JointTrajectory
 
+RECORDED_FRAMES = Path(__file__).resolve().parent / "data" / "speedfolding"
+RECORDED_EPISODE = "2022-02-14-09-39-29-655"
 LOOPBACK = "127.0.0.1"
 
 
@@ -245,6 +248,11 @@ def write_config(tmp_path, rws_url: str, **overrides) -> "object":
     """A config file for the fakes (ports 0 = ephemeral, short timeouts); ``overrides``: {"safety.dry_run": True}."""
     from world.yumi_hw.calibration import PHOXI_CALIBRATION
     from world.yumi_hw.config import load_config
+    frames = tmp_path / "frames"  # one of the authors' recorded frames (a copy ships in tests/data)
+    frames.mkdir(exist_ok=True)
+    for kind in ("color", "depth"):
+        name = f"{RECORDED_EPISODE}-before-{kind}.jpeg"
+        (frames / name).write_bytes((RECORDED_FRAMES / name).read_bytes())
     data = {
         "type": "yumi",
         "controller": {"rws_url": rws_url, "http_timeout_s": 1.0},
@@ -253,7 +261,7 @@ def write_config(tmp_path, rws_url: str, **overrides) -> "object":
                 "start_timeout_s": 0.5, "settle_timeout_s": 0.5,
                 "max_feedback_lag_s": 30.0},  # the lockstep fakes' clock is not wall time,
         "grippers": {"settle_s": 0.05, "poll_s": 0.01, "settle_timeout_s": 1.0},
-        "camera": {"source": "recorded", "recorded_dir": "/work/shared/reference/speedfolding_data/dataset",
+        "camera": {"source": "recorded", "recorded_dir": str(frames),
                    "calibration": str(PHOXI_CALIBRATION)},
     }
     for key, value in overrides.items():
