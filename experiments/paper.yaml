@@ -11,7 +11,7 @@ seed: 0
 horizon: 10
 quick: {episodes: 2, garments: [towel, tshirt]}
 defaults:
-  checkpoint: checkpoints/bimama.pt
+  checkpoint: models/checkpoints/bimama_cpu.pt   # the CPU-trained BiMaMa-Net (models/); replace with a better one
   instruction:
     tshirt: tests/data/instructions/tshirt-sim.yaml
     tshirt_unseen: tests/data/instructions/tshirt-sim.yaml   # the paper: same template for the unseen shirt
