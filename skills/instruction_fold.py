@@ -45,6 +45,7 @@ class InstructionFoldParams:
     shift_step_m: float = 0.05  # one corrective move when no fold candidate plans
     far_pick_x_m: float = 0.52  # a pick beyond this x: shift toward the robot ...
     near_place_x_m: float = 0.24  # ... else a place nearer than this: shift away
+    min_place_x_m: float | None = 0.24  # places nearer than this are moved away (see clamp_places)
     fold: FoldParams = FoldParams()
 
 
@@ -132,6 +133,20 @@ class InstructionFolder:
         log.info("move by %s px: %s %s %s", plan.extra["shift"], res.status, res.reason.value, res.message[:300])
         return res, tuple(plan.extra["shift"]) if res.ok else (0.0, 0.0)
 
+    def clamp_places(self, action: FoldAction) -> FoldAction:
+        """Places nearer the robot than ``min_place_x_m`` move away (both by the same dx, so the fold stays parallel
+        to its line): near the body the carry cannot rise and a low release there drags the stack toward the robot,
+        out of the view (measured on the t-shirt's third line). The crease moves by dx / 2. Only for folds whose every
+        pick is carried >= 15 cm toward the robot (side folds carry sideways and keep their places)."""
+        if self.params.min_place_x_m is None:
+            return action
+        pairs = [(a, q) for a, q in ((action.pick_1, action.place_1), (action.pick_2, action.place_2)) if q is not None]
+        dx = self.params.min_place_x_m - min(q.x for _, q in pairs)
+        if dx <= 0 or any(a.x - q.x < 0.15 for a, q in pairs):  # only folds carried toward the robot
+            return action
+        return FoldAction(action.pick_1, action.place_1.moved(dx, 0.0), action.pick_2,
+                          None if action.place_2 is None else action.place_2.moved(dx, 0.0), action.fold_index)
+
     def shift_for(self, action: FoldAction) -> float:
         """World-x shift (m) after no candidate planned: toward the robot if a pick is far, away if a place is near."""
         p = self.params
@@ -182,7 +197,7 @@ class InstructionFolder:
                 if not plan.ok:
                     rep.message = f"no fold plan for line {i}: {plan.reason}"
                     break
-                cands = fold_candidates(plan, i, obs)
+                cands = [self.clamp_places(c) for c in fold_candidates(plan, i, obs)]
                 rep.result = fold.run_first(cands, ctx)
                 k = rep.result.details.get("candidate", 0)
                 if rep.result.ok and k >= 1 and len(cands) > 2:
