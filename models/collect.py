@@ -7,24 +7,15 @@ scene steps are skipped, the rest is regenerated bit-identically). Scene ``i`` o
 
 - ``crumpled`` (8/20): the paper's reset (grasp, lift, drop) -> usually a fling label;
 - ``flat`` (3/20): the garment laid flat at a random pose -> sufficiently smoothed;
-- ``folded`` (4/20): flat, then one edge point (sleeve, corner, shoulder, hem) carried over the garment and
-  dropped -> usually pick-and-place back (or sufficiently smoothed when the flap is small);
+- ``folded`` (4/20): flat, then an edge point carried over the garment and dropped -> usually pick-and-place;
 - ``chain`` (5/20): a reset, then up to ``--steps`` annotated actions executed with the real skills, one record
   per step (flatter scenes after a fling; before/after images stored).
 
-The annotator (:class:`SimAnnotator`), from simulation-only ground truth (never used by a policy):
-
-- smoothness s = |signed projected mesh area| / flat area (a folded-over layer counts against the rest, so
-  s >= 0.9 means at most ~5 % of the cloth lies folded over and at most ~10 % is lost to wrinkles; the absolute
-  value because a garment that landed flat on its back after a fling is smoothed too);
-- **sufficiently smoothed** iff s >= ``done_above`` (0.9): the garment lies flat and single-layered;
-- s < ``fling_below`` (0.6): **fling** at the first *visible* and *reachable* named pair (t-shirt: shoulders,
-  then hem corners, then sleeves; towel: short-side corners), else the visible, reachable node pair that lies
-  farthest apart on the flat layout; pose 1 for the left arm (image left), each gripper pushing in towards the
-  cloth centre, the pixel 3 px before the point so the push ends on it;
-- otherwise **pick-and-place**: among the visible nodes that lie farthest (> 2 cm) from where a rigid fit of the
-  flat layout wants them, the first whose pick and place are reachable; else a fling.
-Visible = the node is within 1.5 cm of the rendered depth at its pixel (what a person sees on top).
+The annotator (:class:`SimAnnotator`, ground truth only, never used by a policy): smoothness s = |signed
+projected mesh area| / flat area; s >= 0.9 sufficiently smoothed (flat, single-layered, face up or down); s < 0.6
+fling at the first visible, reachable named pair (t-shirt shoulders, hem corners, sleeves), else the visible
+reachable pair farthest apart on the flat layout; otherwise pick-and-place of the most misplaced visible node to its
+rigidly fitted flat place. The full rule table is in docs/training.md.
 """
 
 from __future__ import annotations
@@ -240,7 +231,7 @@ class Collector:
     def scene(self, i: int) -> str:
         kind, ep = scene_kind(i), self.episode_id(i)
         want = range(self.steps + 1 if kind == "chain" else 1)
-        if all((ep, k) in self.done for k in want):
+        if (ep, "ended") in self.done or all((ep, k) in self.done for k in want):
             self.stats["skipped"] += 1
             return "already collected"
         rng = np.random.default_rng([self.seed, i])
@@ -266,6 +257,7 @@ class Collector:
             if not last:
                 ok = self.execute(action, obs, rng)
                 after = w.camera.capture()
+            extra["ended"] = bool(last or not ok)  # a chain cut short by a failed skill is complete too
             if (ep, k) not in self.done:
                 self.writer.write(annotation_record(obs, action, ep, after=after, **extra))
                 self.done.add((ep, k))
@@ -302,6 +294,8 @@ def committed_steps(root: Path) -> set[tuple[str, int]]:
     for aid in ds.ids:
         meta = json.loads((root / "actions" / aid / "meta.json").read_text())
         out.add((meta["episode_id"], int(meta.get("extra", {}).get("step", 0))))
+        if meta.get("extra", {}).get("ended"):
+            out.add((meta["episode_id"], "ended"))
     return out
 
 
