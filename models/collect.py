@@ -155,8 +155,7 @@ class SimAnnotator(GroundTruthOracle):
         return None
 
 
-def smoothness(truth) -> float:
-    """|signed area| / flat area: 1 = flat and single-layered, face up or face down."""
+def smoothness(truth) -> float:  # |signed area| / flat area: 1 = flat and single-layered, face up or down
     return abs(signed_smoothness(truth))
 
 
