@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 from typing import Any
 
 from executive.ports import SMOOTHED, Action
@@ -54,13 +55,26 @@ class ModelPolicy:
                       tuple(actions[1:]), first.details)
 
 
+SHIPPED_CHECKPOINT = Path(__file__).resolve().parents[2] / "models" / "checkpoints" / "bimama_cpu.pt"
+
+
 def _load_net(checkpoint: str | None, name: str):
+    """The network from ``checkpoint`` (default: the shipped CPU checkpoint)."""
     if not checkpoint:
-        raise ValueError(f"policy {name!r} needs a trained network: pass --checkpoint PATH")
+        if not SHIPPED_CHECKPOINT.exists():
+            raise ValueError(f"policy {name!r} needs a trained network: pass --checkpoint PATH")
+        checkpoint = str(SHIPPED_CHECKPOINT)
     from models.checkpoint import load_checkpoint
 
     net, _ = load_checkpoint(checkpoint)
     return net
+
+
+def _at_view_size(policy, net):
+    """A network trained at a smaller input runs on the 256x192 view through models.scaled (resize in, poses out)."""
+    from models.scaled import at_network_size
+
+    return at_network_size(policy, net)
 
 
 def bimama_policy(world: Any = None, checkpoint: str | None = None, **kw) -> ModelPolicy:
@@ -70,13 +84,15 @@ def bimama_policy(world: Any = None, checkpoint: str | None = None, **kw) -> Mod
 
     if "keep_maps" in inspect.signature(BiMaMaPolicy).parameters:
         kw.setdefault("keep_maps", True)  # the value maps go into the recording
-    return ModelPolicy(BiMaMaPolicy(_load_net(checkpoint, "bimama"), **kw))
+    net = _load_net(checkpoint, "bimama")
+    return ModelPolicy(_at_view_size(BiMaMaPolicy(net, **kw), net))
 
 
 def max_value_map_policy(world: Any = None, checkpoint: str | None = None, **kw) -> ModelPolicy:
     from models.baselines import MaxValueMapPolicy
 
-    return ModelPolicy(MaxValueMapPolicy(_load_net(checkpoint, "max_value_map"), **kw))
+    net = _load_net(checkpoint, "max_value_map")
+    return ModelPolicy(_at_view_size(MaxValueMapPolicy(net, **kw), net))
 
 
 class OraclePolicy:
