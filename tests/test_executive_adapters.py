@@ -92,9 +92,15 @@ def test_perception_facade_on_the_mock(mock_world):
     assert isinstance(f.too_far(mask, obs), bool)
 
 
-def test_bimama_without_checkpoint_names_the_flag():
+def test_bimama_without_checkpoint_loads_the_shipped_one_and_a_missing_one_is_named(monkeypatch, tmp_path):
+    from executive.adapters import policy as policy_adapter
     from executive.errors import ComponentUnavailableError
 
+    assert policy_adapter.SHIPPED_CHECKPOINT.exists()
+    assert components.resolve("policy", "bimama") is not None  # the shipped CPU checkpoint
+    with pytest.raises(ComponentUnavailableError, match="nope.pt: no such file"):
+        components.resolve("policy", "bimama", checkpoint=str(tmp_path / "nope.pt"))
+    monkeypatch.setattr(policy_adapter, "SHIPPED_CHECKPOINT", tmp_path / "absent.pt")
     with pytest.raises(ComponentUnavailableError, match="needs a trained network: pass --checkpoint"):
         components.resolve("policy", "bimama")
 
