@@ -9,34 +9,10 @@ from models.action import Primitive
 from models.annotator import GroundTruthOracle, annotation_record, smoothness
 from models.heuristic import HeuristicParams, HeuristicSmoothingPolicy
 from perception.camera import world_to_pixel
-from world.interfaces import GroundTruth
+from grid_truth import GridTruth
 from world.types import PHOXI_T_WORLD_CAMERA, Observation, network_intrinsics
 
 K = network_intrinsics()
-
-
-class GridTruth(GroundTruth):
-    """A 0.30 x 0.40 m cloth grid on the mattress; ``deform`` maps flat nodes to current ones."""
-
-    def __init__(self, deform=lambda p: p, n=11):
-        x, y = np.meshgrid(np.linspace(0.25, 0.55, n), np.linspace(-0.15, 0.25, n), indexing="ij")
-        self.flat = np.stack([x.ravel(), y.ravel(), np.full(n * n, 0.04)], axis=1)
-        self.cur = deform(self.flat.copy())
-        idx = np.arange(n * n).reshape(n, n)
-        a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel()
-        self.tri = np.concatenate([np.stack([a, b, d], 1), np.stack([a, d, c], 1)])
-
-    def node_positions(self):
-        return self.cur
-
-    def flat_node_positions(self):
-        return self.flat
-
-    def keypoints(self):
-        return {}
-
-    def triangles(self):
-        return self.tri
 
 
 def _obs(gray=None):

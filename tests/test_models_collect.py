@@ -11,7 +11,7 @@ import torch
 from models.action import PRIMITIVES, Primitive
 from models.collect import SimAnnotator, smoothness
 from perception.camera import world_to_pixel
-from world.interfaces import GroundTruth
+from grid_truth import GridTruth
 from world.types import PHOXI_T_WORLD_CAMERA, Observation, network_intrinsics
 
 torch.set_num_threads(1)
@@ -19,30 +19,9 @@ K = network_intrinsics()
 CHECKPOINT = Path(__file__).resolve().parents[1] / "models" / "checkpoints" / "bimama_cpu.pt"
 
 
-class ShirtishTruth(GroundTruth):
-    """A 0.30 x 0.40 m cloth grid with 'shoulder' keypoints at its far corners; ``deform`` maps flat -> current."""
-
-    def __init__(self, deform=lambda p: p, n=11):
-        x, y = np.meshgrid(np.linspace(0.25, 0.55, n), np.linspace(-0.15, 0.25, n), indexing="ij")
-        self.flat = np.stack([x.ravel(), y.ravel(), np.full(n * n, 0.04)], axis=1)
-        self.cur = deform(self.flat.copy())
-        idx = np.arange(n * n).reshape(n, n)
-        a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel()
-        self.tri = np.concatenate([np.stack([a, b, d], 1), np.stack([a, d, c], 1)])
-        self.kp = {"shoulder_left": idx[-1, -1], "shoulder_right": idx[-1, 0], "bottom_left": idx[0, -1],
-                   "bottom_right": idx[0, 0]}
-
-    def node_positions(self):
-        return self.cur
-
-    def flat_node_positions(self):
-        return self.flat
-
-    def keypoints(self):
-        return {k: self.cur[i] for k, i in self.kp.items()}
-
-    def triangles(self):
-        return self.tri
+def ShirtishTruth(deform=lambda p: p, n=11):
+    """The cloth grid with 'shoulder' keypoints at its far corners."""
+    return GridTruth(deform, n, corner_keypoints=True)
 
 
 def _obs(depth=2.0):
