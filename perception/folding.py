@@ -105,6 +105,16 @@ def _inside_polygon(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
     return (np.count_nonzero(crosses & (x < xi), axis=1) % 2) == 1
 
 
+def best_pick_pair(a: np.ndarray, b: np.ndarray, C: np.ndarray, idx: np.ndarray,
+                   max_candidates: int) -> tuple[np.ndarray, float]:
+    """Contour indices (2,) among ``idx`` (evenly thinned to ``max_candidates``) maximising the quadrilateral
+    (a, p1, p2, b), and its area."""
+    if len(idx) > max_candidates:
+        idx = idx[np.linspace(0, len(idx) - 1, max_candidates).astype(int)]
+    i, j, area = max_quadrilateral(a, b, C[idx])
+    return np.array([idx[i], idx[j]]), area
+
+
 def max_quadrilateral(a: np.ndarray, b: np.ndarray, cand: np.ndarray) -> tuple[int, int, float]:
     """Indices (i, j) into ``cand`` (N, 2) maximising |area(a, cand[i], cand[j], b)|, and that area."""
     d1 = cand - a  # diagonal a -> h2 uses cand[j]; diagonal h1 -> b uses cand[i]
@@ -162,10 +172,7 @@ def plan_fold(seg: Segmentation, line: FoldLine, params: FoldParams = FoldParams
     idx = np.nonzero(keep)[0]
     if len(idx) == 0:
         return FoldPlan(reason="fold_part_unreachable", extra=extra)
-    if len(idx) > params.max_candidates:
-        idx = idx[np.linspace(0, len(idx) - 1, params.max_candidates).astype(int)]
-    i, j, area = max_quadrilateral(p_ent, p_exit, C[idx])
-    pick_idx = np.array([idx[i], idx[j]])
+    pick_idx, area = best_pick_pair(p_ent, p_exit, C, idx, params.max_candidates)
     if params.snap_px > 0:
         pick_idx = snap_to_corners(C, pick_idx, params.snap_px, params.snap_epsilon_px, line, params.line_margin_px)
     picks = C[pick_idx]

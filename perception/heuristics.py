@@ -12,8 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from perception.camera import direction_to_image_angle, full_to_net_points
-from perception.folding import (NET_PX_PER_FULL_PX, circular_mean, inward_normal_angles, line_contour_intersections,
-                                max_quadrilateral)
+from perception.folding import (NET_PX_PER_FULL_PX, best_pick_pair, circular_mean, inward_normal_angles,
+                                line_contour_intersections)
 from perception.segmentation import segmentation_from_mask
 from perception.types import FoldLine, FoldPlan, Point, Segmentation
 from world.types import NET_H, NET_W
@@ -76,10 +76,7 @@ def plan_move(seg: Segmentation, params: MoveParams = MoveParams()) -> FoldPlan:
     idx = np.nonzero(keep)[0]
     if len(idx) == 0:
         return FoldPlan(reason="garment_outside_margin", extra=extra)
-    if len(idx) > params.max_candidates:
-        idx = idx[np.linspace(0, len(idx) - 1, params.max_candidates).astype(int)]
-    i, j, _ = max_quadrilateral(a, b, C[idx])
-    pick_idx = np.array([idx[i], idx[j]])
+    pick_idx, _ = best_pick_pair(a, b, C, idx, params.max_candidates)
     picks = C[pick_idx]
     angles = inward_normal_angles(C, pick_idx, part.mask)
     if np.linalg.norm(picks[0] - picks[1]) < params.merge_px:
