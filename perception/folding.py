@@ -185,6 +185,11 @@ def plan_fold(seg: Segmentation, line: FoldLine, params: FoldParams = FoldParams
         return FoldPlan((tuple(map(float, p)),), (tuple(map(float, place)),), (a,), True, "", (a,), extra)
     order = np.argsort(picks[:, 0])  # image-left pick first (the left arm works on the image-left side)
     picks, angles = picks[order], angles[order]
+    # the one-arm alternative (both picks on one arm's side): the fold part's edge point nearest the picks' middle
+    j = idx[int(np.argmin(np.linalg.norm(C[idx] - picks.mean(axis=0), axis=1)))]
+    single = C[j]
+    extra.update(single_pick=tuple(map(float, single)), single_place=tuple(map(float, line.mirror(single[None])[0])),
+                 single_angle=float(inward_normal_angles(C, np.array([j]), part.mask, params.normal_radius_px)[0]))
     places = line.mirror(picks)
     as_pts = lambda a: tuple((float(p[0]), float(p[1])) for p in a)  # noqa: E731
     return FoldPlan(as_pts(picks), as_pts(places), tuple(map(float, angles)), False, "", tuple(map(float, angles)),

@@ -46,6 +46,10 @@ class InstructionFoldParams:
     far_pick_x_m: float = 0.52  # a pick beyond this x: shift toward the robot ...
     near_place_x_m: float = 0.24  # ... else a place nearer than this: shift away
     min_place_x_m: float | None = 0.24  # places nearer than this are moved away (see clamp_places)
+    # after a single-arm fold (the other pick out of reach of both arms together), fold what is left on the fold
+    # side of the line from a fresh image, up to this many times, while more than this share of the part is left
+    rest_passes: int = 2
+    rest_area_ratio: float = 0.25
     fold: FoldParams = FoldParams()
 
 
@@ -104,9 +108,13 @@ def fold_candidates(plan, index: int, obs) -> list[FoldAction]:
     places = [pose_from_pixel(u, v, None, obs, theta=a) for (u, v), a in zip(plan.places, plan.angles)]
     if len(poses) == 1:
         return [FoldAction(poses[0], places[0], fold_index=index)]
-    # (the executive also tries one arm at the middle of the two picks; that point lies inside the garment, where
-    # the tilted push-in finds no edge to slide under: grasp_failed in simulation)
+    # then one arm at the fold part's edge point nearest the picks' middle (carries the part straight), then one arm
+    # at each pick alone
     out = [FoldAction(poses[0], places[0], poses[1], places[1], index)]
+    if "single_pick" in plan.extra:
+        a = plan.extra["single_angle"]
+        out.append(FoldAction(pose_from_pixel(*plan.extra["single_pick"], None, obs, theta=a),
+                              pose_from_pixel(*plan.extra["single_place"], None, obs, theta=a), fold_index=index))
     out += [FoldAction(p, q, fold_index=index) for p, q in zip(poses, places)]
     return out
 
@@ -146,6 +154,24 @@ class InstructionFolder:
             return action
         return FoldAction(action.pick_1, action.place_1.moved(dx, 0.0), action.pick_2,
                           None if action.place_2 is None else action.place_2.moved(dx, 0.0), action.fold_index)
+
+    def _fold_rest(self, ctx, fold: Fold, line, index: int, first_area_px: int) -> list[SkillResult]:
+        """After a single-arm fold of a line: up to ``rest_passes`` more folds of the part still on the fold side,
+        each planned on a fresh image, until less than ``rest_area_ratio`` of the first fold part is left."""
+        from perception.folding import plan_fold
+
+        out = []
+        for _ in range(self.params.rest_passes):
+            Home().run(HomeAction(), ctx)
+            obs, seg = _observe(ctx)
+            plan = plan_fold(seg, line)
+            if not plan.ok or plan.extra["fold_area_px"] < self.params.rest_area_ratio * first_area_px:
+                break
+            res = fold.run_first([self.clamp_places(c) for c in fold_candidates(plan, index, obs)], ctx)
+            out.append(res)
+            if not res.ok or res.details.get("candidate", 0) == 0:
+                break
+        return out
 
     def shift_for(self, action: FoldAction) -> float:
         """World-x shift (m) after no candidate planned: toward the robot if a pick is far, away if a place is near."""
@@ -199,12 +225,9 @@ class InstructionFolder:
                     break
                 cands = [self.clamp_places(c) for c in fold_candidates(plan, i, obs)]
                 rep.result = fold.run_first(cands, ctx)
-                k = rep.result.details.get("candidate", 0)
-                if rep.result.ok and k >= 1 and len(cands) > 2:
-                    # one arm folded one pick; the other pick is folded with its arm next (no re-image: the
-                    # other corner of the fold-on-top part moved little)
-                    Home().run(HomeAction(), ctx)
-                    rep.extra.append(fold.run_first([c for j, c in enumerate(cands[1:], 1) if j != k], ctx))
+                if rep.result.ok and rep.result.details.get("candidate", 0) >= 1:
+                    # one arm folded one pick: re-image and fold what is still on the fold side of the line
+                    rep.extra.extend(self._fold_rest(ctx, fold, lines[i], i, int(plan.extra["fold_area_px"])))
                 if rep.result.ok or rep.result.reason not in PLANNING_REASONS or attempt or not p.shift_on_unreachable:
                     break
                 dx = self.shift_for(cands[0])

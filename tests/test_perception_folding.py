@@ -158,3 +158,16 @@ def test_mirror_of_mirror_is_identity(x0, y0, x1, y1, px, py):
     p = np.array([[px, py]])
     assert np.allclose(line.mirror(line.mirror(p)), p, atol=1e-6)
     assert np.allclose(line.side(line.mirror(p)), -line.side(p), atol=1e-6)
+
+
+def test_single_arm_alternative_lies_on_the_fold_part_edge_between_the_picks():
+    seg, alt = template_case("towel")
+    line = alt.lines[0]
+    plan = plan_fold(seg, line)
+    s, q = np.array(plan.extra["single_pick"]), np.array(plan.extra["single_place"])
+    a, b = np.array(plan.picks[0]), np.array(plan.picks[1])
+    assert seg.mask[int(round(s[1])), int(round(s[0]))] or np.min(np.linalg.norm(seg.contour - s, axis=1)) < 1.5
+    # on the edge between the two picks (a straight towel edge: nearly their middle), mirrored across the line
+    assert np.linalg.norm(s - (a + b) / 2) < 0.1 * np.linalg.norm(a - b)
+    assert np.allclose(line.mirror(s[None])[0], q)
+    assert line.side(s[None])[0] * line.side(q[None])[0] < 0

@@ -272,3 +272,17 @@ def test_reset_retries_an_unstable_drop_then_gives_up(towel, monkeypatch):
     monkeypatch.setattr(type(towel), "_reset_once", always)
     with pytest.raises(ClothUnstableError, match="test blow-up"):
         towel.reset_scene(1)
+
+
+def test_stack_grasp_takes_every_layer_of_a_flat_fold_but_one_layer_of_a_pile(towel):
+    from world.sim.grasp import select_grasp_nodes
+
+    X = towel.ground_truth.node_positions().copy()
+    rest = towel.scene.cloth.rest_nodes
+    seed = towel.model.keypoints["corner_top_left"]
+    far = towel.model.keypoints["corner_bottom_right"]
+    X[far] = X[seed] + [0.003, 0, 0.004]  # a folded-over corner lying flat on the seed: a flat stack
+    assert far in select_grasp_nodes(X, rest, X[seed] + [0, 0, 0.002], 0.03, 1.5, stack_height_m=0.02)
+    assert far not in select_grasp_nodes(X, rest, X[seed] + [0, 0, 0.002], 0.03, 1.5, stack_height_m=0.0)
+    X[far] = X[seed] + [0.003, 0, 0.025]  # 2.5 cm above: a pile, not a flat stack
+    assert far not in select_grasp_nodes(X, rest, X[seed] + [0, 0, 0.012], 0.03, 1.5, stack_height_m=0.02)

@@ -2,7 +2,8 @@
 
 pybullet_cloth.md §4: the gripper is a mass-0 multibody without a collision shape that follows the TCP; closing
 anchors the nodes within ``grasp_radius_m`` of the TCP that also lie within ``single_layer_factor * radius`` of the
-closest node in the *rest* shape (one cloth layer, never several folds of a pile); opening removes the anchors.
+closest node in the *rest* shape (one cloth layer, never several folds of a pile) -- except in a flat folded stack,
+where every layer between the fingers is taken; opening removes the anchors.
 §5: the pull on an anchored set is the sum of the spring forces of the mesh edges that cross its boundary.
 """
 
@@ -15,14 +16,29 @@ from world.sim.cloth import Cloth
 
 
 def select_grasp_nodes(X: np.ndarray, rest: np.ndarray, tcp: np.ndarray, radius_m: float,
-                       layer_factor: float) -> np.ndarray:
-    """Node indices between the fingertips: within ``radius_m`` of ``tcp`` and in the closest node's layer."""
+                       layer_factor: float, stack_height_m: float = 0.0) -> np.ndarray:
+    """Node indices between the fingertips: within ``radius_m`` of ``tcp`` and in the closest node's layer.
+
+    With ``stack_height_m`` > 0, a garment lying folded flat is grasped through all its layers, as fingers that slide
+    under a folded stack pinch every layer: when every candidate node lies less than ``stack_height_m`` above the
+    lowest one (a flat stack, not a pile), the other layers' nodes within ``radius_m`` are kept too, each only if it
+    lies within half the radius (horizontally) of a node of the closest node's layer (stacked on it, not beside it).
+    """
     d = np.linalg.norm(X - tcp, axis=1)
     seed = int(d.argmin())
     if d[seed] > radius_m:
         return np.zeros(0, dtype=np.int64)
+    near = d < radius_m
     same_layer = np.linalg.norm(rest - rest[seed], axis=1) < layer_factor * radius_m
-    return np.nonzero((d < radius_m) & same_layer)[0]
+    chosen = near & same_layer
+    if stack_height_m > 0:
+        others = np.nonzero(near & ~same_layer)[0]
+        z = X[near, 2]
+        if len(others) and float(z.max() - z.min()) < stack_height_m:
+            base = X[chosen, :2]
+            dxy = np.linalg.norm(X[others, None, :2] - base[None], axis=2).min(axis=1)
+            chosen[others[dxy < 0.5 * radius_m]] = True
+    return np.nonzero(chosen)[0]
 
 
 class Gripper:
@@ -48,12 +64,13 @@ class Gripper:
         p.resetBaseVelocity(self.body, vel.tolist(), [0.0, 0.0, 0.0], physicsClientId=self.cid)
         self.pos, self.orn = pos, tuple(orn)
 
-    def close(self, cloth: Cloth, X: np.ndarray, radius_m: float, layer_factor: float) -> int:
+    def close(self, cloth: Cloth, X: np.ndarray, radius_m: float, layer_factor: float,
+              stack_height_m: float = 0.0) -> int:
         """Anchor the nodes between the fingertips; returns how many. Closing over nothing anchors nothing."""
         self.closed = True
         if self.holding:
             return len(self.nodes)
-        nodes = select_grasp_nodes(X, cloth.rest_nodes, self.pos, radius_m, layer_factor)
+        nodes = select_grasp_nodes(X, cloth.rest_nodes, self.pos, radius_m, layer_factor, stack_height_m)
         if len(nodes):
             cloth.wake()
         self._anchors = [p.createSoftBodyAnchor(cloth.body, int(i), self.body, -1, physicsClientId=self.cid)

@@ -18,6 +18,9 @@ class SimParams:
     collision_margin_m: float = 0.005  # rest height above the mattress = margin; folded-layer gap ~2x margin
     grasp_radius_m: float = 0.03  # nodes within this distance of the TCP are anchored (3-4 nodes at 2.5 cm spacing)
     single_layer_factor: float = 1.5  # keep nodes within factor*radius of the seed in the *rest* shape (one layer)
+    # ... unless the grasped nodes lie in a flat stack (height spread below this): then every layer between the
+    # fingers (a folded garment's second fold must carry both layers of the first); 0 = always one layer
+    stack_grasp_height_m: float = 0.02
     gripper_actuation_s: float = 0.3  # robot time to close/open a gripper (reference: sleep 0.3 s, close, ...)
     freeze_at_rest: bool = True  # skip physics while the cloth rests and nothing holds it (the big speed-up)
     rest_mean_speed_mps: float = 0.01  # rest: mean node speed below this ...
@@ -42,6 +45,7 @@ class SimParams:
     def validate(self) -> "SimParams":
         ranges = {
             "collision_margin_m": (0.001, 0.02), "grasp_radius_m": (0.005, 0.08), "single_layer_factor": (1.0, 5.0),
+            "stack_grasp_height_m": (0.0, 0.1),
             "gripper_actuation_s": (0.0, 2.0), "rest_mean_speed_mps": (1e-4, 0.1), "rest_max_speed_mps": (1e-3, 1.0),
             "settle_timeout_s": (0.1, 30.0), "max_strain": (0.5, 100.0), "max_extent_m": (0.5, 10.0),
             "reset_lift_s": (0.1, 5.0), "reset_hold_s": (0.0, 5.0),

@@ -188,7 +188,8 @@ class Scene:
         pos, orn = self.tcp_pose(arm) if pose is None else pose
         g.pos, g.orn = np.asarray(pos, dtype=float), tuple(orn)
         p.resetBasePositionAndOrientation(g.body, g.pos.tolist(), list(g.orn), physicsClientId=self.cid)
-        n = g.close(self.cloth, self.positions(), self.params.grasp_radius_m, self.params.single_layer_factor)
+        n = g.close(self.cloth, self.positions(), self.params.grasp_radius_m, self.params.single_layer_factor,
+                    self.params.stack_grasp_height_m)
         if n and self.frozen:
             self.unfreeze()
         self.set_fingers(arm, 0.002 if n else 0.0)
