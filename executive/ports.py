@@ -165,6 +165,17 @@ class Perception(Protocol):
                     observation: Observation) -> ActionLike:  # primitive "fold"
         ...
 
+    def too_far_for_folding(self, mask: np.ndarray, observation: Observation) -> bool: ...
+
+    def move_for_folding_action(self, mask: np.ndarray, observation: Observation) -> ActionLike:
+        ...  # primitive "move"; details["shift_px"]: the garment's planned image shift
+
+    def shift_fold_lines(self, registration: Registration, index: int, shift_px) -> Registration: ...
+
+    def fold_part_area(self, registration: Registration, index: int, mask: np.ndarray,
+                       observation: Observation) -> int:  # garment pixels still on the fold side of line index
+        ...
+
 
 @dataclass
 class EpisodeContext:

@@ -10,7 +10,7 @@ FAKE_POLICY (comma list of primitives, then 'sufficiently_smoothed' forever), FA
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import py_trees
@@ -102,11 +102,13 @@ class FakePolicy:
 @dataclass
 class FakeRegistration:
     fold_lines: list
+    fold_area_px: dict = field(default_factory=dict)
 
 
 class FakePerception:
-    def __init__(self, too_far=(), lines=2, **_):
+    def __init__(self, too_far=(), lines=2, fold_far=(), left=(), **_):
         self.too_far_script, self.lines, self.calls = list(too_far), lines, 0
+        self.fold_far_script, self.left_script, self.shifts = list(fold_far), list(left), []
 
     def segment(self, obs):
         return obs.gray > 90
@@ -123,7 +125,21 @@ class FakePerception:
     def register_instruction(self, mask, obs, instruction):
         return FakeRegistration([f"{instruction}-line{i}" for i in range(self.lines)])
 
+    def too_far_for_folding(self, mask, obs):
+        return bool(self.fold_far_script.pop(0)) if self.fold_far_script else False
+
+    def move_for_folding_action(self, mask, obs):
+        return Action("move", (0.5, 0.0, 0.0), (0.3, 0.0, 0.0), 1.0, details={"shift_px": (0.0, 10.0)})
+
+    def shift_fold_lines(self, reg, index, shift_px):
+        self.shifts.append((index, tuple(shift_px)))
+        return FakeRegistration(list(reg.fold_lines), dict(reg.fold_area_px))
+
+    def fold_part_area(self, reg, index, mask, obs):
+        return int(self.left_script.pop(0)) if self.left_script else 0
+
     def fold_action(self, reg, index, mask, obs):
+        reg.fold_area_px.setdefault(index, 100)
         one_arm = tuple(Action("fold", (0.4, 0.1 * k, 0.0), None, 0.5 - 0.1 * k,
                                details={"line": reg.fold_lines[index], "single_arm": k}) for k in range(3))
         return Action("fold", (0.4, 0.1, 0.0), (0.4, -0.1, 0.0), 1.0, alternatives=one_arm,

@@ -80,7 +80,8 @@ def test_go_home_recovers_only_when_needed(away, tmp_path):
 @pytest.mark.parametrize("outcomes,runs,folded", [
     (["unreachable", "ok", "ok"], [None, 0, None], True),  # line 1: bimanual refused, one arm (middle) ok
     (["grasp_failed", "ok", "ok"], [None, None, None], True),  # a grasp failure retries the same fold
-    (["collision"] + ["unreachable"] * 3, [None, 0, 1, 2], False),  # nothing reachable: a clean FAILURE
+    # nothing reachable: each of the 3 passes (from a fresh image) tries every candidate, then a clean FAILURE
+    (["collision"] + ["unreachable"] * 11, [None, 0, 1, 2] * 3, False),
 ])
 def test_fold_line_falls_back_to_one_arm_only_when_unreachable(outcomes, runs, folded):
     from executive.loader import load_tree
@@ -227,3 +228,23 @@ def test_default_policy_flings_when_pick_and_place_has_no_candidate(mock_towel):
     policy.bind(ctx)
     mock_towel.reset_scene(3)
     assert policy.act(mock_towel.camera.capture(), ctx).primitive == "fling"
+
+
+def test_fold_line_is_folded_again_while_part_of_it_is_left_and_lines_follow_a_move():
+    from executive.loader import load_tree
+    from executive_fakes import FakePerception
+
+    # line 1: the garment is too far (moved first), the first fold leaves 60 % of the part (> 25 %): a second pass;
+    # line 2: folded at once
+    perception = FakePerception(lines=2, fold_far=(True, False), left=(60, 10, 0))
+    ctx = make_ctx(skills=fake_skills(ticks=1), perception=perception)
+    root = build_tree(load_tree(ROOT / "trees/fold_lines.yaml"))
+    tree = py_trees.trees.BehaviourTree(root)
+    tree.setup(context=ctx)
+    for _ in range(200):
+        tree.tick()
+        if root.status != Status.RUNNING:
+            break
+    assert root.status == Status.SUCCESS and ctx.metrics.folded
+    assert len(ctx.skills["fold"].runs) == 3 and len(ctx.skills["move"].runs) == 1
+    assert perception.shifts == [(0, (0.0, 10.0))]

@@ -1,11 +1,14 @@
 tree: fold_lines
 doc: >
   Register the fold instruction on the current mask, then fold its lines one after another; each line is planned
-  on a fresh image of the (partly folded) garment, with the lines fixed by the first registration.
+  on a fresh image of the (partly folded) garment, with the lines fixed by the first registration (and moved with
+  the garment when it is dragged toward the robot before a line). A line is folded again, from a fresh image, while
+  more than a quarter of its fold part is still on its side.
 params:
   instruction: {default: "", doc: "instruction name ('' = the episode's garment)"}
   max_fold_lines: {default: 6, doc: "upper bound on lines in one instruction"}
   fold_retries: {default: 2, doc: "retries of a fold line after a grasp failure"}
+  fold_passes: {default: 3, doc: "folds of one line at most (a one-arm fold may leave part of it behind)"}
 root:
   type: Sequence
   name: FoldLines
@@ -34,42 +37,82 @@ root:
               - {type: CaptureObservation, name: CaptureLine, observation: "{observation}"}
               - {type: SegmentGarment, name: SegmentLine, observation: "{observation}", mask: "{mask}",
                  coverage: "{coverage}"}
-              - {type: PlanFoldLine, name: PlanFoldLine, registration: "{registration}", fold_index: "{fold_index}",
-                 observation: "{observation}", mask: "{mask}", action: "{fold_action}"}
-              - type: Selector
-                name: FoldWithFallbacks
-                memory: true
-                children:
-                  - {type: RunPrimitive, name: Fold, action: "{fold_action}", primitive: fold, result: "{fold_result}"}
-                  - type: Sequence
-                    name: OnFoldGraspFailure
-                    memory: true
-                    children:
-                      - {type: IsOutcome, name: IfFoldGraspFailed, result: "{fold_result}", outcomes: grasp_failed}
-                      - type: Retry
-                        name: FoldRetries
-                        num_failures: $fold_retries
-                        child: {type: RunPrimitive, name: RetryFold, action: "{fold_action}", primitive: fold,
-                                result: "{fold_result}"}
-                  - type: Sequence
-                    name: OnFoldUnreachable
-                    doc: a bimanual fold one arm cannot reach is tried with one arm (middle, then each pick)
-                    memory: true
-                    children:
-                      - {type: IsOutcome, name: IfFoldUnreachable, result: "{fold_result}",
-                         outcomes: "unreachable,collision"}
-                      - type: Retry
-                        name: SingleArmFolds
-                        num_failures: 3
-                        child:
-                          type: Sequence
-                          name: TrySingleArm
+              - type: FailureIsSuccess
+                name: MoveIfTooFarForFolding
+                doc: the reference moves the garment toward the robot before a line when it touches the far edge
+                child:
+                  type: Sequence
+                  name: MoveForFolding
+                  memory: true
+                  children:
+                    - {type: GarmentTooFarForFolding, name: IsTooFarForFolding, observation: "{observation}",
+                       mask: "{mask}"}
+                    - {type: PlanMoveForFolding, name: PlanMoveForFolding, observation: "{observation}",
+                       mask: "{mask}", action: "{move_action}"}
+                    - {type: RunPrimitive, name: RunMoveForFolding, action: "{move_action}", primitive: move,
+                       result: "{move_result}"}
+                    - {type: ShiftFoldLines, name: LinesFollowTheGarment, registration: "{registration}",
+                       fold_index: "{fold_index}", action: "{move_action}", shifted: "{registration}"}
+                    - {type: GoHome, name: HomeAfterMove}
+                    - {type: CaptureObservation, name: CaptureAfterMove, observation: "{observation}"}
+                    - {type: SegmentGarment, name: SegmentAfterMove, observation: "{observation}", mask: "{mask}",
+                       coverage: "{coverage}"}
+              - type: Retry
+                name: FoldPasses
+                doc: a one-arm fold can leave a corner on the fold side; fold what is left from a fresh image
+                num_failures: $fold_passes
+                child:
+                  type: Sequence
+                  name: FoldPass
+                  memory: true
+                  children:
+                    - {type: PlanFoldLine, name: PlanFoldLine, registration: "{registration}",
+                       fold_index: "{fold_index}", observation: "{observation}", mask: "{mask}",
+                       action: "{fold_action}"}
+                    - type: Selector
+                      name: FoldWithFallbacks
+                      memory: true
+                      children:
+                        - {type: RunPrimitive, name: Fold, action: "{fold_action}", primitive: fold,
+                           result: "{fold_result}"}
+                        - type: Sequence
+                          name: OnFoldGraspFailure
                           memory: true
                           children:
-                            - {type: NextCandidate, name: NextFoldCandidate, action: "{fold_action}",
-                               next_action: "{fold_action}"}
-                            - {type: RunPrimitive, name: FoldOneArm, action: "{fold_action}", primitive: fold,
-                               result: "{fold_result}"}
+                            - {type: IsOutcome, name: IfFoldGraspFailed, result: "{fold_result}",
+                               outcomes: grasp_failed}
+                            - type: Retry
+                              name: FoldRetries
+                              num_failures: $fold_retries
+                              child: {type: RunPrimitive, name: RetryFold, action: "{fold_action}", primitive: fold,
+                                      result: "{fold_result}"}
+                        - type: Sequence
+                          name: OnFoldUnreachable
+                          doc: >
+                            a bimanual fold the arms cannot reach together is tried with one arm: at the fold part's
+                            edge between the picks, then at each pick
+                          memory: true
+                          children:
+                            - {type: IsOutcome, name: IfFoldUnreachable, result: "{fold_result}",
+                               outcomes: "unreachable,collision"}
+                            - type: Retry
+                              name: SingleArmFolds
+                              num_failures: 3
+                              child:
+                                type: Sequence
+                                name: TrySingleArm
+                                memory: true
+                                children:
+                                  - {type: NextCandidate, name: NextFoldCandidate, action: "{fold_action}",
+                                     next_action: "{fold_action}"}
+                                  - {type: RunPrimitive, name: FoldOneArm, action: "{fold_action}", primitive: fold,
+                                     result: "{fold_result}"}
+                    - {type: GoHome, name: HomeAfterFold}
+                    - {type: CaptureObservation, name: CaptureAfterFold, observation: "{observation}"}
+                    - {type: SegmentGarment, name: SegmentAfterFold, observation: "{observation}", mask: "{mask}",
+                       coverage: "{coverage}"}
+                    - {type: LineFolded, name: LineFolded, registration: "{registration}", fold_index: "{fold_index}",
+                       observation: "{observation}", mask: "{mask}"}
               - {type: AdvanceFoldLine, name: AdvanceFoldLine, fold_index: "{fold_index}",
                  next_index: "{fold_index}"}
     - {type: AllLinesFolded, name: CheckAllFolded, registration: "{registration}", fold_index: "{fold_index}"}

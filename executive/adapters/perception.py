@@ -17,6 +17,7 @@ class FacadeRegistration:
     registration: Any  # perception.types.Registration
     alternative: int
     fold_lines: list = field(default_factory=list)  # perception.types.FoldLine in network pixels
+    fold_area_px: dict = field(default_factory=dict)  # line index -> area of its fold part when first planned
 
 
 class PerceptionFacade:
@@ -106,6 +107,47 @@ class PerceptionFacade:
         return Action("move", p1, p2, 1.0, pixel_poses=(plan.picks[0], plan.picks[-1]),
                       details={"shift_xy": tuple(map(float, t - c))})
 
+    def too_far_for_folding(self, mask, obs) -> bool:
+        from perception.checks import too_far_for_folding
+
+        return bool(too_far_for_folding(self._seg_of(mask, obs)))
+
+    def move_for_folding_action(self, mask, obs) -> Action:
+        """The reference's move before a fold line: x only (toward the robot), to its fold target (x_offset -30
+        full px), picks no lower than full-frame row 512 (skills.instruction_fold's parameters)."""
+        from perception.camera import full_to_net_points
+        from perception.heuristics import MoveParams, plan_move
+        from skills.instruction_fold import InstructionFoldParams, move_action_from_plan
+
+        fp = InstructionFoldParams()
+        seg = self._seg_of(mask, obs)
+        (u0, v0), (u1, v1) = full_to_net_points(np.array([[110.0, 60.0], [1022.0, fp.move_margin_bottom_full_px]]))
+        target = tuple(map(float, full_to_net_points(np.array(fp.move_target_full_px, float))))
+        plan = plan_move(seg, MoveParams(target=target, x_only=True, margin=(float(u0), float(v0), float(u1), float(v1))))
+        if not plan.ok:
+            raise ValueError(f"no move plan for folding: {plan.reason}")
+        m = move_action_from_plan(plan, seg, obs)
+        return Action("move", m.pose_1, m.pose_2, 1.0, pixel_poses=(plan.picks[0], plan.picks[-1]),
+                      details={"shift_xy": m.shift_xy, "shift_px": tuple(map(float, plan.extra["shift"]))})
+
+    @staticmethod
+    def shift_fold_lines(registration: FacadeRegistration, index: int, shift_px) -> FacadeRegistration:
+        """The lines from ``index`` on, moved by the garment's image shift (a move before folding)."""
+        from perception.types import FoldLine
+
+        du, dv = map(float, shift_px)
+        lines = list(registration.fold_lines)
+        lines[index:] = [FoldLine((ln.start[0] + du, ln.start[1] + dv), (ln.end[0] + du, ln.end[1] + dv))
+                         for ln in lines[index:]]
+        return FacadeRegistration(registration.instruction, registration.registration, registration.alternative,
+                                  lines, dict(registration.fold_area_px))
+
+    def fold_part_area(self, registration: FacadeRegistration, index: int, mask, obs) -> int:
+        """Pixels of the garment still on the fold side of line ``index``."""
+        from perception.folding import split_mask
+
+        return int(split_mask(self._seg_of(mask, obs).mask, registration.fold_lines[index])[1].sum())
+
     def instruction(self, name: str = ""):
         """``name`` ('' = the garment's own), looked up as ``<name>-<garment>`` first (e.g. ``2s-tshirt`` for the
         simulated shirt before the authors' real-shirt ``2s``), then ``<name>``."""
@@ -164,6 +206,7 @@ class PerceptionFacade:
         plan = plan_fold(seg, line)
         if not plan.ok:
             raise ValueError(f"no fold plan for line {index}: {plan.reason}")
+        registration.fold_area_px.setdefault(index, int(plan.extra["fold_area_px"]))
         picks = [pose_from_pixel(u, v, None, obs, theta=a) for (u, v), a in zip(plan.picks, plan.angles)]
         places = [pose_from_pixel(u, v, None, obs, theta=a) for (u, v), a in zip(plan.places, plan.angles)]
         details = {"place_1": places[0], "fold_index": index}
@@ -176,13 +219,14 @@ class PerceptionFacade:
     @staticmethod
     def _single_arm_folds(plan, index: int, obs) -> tuple:
         """Next-best candidates when the bimanual fold is unreachable (both picks on one side make one arm reach
-        across the body): one arm at the middle of the two picks, then at each pick alone."""
+        across the body): one arm at the fold part's edge point nearest the picks' middle, then at each pick
+        alone."""
         from skills.pixels import pose_from_pixel
 
         (a1, a2), (q1, q2) = plan.angles[:2], plan.places[:2]
-        mid_angle = float(np.arctan2(np.sin(a1) + np.sin(a2), np.cos(a1) + np.cos(a2)))
-        options = [(tuple((np.add(plan.picks[0], plan.picks[1]) / 2).tolist()), tuple((np.add(q1, q2) / 2).tolist()),
-                    mid_angle), (plan.picks[0], q1, a1), (plan.picks[1], q2, a2)]
+        options = [(plan.picks[0], q1, a1), (plan.picks[1], q2, a2)]
+        if "single_pick" in plan.extra:
+            options.insert(0, (plan.extra["single_pick"], plan.extra["single_place"], plan.extra["single_angle"]))
         out = []
         for k, (pick, place, ang) in enumerate(options):
             out.append(Action("fold", pose_from_pixel(*pick, None, obs, theta=ang), None, 0.5 - 0.1 * k,

@@ -82,3 +82,75 @@ class AdvanceFoldLine(Leaf):
         self.out("next_index", i + 1)
         self.feedback_message = f"line {i + 1} folded"
         return Status.SUCCESS
+
+
+@leaf
+class GarmentTooFarForFolding(_NeedsPerception):
+    """SUCCESS when the garment touches the far edge of the view (the reference's should_move_for_folding: bbox
+    top above 80 full-frame rows and centroid above 0.65 of the frame): a fold's far picks would be out of reach."""
+
+    INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask")}
+    OUTPUT_PORTS: dict = {}
+
+    def step(self) -> Status:
+        if self.ctx.perception.too_far_for_folding(self.inp("mask"), self.inp("observation")):
+            self.feedback_message = "garment too far for folding: move it toward the robot"
+            return Status.SUCCESS
+        return self.fail("garment within reach for folding")
+
+
+@leaf
+class PlanMoveForFolding(_NeedsPerception):
+    """Plan the move before a fold line: drag the garment toward the robot along x only (the reference's fold move
+    target); the action's details carry the image shift the fold lines must follow."""
+
+    INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask")}
+    OUTPUT_PORTS = {"action": port(ActionLike, "the planned move action")}
+
+    def step(self) -> Status:
+        try:
+            action = self.ctx.perception.move_for_folding_action(self.inp("mask"), self.inp("observation"))
+        except ValueError as e:
+            return self.fail(str(e))
+        self.out("action", action)
+        self.recorder.log_action(action, "move")
+        self.feedback_message = f"move for folding planned: shift {action.details['shift_px']} px"
+        return Status.SUCCESS
+
+
+@leaf
+class ShiftFoldLines(Leaf):
+    """After a move: the registered lines from ``fold_index`` on follow the garment by the move's image shift."""
+
+    INPUT_PORTS = {"registration": port(object, "registered instruction"), "fold_index": port(int, "next line"),
+                   "action": port(ActionLike, "the executed move (details['shift_px'])")}
+    OUTPUT_PORTS = {"shifted": port(object, "the registration with the lines moved (wire to the same key)")}
+
+    def step(self) -> Status:
+        shift = (getattr(self.inp("action"), "details", None) or {}).get("shift_px")
+        if shift is None:
+            return self.fail("the action has no shift_px: not a move planned by PlanMoveForFolding")
+        self.out("shifted", self.ctx.perception.shift_fold_lines(self.inp("registration"), self.inp("fold_index"),
+                                                                 shift))
+        self.feedback_message = f"lines moved by ({shift[0]:.1f}, {shift[1]:.1f}) px"
+        return Status.SUCCESS
+
+
+@leaf
+class LineFolded(_NeedsPerception):
+    """SUCCESS when at most ``max_left`` of the line's fold part (its area when first planned) is still on the fold
+    side of the line; FAILURE otherwise (a one-arm fold left a corner behind: fold again from this image)."""
+
+    INPUT_PORTS = {"registration": port(object, "registered instruction"), "fold_index": port(int, "line folded"),
+                   "observation": port(Observation, "frame after the fold"), "mask": port(np.ndarray, "garment mask"),
+                   "max_left": port(float, "share of the fold part that may stay on its side", default=0.25)}
+    OUTPUT_PORTS: dict = {}
+
+    def step(self) -> Status:
+        reg, i = self.inp("registration"), self.inp("fold_index")
+        first = reg.fold_area_px.get(i)
+        now = self.ctx.perception.fold_part_area(reg, i, self.inp("mask"), self.inp("observation"))
+        if first is None or now <= float(self.inp("max_left")) * first:
+            self.feedback_message = f"line {i + 1} folded ({now} of {first} px left)"
+            return Status.SUCCESS
+        return self.fail(f"line {i + 1}: {now} of {first} px still on the fold side")
