@@ -24,7 +24,7 @@ def save_checkpoint(path: str | Path, net: BiMaMaNet, *, manifest: dict | None =
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = {"format": FORMAT, "format_version": FORMAT_VERSION, "config": net.cfg.to_dict(),
-               "state_dict": {k: v.detach().cpu() for k, v in net.state_dict().items()},
+               "state_dict": {k: v.detach().cpu().contiguous() for k, v in net.state_dict().items()},
                "manifest": manifest or {}, "metrics": metrics or {}, "epoch": epoch,
                "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
                "torch": str(torch.__version__)}

@@ -160,8 +160,21 @@ def smoothness(truth) -> float:  # |signed area| / flat area: 1 = flat and singl
 
 
 # -- scenes ---------------------------------------------------------------------------------------------------
-def scene_kind(i: int) -> str:
-    return SCENE_MIX[i % len(SCENE_MIX)]
+def scene_kind(i: int, mix: tuple[str, ...] = SCENE_MIX) -> str:
+    return mix[i % len(mix)]
+
+
+def parse_mix(text: str) -> tuple[str, ...]:
+    """``crumpled=12,folded=4,flat=1,chain=3`` -> the scene-kind cycle (kinds in that order)."""
+    kinds, out = ("crumpled", "flat", "folded", "chain"), []
+    for part in filter(None, (p.strip() for p in text.split(","))):
+        name, _, n = part.partition("=")
+        if name not in kinds or not n.isdigit():
+            raise ValueError(f"--mix: bad entry {part!r}; expected KIND=COUNT with KIND one of {', '.join(kinds)}")
+        out += [name] * int(n)
+    if not out:
+        raise ValueError("--mix: no scenes (all counts are 0)")
+    return tuple(out)
 
 
 def random_flat_pose(rng: np.random.Generator):
@@ -201,12 +214,13 @@ def fold_over(world, rng: np.random.Generator, kind: str) -> None:
 class Collector:
     """Generates and labels scenes into a DatasetWriter; ``run`` skips (scene, step) pairs already committed."""
 
-    def __init__(self, garment: str, seed: int, out: str | Path, steps: int = 1, log=print):
+    def __init__(self, garment: str, seed: int, out: str | Path, steps: int = 1, log=print,
+                 mix: tuple[str, ...] = SCENE_MIX):
         from models.dataset import DatasetWriter
         from skills.motion.reachability import load_or_build
         from world.sim import make_sim_world
 
-        self.garment, self.seed, self.steps, self.log = garment, seed, steps, log
+        self.garment, self.seed, self.steps, self.log, self.mix = garment, seed, steps, log, mix
         self.kind = "towel" if garment.startswith("towel") else "tshirt"
         self.writer = DatasetWriter(out)
         self.done = committed_steps(Path(out))
@@ -222,13 +236,13 @@ class Collector:
         for i in range(n_scenes):
             ts = time.time()
             n = self.scene(i)
-            self.log(f"scene {i + 1}/{n_scenes} {scene_kind(i)}: {n} ({time.time() - ts:.1f} s)", flush=True)
+            self.log(f"scene {i + 1}/{n_scenes} {scene_kind(i, self.mix)}: {n} ({time.time() - ts:.1f} s)", flush=True)
         self.stats["wall_s"] = round(time.time() - t0, 1)
         self.stats["total_records"] = len(self.writer.ids)
         return self.stats
 
     def scene(self, i: int) -> str:
-        kind, ep = scene_kind(i), self.episode_id(i)
+        kind, ep = scene_kind(i, self.mix), self.episode_id(i)
         want = range(self.steps + 1 if kind == "chain" else 1)
         if (ep, "ended") in self.done or all((ep, k) in self.done for k in want):
             self.stats["skipped"] += 1
@@ -298,58 +312,6 @@ def committed_steps(root: Path) -> set[tuple[str, int]]:
     return out
 
 
-def finetune_head(ckpt: Path, data: Path, epochs: int, seed: int = 0, out: Path | None = None) -> dict:
-    """Retrain only the primitive head (frozen encoder, class-balanced CE, augmented) of a checkpoint in place.
-
-    Why: with the reference's class weights (done x 16) and a few hundred steps, the joint loss (value maps ~1e5
-    x the classification term) leaves a head that answers one class; the head alone is cheap to fit."""
-    import torch
-    from torch.nn import functional as F
-
-    from models.action import PRIMITIVES
-    from models.checkpoint import load_checkpoint, save_checkpoint
-    from models.train import _batches
-    from models.trainset import TrainingSet, open_dataset, split_indices
-
-    torch.manual_seed(seed)
-    net, info = load_checkpoint(ckpt)
-    ds = open_dataset(data)
-    tr, te = split_indices(ds)
-    counts = np.bincount([PRIMITIVES.index(ds[i].primitive) for i in tr], minlength=len(PRIMITIVES))
-    weight = torch.tensor(np.where(counts > 0, counts.sum() / np.maximum(counts, 1) / (counts > 0).sum(), 0.0),
-                          dtype=torch.float32)
-    head = net.classifier
-    opt = torch.optim.Adam(head.parameters(), lr=3e-3)
-    rng, hist = np.random.default_rng(seed), []
-
-    def accuracy(idx):
-        net.eval()
-        with torch.no_grad():
-            hits = [(net.classify(net.encode(b["image"])).argmax(1) == b["primitive"]).float()
-                    for b in _batches(TrainingSet(ds, idx, net.cfg, False), 16, False, rng)]
-        return float(torch.cat(hits).mean()) if hits else float("nan")
-
-    before = {"train_accuracy": accuracy(tr), "test_accuracy": accuracy(te)}
-    train_set = TrainingSet(ds, tr, net.cfg, True, seed)
-    for epoch in range(epochs):
-        net.eval()
-        head.train()
-        for b in _batches(train_set, 16, True, rng):
-            with torch.no_grad():
-                feats = net.encode(b["image"])
-            loss = F.cross_entropy(head(feats[-1]), b["primitive"], weight=weight)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-        hist.append(loss.item())
-    after = {"train_accuracy": accuracy(tr), "test_accuracy": accuracy(te)}
-    metrics = dict(info.get("metrics", {}))
-    metrics["head_finetune"] = {"epochs": epochs, "seed": seed, "before": before, "after": after,
-                                "class_counts": counts.tolist(), "last_loss": hist[-1] if hist else None}
-    save_checkpoint(out or ckpt, net.eval(), manifest=info.get("manifest"), metrics=metrics, epoch=info.get("epoch", 0))
-    return metrics["head_finetune"]
-
-
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["finetune-head"]:  # python -m models.collect finetune-head CKPT --data DIR --epochs E
@@ -363,6 +325,8 @@ def main(argv: list[str] | None = None) -> int:
         import torch
 
         torch.set_num_threads(f.threads)
+        from models.finetune import finetune_head
+
         print(json.dumps(finetune_head(f.checkpoint, f.data, f.epochs, f.seed)))
         return 0
     ap = argparse.ArgumentParser(prog="python -m models.collect", description=__doc__.splitlines()[0])
@@ -371,6 +335,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", required=True, type=Path)
     ap.add_argument("--steps", type=int, default=1, help="annotated actions executed in a 'chain' scene")
+    ap.add_argument("--mix", help="scene-kind cycle, e.g. crumpled=12,folded=4,flat=1,chain=3 (default 8/3/4/5); "
+                    "a resumed run must pass the same --mix")
     ap.add_argument("--self-supervised", action="store_true", help="not implemented yet (see docs/training.md)")
     a = ap.parse_args(argv)
     from world.garments import garment_names
@@ -384,10 +350,15 @@ def main(argv: list[str] | None = None) -> int:
     if a.self_supervised:
         print("error: --self-supervised collection is not implemented (annotated collection only)", file=sys.stderr)
         return 2
+    try:
+        mix = parse_mix(a.mix) if a.mix else SCENE_MIX
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     import logging
 
     logging.basicConfig(level=logging.ERROR)
-    col = Collector(a.garment, a.seed, a.out, a.steps)
+    col = Collector(a.garment, a.seed, a.out, a.steps, mix=mix)
     try:
         stats = col.run(a.scenes)
     finally:

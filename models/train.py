@@ -34,6 +34,7 @@ class TrainParams:
     lr_gamma: float = 0.97  # per epoch
     augment: bool = True
     anneal_offset: bool = False  # predicted-point offset max(2 - 0.2 * epoch, 0) (reference "-t embedding")
+    channels_last: bool = True  # NHWC: ~9x faster grouped-conv backward on CPU (measured 15.2 s -> 1.8 s a batch)
     seed: int = 0
 
 
@@ -54,11 +55,15 @@ class Progress:
         self.stream.write("\n")
 
 
-def _batches(ds: TrainingSet, batch_size: int, shuffle: bool, rng: np.random.Generator):
+def _batches(ds: TrainingSet, batch_size: int, shuffle: bool, rng: np.random.Generator,
+             channels_last: bool = False):
     order = rng.permutation(len(ds)) if shuffle else np.arange(len(ds))
     for s in range(0, len(order), batch_size):
         items = [ds[int(i)] for i in order[s:s + batch_size]]
-        yield {k: torch.stack([it[k] for it in items]) for k in items[0]}
+        batch = {k: torch.stack([it[k] for it in items]) for k in items[0]}
+        if channels_last:
+            batch["image"] = batch["image"].contiguous(memory_format=torch.channels_last)
+        yield batch
 
 
 def train(records: Sequence[ActionRecord], cfg: NetConfig, params: TrainParams, out: str | Path,
@@ -74,6 +79,9 @@ def train(records: Sequence[ActionRecord], cfg: NetConfig, params: TrainParams, 
     train_set = TrainingSet(records, train_idx, cfg, params.augment, params.seed)
     test_set = TrainingSet(records, test_idx, cfg, False)
     net = net or BiMaMaNet(cfg)
+    cl = params.channels_last
+    if cl:
+        net = net.to(memory_format=torch.channels_last)
     opt = torch.optim.Adam(net.parameters(), lr=params.lr, weight_decay=params.weight_decay)
     sched = torch.optim.lr_scheduler.ExponentialLR(opt, gamma=params.lr_gamma)
     gen = torch.Generator().manual_seed(params.seed)
@@ -84,7 +92,7 @@ def train(records: Sequence[ActionRecord], cfg: NetConfig, params: TrainParams, 
         net.train()
         bar = Progress(n_batches, f"epoch {epoch + 1}/{params.epochs}") if progress else None
         losses = []
-        for i, batch in enumerate(_batches(train_set, params.batch_size, True, rng)):
+        for i, batch in enumerate(_batches(train_set, params.batch_size, True, rng, cl)):
             if len(batch["primitive"]) < 2:  # BatchNorm needs two samples
                 continue
             loss, m = bimama_loss(net, batch, offset, gen)
@@ -100,7 +108,7 @@ def train(records: Sequence[ActionRecord], cfg: NetConfig, params: TrainParams, 
         row = {"epoch": epoch + 1, "train_loss": float(np.mean(losses)) if losses else math.nan,
                "lr": opt.param_groups[0]["lr"]}
         if len(test_set):
-            row.update(evaluate(net, test_set, params.batch_size, gen))
+            row.update(evaluate(net, test_set, params.batch_size, gen, cl))
         history.append(row)
         score = row.get("test_loss", row["train_loss"])
         log.info("epoch %d: %s", epoch + 1, row)
@@ -113,8 +121,9 @@ def train(records: Sequence[ActionRecord], cfg: NetConfig, params: TrainParams, 
 
 
 @torch.no_grad()
-def evaluate(net: BiMaMaNet, ds: TrainingSet, batch_size: int, gen) -> dict:
+def evaluate(net: BiMaMaNet, ds: TrainingSet, batch_size: int, gen, channels_last: bool = False) -> dict:
     net.eval()
-    rows = [bimama_loss(net, b, 0.0, gen)[1] for b in _batches(ds, batch_size, False, np.random.default_rng(0))]
+    rows = [bimama_loss(net, b, 0.0, gen)[1]
+            for b in _batches(ds, batch_size, False, np.random.default_rng(0), channels_last)]
     return {"test_loss": float(np.mean([r["loss"] for r in rows])),
             "test_accuracy": float(np.mean([r["accuracy"] for r in rows]))}
