@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import math
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -21,6 +22,15 @@ log = logging.getLogger(__name__)
 # less spread (no aerodynamic drag): the towel's coverage after a fling is 0.35-0.6, so 0.85 would never end
 # smoothing. Raise it with --policy-param done_coverage=0.85 for the real robot.
 DONE_COVERAGE = 0.60
+# Per garment (measured, docs/executive.md "Default heuristic policy in simulation"); others use DONE_COVERAGE.
+DONE_COVERAGE_BY_GARMENT: dict[str, float] = {"tshirt": 0.75, "tshirt_unseen": 0.75}
+CUT_PX = 20  # a mask touching an image edge along more than this many px is cut off by the view: recentre it
+STALE_IOU = 0.97  # a look whose mask matches the previous one this well: the last action changed nothing
+# Garments smoothed with the template-guided policy (models.heuristic_template: the template's two top points, a
+# shirt's shoulders, as the first fling grasp, unfold pick-and-places); others (the towel) use the plain heuristic.
+TEMPLATE_GARMENTS = frozenset({"tshirt", "tshirt_unseen"})
+FLING_BELOW = 0.5  # plain heuristic: fling below this coverage
+FLING_BELOW_TEMPLATE = 0.65  # template policy: its shoulder flings keep improving a half-spread shirt
 FLING_AXES_DEG = (0, 30, -30, 60, -60, 90)  # fling axes tried, relative to the mask's principal axis
 
 
@@ -38,14 +48,16 @@ class HeuristicPolicy(ModelPolicy):
     has none (a pick-and-place whose place lies outside the image), a fling.
     """
 
-    def __init__(self, world: Any = None, garment: str = "", done_coverage: float = DONE_COVERAGE,
-                 fling_below: float = 0.5, place_px: float = 30.0, inset_px: float = 4.0,
-                 use_reachability: bool = True):
+    def __init__(self, world: Any = None, garment: str = "", done_coverage: float | None = None,
+                 fling_below: float | None = None, place_px: float = 30.0, inset_px: float = 4.0,
+                 use_reachability: bool = True, use_template: bool = True, recentre: bool = True):
         super().__init__(None)
         self.garment, self.done_coverage, self.fling_below, self.place_px = garment, done_coverage, fling_below, place_px
         self.inset_px = inset_px
-        self.use_reachability = use_reachability
+        self.use_reachability, self.use_template, self.recentre = use_reachability, use_template, recentre
+        self._centre: tuple[float, float] | None = None  # the flat template's centroid in the view
         self._flat: dict[str, float] = {}
+        self._last: tuple[np.ndarray, str] | None = None  # previous look's mask and the primitive proposed on it
 
     @classmethod
     def from_world(cls, world: Any, **kw) -> "HeuristicPolicy":
@@ -57,9 +69,23 @@ class HeuristicPolicy(ModelPolicy):
         garment = ctx.garment or self.garment
         if garment not in self._flat:
             self._flat[garment] = _flat_area_px(garment, ctx)
-        self.policy = HeuristicSmoothingPolicy(HeuristicParams(
-            flat_area_px=self._flat[garment], done_coverage=self.done_coverage, fling_below=self.fling_below,
-            place_px=self.place_px, inset_px=self.inset_px))
+        done = self.done_coverage if self.done_coverage is not None else \
+            DONE_COVERAGE_BY_GARMENT.get(garment, DONE_COVERAGE)
+        params = HeuristicParams(flat_area_px=self._flat[garment], done_coverage=done,
+                                 fling_below=self._fling_below(FLING_BELOW),
+                                 place_px=self.place_px, inset_px=self.inset_px)
+        self.policy = HeuristicSmoothingPolicy(params)
+        template = _template(garment)
+        if template is not None:
+            tv, tu = np.nonzero(template)
+            self._centre = (float(tu.mean()), float(tv.mean()))
+        template = template if self.use_template and garment in TEMPLATE_GARMENTS else None
+        if template is not None:
+            from models.heuristic_template import TemplateSmoothingPolicy
+
+            self.policy = TemplateSmoothingPolicy(replace(params, fling_below=self._fling_below(FLING_BELOW_TEMPLATE)),
+                                                  template, fling_template=True)
+        self._last = None
         if self.use_reachability and self.reach is None:
             try:
                 from skills.motion.reachability import load_or_build
@@ -72,6 +98,13 @@ class HeuristicPolicy(ModelPolicy):
     def act(self, observation, ctx, primitive: str | None = None):
         if self.policy is None:
             self.bind(ctx)
+        forced = primitive or self._unstick(observation)
+        if forced is None and self.recentre:
+            move = self._recentre(observation)
+            if move is not None:
+                self._last = (self._mask(observation), "move")
+                return move
+        primitive = forced
         # filtered by reachability; else unfiltered (the skill reports unreachable, the tree moves the garment);
         # else a fling: a pick-and-place whose place lies outside the image has no candidate at all, and failing
         # the same way on every look would use up the horizon without acting
@@ -90,11 +123,69 @@ class HeuristicPolicy(ModelPolicy):
             self.reach = saved
         if action is None:
             raise error
+        self._last = (self._mask(observation), str(action.primitive))
         if action.primitive != "fling":
             return action
         extra = self._fling_alternatives(observation, action)
         return Action(action.primitive, action.pose_1, action.pose_2, action.score, action.pixel_poses,
                       action.value_maps, tuple(action.alternatives) + tuple(extra), action.details)
+
+    def _fling_below(self, default: float) -> float:
+        return default if self.fling_below is None else self.fling_below
+
+    @staticmethod
+    def _mask(observation) -> np.ndarray:
+        from perception.segmentation import segment_observation
+
+        return segment_observation(observation).mask
+
+    def _unstick(self, observation) -> str | None:
+        """The policy is deterministic: when the last action changed nothing (every candidate refused, a missed
+        grasp), the same image would give the same refused action until the horizon. Then ask for the other kind:
+        a fling after anything else, a pick-and-place after a fling."""
+        if self._last is None:
+            return None
+        mask, prev = self._last
+        now = self._mask(observation)
+        union = np.count_nonzero(mask | now)
+        if union == 0 or np.count_nonzero(mask & now) / union < STALE_IOU:
+            return None
+        params = getattr(self.policy, "params", None)
+        if params is not None and np.count_nonzero(now) >= params.done_coverage * params.flat_area_px:
+            return None  # smoothed: let the policy say so
+        log.info("heuristic: the last %s changed nothing; trying the other primitive", prev)
+        return "pick_and_place" if prev == "fling" else "fling"
+
+    def _recentre(self, observation) -> Action | None:
+        """A move (the tree's move skill) that brings the garment's centroid to the flat template's, when the mask
+        is cut off by an image edge and not yet smoothed: a fling lays the garment toward the robot, partly out of
+        the view, where no pick-and-place can smooth it and the coverage cannot count it."""
+        from perception.heuristics import MoveParams, plan_move
+        from perception.segmentation import coverage, segment_observation
+        from skills.pixels import pose_from_pixel, xy_from_pixel
+
+        seg = segment_observation(observation)
+        params = getattr(self.policy, "params", None)
+        if seg.empty or params is None or self._centre is None:
+            return None
+        cov = coverage(seg, params.flat_area_px)
+        if cov >= params.done_coverage or cov < params.fling_below:  # smoothed, or crumpled: fling first
+            return None
+        m = seg.mask
+        cut = max(int(m[-2:].any(axis=0).sum()), int(m[:2].any(axis=0).sum()), int(m[:, :2].any(axis=1).sum()),
+                  int(m[:, -2:].any(axis=1).sum()))
+        if cut <= CUT_PX:
+            return None
+        plan = plan_move(seg, MoveParams(target=self._centre))
+        if not plan.ok:
+            return None
+        (u1, v1), (u2, v2) = plan.picks[0], plan.picks[-1]
+        p1 = pose_from_pixel(u1, v1, None, observation, theta=plan.angles[0])
+        p2 = pose_from_pixel(u2, v2, None, observation, theta=plan.angles[-1])
+        c = np.array(xy_from_pixel(*seg.centroid, observation))
+        t = np.array(xy_from_pixel(*plan.extra["target"], observation))
+        return Action("move", p1, p2, 0.5, pixel_poses=((u1, v1, 0), (u2, v2, 0)),
+                      details={"shift_xy": tuple(map(float, t - c)), "why": f"cut by the view ({cut} px)"})
 
     def _fling_alternatives(self, observation, first: Action) -> list[Action]:
         """Flings at the two extreme mask points along axes turned from the principal axis (FLING_AXES_DEG),
@@ -143,6 +234,17 @@ def _flat_area_px(garment: str, ctx: Any = None) -> float:
         if flat:
             return float(flat)
         raise ValueError(f"no flat area for garment {garment!r}: add trees/instructions/{garment}.yaml") from None
+
+
+def _template(garment: str) -> np.ndarray | None:
+    """The garment's flat template in the network view (its instruction file), or None."""
+    from perception.errors import PerceptionError
+    from perception.instructions import load_instruction
+
+    try:
+        return load_instruction(garment).template_net()
+    except PerceptionError:
+        return None
 
 
 def _reachable(reach, p, arm: str) -> bool:
