@@ -66,6 +66,7 @@ class FoldParams:
     retreat_up_m: float = 0.10  # reference: 10 cm above the place
     retreat_min_x_m: float = 0.25  # ... and forward to at least this x (10 cm up at x < 0.21 m is out of reach)
     compensate_push_in: bool = True  # the pick point lands on the place (reference: the held point, 18 mm on)
+    try_swapped_arms: bool = True  # a bimanual fold the usual pairing cannot plan is tried with the arms swapped
 
 
 class Fold(Skill):
@@ -88,9 +89,29 @@ class Fold(Skill):
         if len(pairs) == 2:
             left, right, swapped = assign_to_arm(pairs[0][0], pairs[1][0])
             by_arm = {"left": pairs[1] if swapped else pairs[0], "right": pairs[0] if swapped else pairs[1]}
+            # both picks on one side of the body (a side fold): the near pick may be out of the far-side arm's
+            # reach, so the other pairing is tried too (measured: the t-shirt's right side fold plans only so)
+            pairings = [by_arm, {"left": by_arm["right"], "right": by_arm["left"]}] if p.try_swapped_arms else [by_arm]
         else:
             arm = "right" if pairs[0][0].y < 0 else "left"
-            by_arm = {arm: pairs[0]}
+            pairings = [{arm: pairs[0]}]
+        n0, q00, first = len(b.plan.steps), b.q.copy(), None
+        for k, by_arm in enumerate(pairings):
+            try:
+                plan = self._plan_pairing(b, action, by_arm)
+                if k:
+                    plan.notes.update(arms_swapped=True, pairing_rejected=str(first)[:200])
+                return plan
+            except SkillFailure as f:
+                if f.reason not in (Reason.IK_FAILED, Reason.COLLISION, Reason.UNREACHABLE):
+                    raise
+                first = first or f
+                del b.plan.steps[n0:]
+                b.q = q00.copy()
+        raise first
+
+    def _plan_pairing(self, b, action: FoldAction, by_arm: dict) -> MotionPlan:
+        p = self.params
         h = self.approach_height(action.fold_index)
         grasps = {arm: grasp_waypoints(pick, p.grasp) for arm, (pick, _) in by_arm.items()}
         b.grasp(grasps, p.grasp, label="fold: grasp")

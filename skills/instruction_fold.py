@@ -102,6 +102,14 @@ def move_action_from_plan(plan, seg, obs) -> MoveAction:
     return MoveAction(p1, p2, tuple(map(float, t - c)))
 
 
+def fold_plan_params(obs):
+    """Perception's fold planning with picks and places inside our arms' reach (``skills.pixels.fold_reach_quad``)."""
+    from perception.folding import FoldParams as PlanParams
+    from skills.pixels import fold_reach_quad
+
+    return PlanParams(reachable_quad=fold_reach_quad(obs))
+
+
 def fold_candidates(plan, index: int, obs) -> list[FoldAction]:
     """[bimanual, one arm at each pick] for perception's FoldPlan of line ``index``."""
     poses = [pose_from_pixel(u, v, None, obs, theta=a) for (u, v), a in zip(plan.picks, plan.angles)]
@@ -164,7 +172,7 @@ class InstructionFolder:
         for _ in range(self.params.rest_passes):
             Home().run(HomeAction(), ctx)
             obs, seg = _observe(ctx)
-            plan = plan_fold(seg, line)
+            plan = plan_fold(seg, line, fold_plan_params(obs))
             if not plan.ok or plan.extra["fold_area_px"] < self.params.rest_area_ratio * first_area_px:
                 break
             res = fold.run_first([self.clamp_places(c) for c in fold_candidates(plan, index, obs)], ctx)
@@ -219,7 +227,7 @@ class InstructionFolder:
                 lines[i:] = [_shift_line(ln, du, dv) for ln in lines[i:]]
                 obs, seg = _observe(ctx)
             for attempt in range(2):
-                plan = plan_fold(seg, lines[i])
+                plan = plan_fold(seg, lines[i], fold_plan_params(obs))
                 if not plan.ok:
                     rep.message = f"no fold plan for line {i}: {plan.reason}"
                     break

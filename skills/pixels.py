@@ -79,3 +79,20 @@ def skill_action_from_pixels(action, obs: Observation):
         hp = None if hold.point is None else pose_from_pixel(*hold.point, None, obs, theta=hold.angle)
         return PickAndPlaceAction(p1, p2, hp)
     raise UnknownSkillError(prim, ("fling", "fling_to_fold", "drag", "pick_and_place"))
+
+
+# Where both arms can pick and place for a fold with the tilted grasp (measured with our IK: the tool cannot tilt
+# and push in nearer than x ~ 0.21 m, and does not reach beyond x ~ 0.58 m; skills.oracle.REACH_BOX_M), with 1 cm
+# of margin. The authors' image quadrilateral (perception.folding.REACHABLE_QUAD_NET) is their robot's.
+FOLD_REACH_BOX_M = ((0.22, 0.57), (-0.31, 0.31))
+
+
+def fold_reach_quad(obs: Observation) -> tuple:
+    """``FOLD_REACH_BOX_M`` on the mattress plane as an image quadrilateral (network px) for
+    ``perception.folding.FoldParams.reachable_quad``."""
+    from perception.camera import world_to_pixel
+
+    (x0, x1), (y0, y1) = FOLD_REACH_BOX_M
+    corners = np.array([[x1, y1, MATTRESS_TOP_Z_M], [x1, y0, MATTRESS_TOP_Z_M], [x0, y0, MATTRESS_TOP_Z_M],
+                        [x0, y1, MATTRESS_TOP_Z_M]])
+    return tuple(map(tuple, world_to_pixel(corners, obs.intrinsics, obs.T_world_camera).tolist()))

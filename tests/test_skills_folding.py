@@ -129,3 +129,17 @@ def test_two_second_fold_folds_the_flat_tshirt_on_the_mattress():
         assert np.all((X[:, 0] > 0.1) & (X[:, 0] < 0.75) & (np.abs(X[:, 1]) < 0.5))  # on the mattress
     finally:
         w.close()
+
+
+def test_fold_reach_quad_is_the_arms_reach_box_in_the_image():
+    from perception.camera import pixel_to_table
+    from skills.pixels import FOLD_REACH_BOX_M, fold_reach_quad
+    from world.types import PHOXI_T_WORLD_CAMERA, Observation, network_intrinsics
+
+    K = network_intrinsics()
+    obs = Observation(np.zeros((192, 256), np.uint8), np.zeros((192, 256), np.float32), K, PHOXI_T_WORLD_CAMERA, 0.0)
+    quad = np.array(fold_reach_quad(obs))
+    xy = pixel_to_table(quad, K, PHOXI_T_WORLD_CAMERA)[:, :2]
+    (x0, x1), (y0, y1) = FOLD_REACH_BOX_M
+    assert np.allclose(sorted(set(np.round(xy[:, 0], 3))), [x0, x1], atol=2e-3)
+    assert np.allclose(sorted(set(np.round(xy[:, 1], 3))), [y0, y1], atol=2e-3)

@@ -203,7 +203,9 @@ class PerceptionFacade:
             p1 = pose_from_pixel(*g.pick_left, None, obs, theta=g.angle)
             p2 = pose_from_pixel(*g.regrasp_left, None, obs, theta=g.angle)
             return Action("two_second_fold", p1, p2, 1.0, pixel_poses=(g.pick_left, g.regrasp_left))
-        plan = plan_fold(seg, line)
+        from skills.instruction_fold import fold_plan_params
+
+        plan = plan_fold(seg, line, fold_plan_params(obs))
         if not plan.ok:
             raise ValueError(f"no fold plan for line {index}: {plan.reason}")
         registration.fold_area_px.setdefault(index, int(plan.extra["fold_area_px"]))
