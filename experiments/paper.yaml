@@ -12,10 +12,11 @@ horizon: 10
 quick: {episodes: 2, garments: [towel, tshirt]}
 defaults:
   checkpoint: models/checkpoints/bimama_cpu.pt   # the CPU-trained BiMaMa-Net (models/); replace with a better one
+  # the trees' own instructions (trees/instructions/<garment>.yaml), as `python -m executive run` folds them
   instruction:
-    tshirt: tests/data/instructions/tshirt-sim.yaml
-    tshirt_unseen: tests/data/instructions/tshirt-sim.yaml   # the paper: same template for the unseen shirt
-    towel: experiments/instruction_towel_sim.yaml
+    tshirt: ""
+    tshirt_unseen: trees/instructions/tshirt.yaml   # the paper: the t-shirt's template for the unseen shirt
+    towel: ""
 cells:
   - name: maxvaluemap-instruction-tshirt
     method: Max Value Map
@@ -40,7 +41,7 @@ cells:
     garment: tshirt
     policy: bimama
     instruction: {tshirt: ""}   # the tree's own '2s' template
-    judge_with: tests/data/instructions/tshirt-sim.yaml   # success = the folded state of the t-shirt instruction
+    judge_with: trees/instructions/tshirt.yaml   # success = the folded state of the t-shirt instruction
     paper: {smoothing_actions: [3.0, 0.4], duration_s: [97.3, 4.8], success: 0.53, cycle_s: [182.4, 5.4],
             fph: [19.7, 0.6]}
   - name: bimama-f2f-tshirt
