@@ -14,7 +14,7 @@ import numpy as np
 from skills.arms import assign_to_arm, require_in_workspace
 from skills.base import Skill, SkillContext
 from skills.geometry import arc, as_planar, PlanarPose, top_down
-from skills.grasp import PLACE_GRASP, GraspParams, grasp_waypoints, held_place
+from skills.grasp import PLACE_GRASP, GraspParams, grasp_waypoints, mirrored_held_place
 from skills.errors import SkillFailure
 from skills.types import FULL_SPEED, MotionPlan, Reason, Speed
 
@@ -65,7 +65,7 @@ class FoldParams:
     settle_after_release_s: float = 0.3
     retreat_up_m: float = 0.10  # reference: 10 cm above the place
     retreat_min_x_m: float = 0.25  # ... and forward to at least this x (10 cm up at x < 0.21 m is out of reach)
-    compensate_push_in: bool = True  # the pick point lands on the place (reference: the held point, 18 mm on)
+    compensate_push_in: bool = True  # the held point lands on its mirror image (reference: TCP to the place)
     try_swapped_arms: bool = True  # a bimanual fold the usual pairing cannot plan is tried with the arms swapped
 
 
@@ -106,6 +106,7 @@ class Fold(Skill):
                 if f.reason not in (Reason.IK_FAILED, Reason.COLLISION, Reason.UNREACHABLE):
                     raise
                 first = first or f
+                logging.getLogger(__name__).debug("fold pairing %s rejected: %s", tuple(by_arm), f)
                 del b.plan.steps[n0:]
                 b.q = q00.copy()
         raise first
@@ -145,7 +146,7 @@ class Fold(Skill):
         for arm, (pick, place) in by_arm.items():
             g = grasps[arm]
             yaw = float(np.arctan2(g.approach[1, 0], g.approach[0, 0]))  # the wrist keeps its pick yaw (reference)
-            goal = goals[arm] = held_place(pick, place, g, p.compensate_push_in)
+            goal = goals[arm] = mirrored_held_place(pick, place, g) if p.compensate_push_in else place
             x, y, z = g.push[:3, 3]
             yaw_end = end_yaw[arm] = (np.pi if yaw >= 0 else -np.pi) if turn_wrist else yaw
             start, over = top_down(x, y, z + h / 2, yaw), top_down(goal.x, goal.y, goal.z + h, yaw_end)

@@ -96,6 +96,25 @@ def held_place(pick: PlanarPose, place: PlanarPose, g: GraspWaypoints, compensat
     return place.moved(float(d[0]), float(d[1]))
 
 
+def mirrored_held_place(pick: PlanarPose, place: PlanarPose, g: GraspWaypoints) -> PlanarPose:
+    """For a fold (``place`` = ``pick`` mirrored across the folding line): where the TCP must carry the cloth so
+    that every point of the lifted part lands on its mirror image.
+
+    The gripper holds the cloth point ``pick + d`` (d: the push-in offset, pointing into the garment); its mirror is
+    ``place + reflect(d)``, with the reflection across the line, whose normal is along ``place - pick``. Carrying
+    the TCP to ``place + d`` instead (the translation rule of :func:`held_place`) would lay the folded edge ``2 |d|``
+    beyond the line's mirror image (3.6 cm at the 18 mm push-in).
+    """
+    d = g.push[:2, 3] - pick.xy
+    n = place.xy - pick.xy
+    norm = float(np.linalg.norm(n))
+    if norm < 1e-9:
+        return place.moved(float(d[0]), float(d[1]))
+    n = n / norm
+    r = d - 2.0 * float(d @ n) * n
+    return place.moved(float(r[0]), float(r[1]))
+
+
 def above(T: np.ndarray, height_m: float) -> np.ndarray:
     """``T`` raised by ``height_m`` in the world frame, tool made vertical again (a = pi, b = 0, same yaw)."""
     yaw = float(np.arctan2(T[1, 0], T[0, 0]))

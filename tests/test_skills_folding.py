@@ -143,3 +143,16 @@ def test_fold_reach_quad_is_the_arms_reach_box_in_the_image():
     (x0, x1), (y0, y1) = FOLD_REACH_BOX_M
     assert np.allclose(sorted(set(np.round(xy[:, 0], 3))), [x0, x1], atol=2e-3)
     assert np.allclose(sorted(set(np.round(xy[:, 1], 3))), [y0, y1], atol=2e-3)
+
+
+def test_fold_carries_the_held_point_to_its_mirror_image():
+    from skills.grasp import PLACE_GRASP, grasp_waypoints, mirrored_held_place
+
+    # folding line y = 0.05; the pick at the part's outer edge y = 0.20 pushes in toward the line (-y)
+    pick = PlanarPose(0.40, 0.20, -np.pi / 2, 0.04)
+    place = PlanarPose(0.40, -0.10, -np.pi / 2, 0.04)  # the pick mirrored across y = 0.05
+    g = grasp_waypoints(pick, PLACE_GRASP)
+    held = g.push[:2, 3]  # the cloth point between the fingers, inside the part
+    goal = mirrored_held_place(pick, place, g)
+    assert held[1] < pick.y  # pushed in toward the line
+    assert np.allclose([goal.x, goal.y], [held[0], 2 * 0.05 - held[1]], atol=1e-9)  # its mirror image
