@@ -188,7 +188,7 @@ class TemplateSmoothingPolicy:
     name = "heuristic_template"
 
     def __init__(self, params, template: np.ndarray, min_missing_px: int = 120, fling_template: bool = False,
-                 min_fling_iou: float = 0.4, min_fling_spread: float = 0.6):
+                 min_fling_iou: float = 0.4, min_fling_spread: float = 0.9):
         from models.heuristic import HeuristicSmoothingPolicy
 
         self.base = HeuristicSmoothingPolicy(params)

@@ -99,8 +99,8 @@ class HeuristicPolicy(ModelPolicy):
         if self.policy is None:
             self.bind(ctx)
         forced = primitive or self._unstick(observation)
-        if forced is None and self.recentre:
-            move = self._recentre(observation)
+        if forced is None and self.recentre and (self._last is None or self._last[1] != "move"):
+            move = self._recentre(observation)  # once: a second one in a row rarely gains and may strand the arms
             if move is not None:
                 self._last = (self._mask(observation), "move")
                 return move

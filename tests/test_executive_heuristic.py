@@ -1,0 +1,90 @@
+"""The default heuristic policy's adapter: per-garment policy and threshold, the recentre move, unsticking after an
+action that changed nothing (synthetic frames, no simulator)."""
+
+import math
+from types import SimpleNamespace
+
+import cv2
+import numpy as np
+import pytest
+
+from executive.adapters.heuristic import DONE_COVERAGE, DONE_COVERAGE_BY_GARMENT, HeuristicPolicy
+from models.heuristic_template import TemplateSmoothingPolicy, _affine
+from perception.instructions import load_instruction
+from world.types import MATTRESS_TOP_Z_M, PHOXI_T_WORLD_CAMERA, Observation, network_intrinsics
+
+
+def _obs(mask):
+    from perception.synthetic import plane_depth
+
+    K = network_intrinsics()
+    z = np.where(mask, MATTRESS_TOP_Z_M + 0.005, MATTRESS_TOP_Z_M)
+    return Observation(np.where(mask, 200, 30).astype(np.uint8),
+                       plane_depth(z, K, PHOXI_T_WORLD_CAMERA).astype(np.float32), K, PHOXI_T_WORLD_CAMERA.copy(), 0.0)
+
+
+def _policy(garment, **kw):
+    p = HeuristicPolicy(use_reachability=False, **kw)
+    p.bind(SimpleNamespace(garment=garment, perception=None))
+    return p
+
+
+def _shirt(angle_deg=0.0, shift=(0.0, 0.0), drop=None):
+    t = load_instruction("tshirt").template_net().copy()
+    if drop is not None:
+        t[drop] = False
+    v, u = np.nonzero(t)
+    c = np.array([u.mean(), v.mean()])
+    A = _affine(c, math.radians(angle_deg), c + np.asarray(shift, float))
+    return cv2.warpAffine(t.astype(np.uint8), A, (256, 192), flags=cv2.INTER_NEAREST) > 0
+
+
+def test_per_garment_policy_and_threshold():
+    shirt, towel = _policy("tshirt"), _policy("towel")
+    assert isinstance(shirt.policy, TemplateSmoothingPolicy)
+    assert shirt.policy.params.done_coverage == DONE_COVERAGE_BY_GARMENT["tshirt"] > DONE_COVERAGE
+    assert not isinstance(towel.policy, TemplateSmoothingPolicy)
+    assert towel.policy.params.done_coverage == DONE_COVERAGE
+    assert _policy("tshirt", done_coverage=0.9).policy.params.done_coverage == 0.9  # --policy-param wins
+    assert not isinstance(_policy("tshirt", use_template=False).policy, TemplateSmoothingPolicy)
+
+
+def test_flat_shirt_is_done_and_sleeve_folded_shirt_is_unfolded():
+    pol = _policy("tshirt")
+    assert pol.act(_obs(_shirt(5.0)), None).primitive == "sufficiently_smoothed"
+    both = np.zeros((192, 256), bool)
+    both[0:100, 0:90] = both[0:100, 165:256] = True  # both sleeves and shoulders folded in: coverage 0.67
+    a = pol.act(_obs(_shirt(-10.0, drop=both)), None)
+    assert a.primitive == "pick_and_place" and a.pose_1 is not None and a.pose_2 is not None
+
+
+def test_recentre_moves_a_shirt_cut_by_the_view_away_from_the_edge():
+    pol = _policy("tshirt")
+    cut = _shirt(0.0, (0.0, 70.0))  # 70 px lower: the hem leaves the view, coverage 0.72 (done at 0.75)
+    cov = cut.sum() / pol.policy.params.flat_area_px
+    assert pol.policy.params.fling_below <= cov < pol.policy.params.done_coverage
+    a = pol.act(_obs(cut), None)
+    assert a.primitive == "move" and a.details["shift_xy"][0] > 0.05  # away from the robot (world +x), > 5 cm
+    # the same look again (the move was refused, nothing changed): not the same move, the other primitive
+    b = pol.act(_obs(cut), None)
+    assert b.primitive == "fling"
+
+
+def test_a_refused_action_is_not_proposed_forever():
+    pol = _policy("towel")
+    blob = np.zeros((192, 256), bool)
+    blob[60:130, 70:190] = True  # 0.53 of the towel: pick-and-place
+    first = pol.act(_obs(blob), None)
+    assert first.primitive == "pick_and_place"
+    assert pol.act(_obs(blob), None).primitive == "fling"  # nothing changed: try the other kind
+    assert pol.act(_obs(blob), None).primitive == "pick_and_place"  # and back, not the same refused fling
+    moved = np.roll(blob, 25, axis=1)
+    assert pol.act(_obs(moved), None).primitive == "pick_and_place"  # it changed: the policy decides again
+
+
+@pytest.mark.parametrize("garment", ["tshirt", "towel"])
+def test_crumpled_flings(garment):
+    blob = np.zeros((192, 256), bool)
+    blob[70:120, 90:160] = True
+    a = _policy(garment).act(_obs(blob), None)
+    assert a.primitive == "fling" and a.alternatives
