@@ -78,7 +78,10 @@ class HeuristicPolicy(ModelPolicy):
         template = _template(garment)
         if template is not None:
             tv, tu = np.nonzero(template)
-            self._centre = (float(tu.mean()), float(tv.mean()))
+            # not beyond perception's "too far" centroid row, or the tree moves it straight back (seen, seed 2)
+            from perception.checks import ACTION_CENTROID_V
+
+            self._centre = (float(tu.mean()), max(float(tv.mean()), ACTION_CENTROID_V + 2.0))
         template = template if self.use_template and garment in TEMPLATE_GARMENTS else None
         if template is not None:
             from models.heuristic_template import TemplateSmoothingPolicy
