@@ -72,14 +72,13 @@ def fit_template(mask: np.ndarray, template: np.ndarray, n_rotations: int = 36, 
     small = cv2.resize(mask.astype(np.float32), (int(W * f), int(H * f)), interpolation=cv2.INTER_AREA)
     r = int(search_px * f)
     padded = cv2.copyMakeBorder(small, r, r, r, r, cv2.BORDER_CONSTANT, value=0.0)
+    t_small = cv2.resize(template.astype(np.float32), (int(W * f), int(H * f)), interpolation=cv2.INTER_AREA)
     best = (-1.0, 0.0, np.zeros(2))
     for k in range(n_rotations):
         ang = TAU * k / n_rotations
         A = _affine(c_t * f, ang, c_m * f, scale)
         # the rotated template on a canvas the size of the small view, centred on the mask centroid
-        tw = cv2.warpAffine(cv2.resize(template.astype(np.float32), (int(W * f), int(H * f)),
-                                       interpolation=cv2.INTER_AREA), A, (int(W * f), int(H * f)),
-                            flags=cv2.INTER_LINEAR)
+        tw = cv2.warpAffine(t_small, A, (int(W * f), int(H * f)), flags=cv2.INTER_LINEAR)
         if tw.sum() <= 0:
             continue
         score = cv2.matchTemplate(padded, tw, cv2.TM_CCORR)  # (2r+1, 2r+1): overlap for each shift
@@ -87,7 +86,7 @@ def fit_template(mask: np.ndarray, template: np.ndarray, n_rotations: int = 36, 
         if val > best[0]:
             best = (val, ang, (np.array(loc, float) - r) / f)
     _, ang, shift = best
-    # polish at full resolution: +-1 rotation step / 2, +-3 px
+    # polish at full resolution: +- half a rotation step, +- 2 px
     best_fit, best_i = None, -1
     step = TAU / n_rotations
     for da in (-step / 2, -step / 4, 0.0, step / 4, step / 2):
