@@ -109,6 +109,8 @@ class Fold(Skill):
                 logging.getLogger(__name__).debug("fold pairing %s rejected: %s", tuple(by_arm), f)
                 del b.plan.steps[n0:]
                 b.q = q00.copy()
+                if "fold: grasp" not in str(f):
+                    break  # the grasps planned, the carry did not: swapping the arms would not help the carry
         raise first
 
     def _plan_pairing(self, b, action: FoldAction, by_arm: dict) -> MotionPlan:

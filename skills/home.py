@@ -1,4 +1,5 @@
-"""Home (code facts 4.10): open the grippers, lift low TCPs clear of the cloth, joint move to the home state."""
+"""Home (code facts 4.10): open the grippers, lift low TCPs clear of the cloth, joint move to the home state (both
+arms together; when that path is refused, one arm after the other)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import numpy as np
 from skills.base import RETRYABLE, Skill, SkillContext
 from skills.errors import SkillFailure
 from skills.types import FULL_SPEED, MotionPlan, Speed
-from world.types import ARMS, HOME_Q
+from world.types import ARMS, HOME_Q, arm_slice
 
 
 @dataclass(frozen=True)
@@ -60,5 +61,26 @@ class Home(Skill):
             del b.plan.steps[n0:]
             b.q = q0
             b.plan.notes["lift_failed"] = f.detail
-            b.joint("home (joint space)", q_home, p.speed)
+            try:
+                b.joint("home (joint space)", q_home, p.speed)
+            except SkillFailure as g:  # both arms together pass too close (after a one-side fold): one at a time
+                if g.reason not in RETRYABLE:
+                    raise
+                self._one_arm_at_a_time(b, q0, q_home, n0, g)
         return b.plan
+
+    def _one_arm_at_a_time(self, b, q0: np.ndarray, q_home: np.ndarray, n0: int, first: SkillFailure) -> None:
+        for order in (("left", "right"), ("right", "left")):
+            del b.plan.steps[n0:]
+            b.q = q0.copy()
+            try:
+                q = q0.copy()
+                for arm in order:
+                    q[arm_slice(arm)] = q_home[arm_slice(arm)]
+                    b.joint(f"home ({arm} arm)", q.copy(), self.params.speed)
+                b.plan.notes["one_arm_at_a_time"] = order
+                return
+            except SkillFailure as f:
+                if f.reason not in RETRYABLE:
+                    raise
+        raise first

@@ -156,3 +156,26 @@ def test_fold_carries_the_held_point_to_its_mirror_image():
     goal = mirrored_held_place(pick, place, g)
     assert held[1] < pick.y  # pushed in toward the line
     assert np.allclose([goal.x, goal.y], [held[0], 2 * 0.05 - held[1]], atol=1e-9)  # its mirror image
+
+
+def test_home_goes_one_arm_at_a_time_when_both_together_are_refused():
+    from skills.home import Home, HomeAction, HomeParams
+    from skills.testing import fake_home_q
+    from world.types import arm_slice
+
+    class TwoArmCollision(FakeMotion):
+        def plan_joint(self, q_goal, q_start, speed, label):
+            moved = [not np.allclose(np.asarray(q_goal)[arm_slice(a)], np.asarray(q_start)[arm_slice(a)])
+                     for a in ("left", "right")]
+            if all(moved):
+                raise RuntimeError("collision limit violated at sample 2")  # the arms pass too close together
+            return super().plan_joint(q_goal, q_start, speed, label)
+
+    home = fake_home_q()
+    q0 = home.copy()
+    q0[0] += 0.05  # both arms away from home (high enough: no lift)
+    q0[7] += 0.05
+    skill = Home(HomeParams(q_home=tuple(home)))
+    plan = skill.plan(HomeAction(), SkillContext(robot=FakeRobot(), motion=TwoArmCollision()), q_start=q0)
+    assert plan.notes["one_arm_at_a_time"] == ("left", "right")
+    assert np.allclose(plan.steps[-1].traj.q[-1], home)

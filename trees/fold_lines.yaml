@@ -53,19 +53,21 @@ root:
                        result: "{move_result}"}
                     - {type: ShiftFoldLines, name: LinesFollowTheGarment, registration: "{registration}",
                        fold_index: "{fold_index}", action: "{move_action}", shifted: "{registration}"}
-                    - {type: GoHome, name: HomeAfterMove}
-                    - {type: CaptureObservation, name: CaptureAfterMove, observation: "{observation}"}
-                    - {type: SegmentGarment, name: SegmentAfterMove, observation: "{observation}", mask: "{mask}",
-                       coverage: "{coverage}"}
               - type: Retry
                 name: FoldPasses
-                doc: a one-arm fold can leave a corner on the fold side; fold what is left from a fresh image
+                doc: >
+                  each pass starts from home with a fresh image; a one-arm fold can leave a corner on the fold side,
+                  which the next pass folds
                 num_failures: $fold_passes
                 child:
                   type: Sequence
                   name: FoldPass
                   memory: true
                   children:
+                    - {type: GoHome, name: HomeBeforePass}
+                    - {type: CaptureObservation, name: CapturePass, observation: "{observation}"}
+                    - {type: SegmentGarment, name: SegmentPass, observation: "{observation}", mask: "{mask}",
+                       coverage: "{coverage}"}
                     - {type: PlanFoldLine, name: PlanFoldLine, registration: "{registration}",
                        fold_index: "{fold_index}", observation: "{observation}", mask: "{mask}",
                        action: "{fold_action}"}
