@@ -65,9 +65,9 @@ def test_recentre_moves_a_shirt_cut_by_the_view_away_from_the_edge():
     assert pol.policy.params.fling_below <= cov < pol.policy.params.done_coverage
     a = pol.act(_obs(cut), None)
     assert a.primitive == "move" and a.details["shift_xy"][0] > 0.05  # away from the robot (world +x), > 5 cm
-    # the same look again (the move was refused, nothing changed): not the same move, the other primitive
-    b = pol.act(_obs(cut), None)
-    assert b.primitive == "fling"
+    # the same look again (the move was refused, nothing changed): no second move; a third time: the other kind
+    assert pol.act(_obs(cut), None).primitive == "pick_and_place"
+    assert pol.act(_obs(cut), None).primitive == "fling"
 
 
 def test_a_refused_action_is_not_proposed_forever():
@@ -76,7 +76,8 @@ def test_a_refused_action_is_not_proposed_forever():
     blob[60:130, 70:190] = True  # 0.53 of the towel: pick-and-place
     first = pol.act(_obs(blob), None)
     assert first.primitive == "pick_and_place"
-    assert pol.act(_obs(blob), None).primitive == "fling"  # nothing changed: try the other kind
+    assert pol.act(_obs(blob), None).primitive == "pick_and_place"  # nothing changed once: a repeat may work
+    assert pol.act(_obs(blob), None).primitive == "fling"  # twice: try the other kind
     assert pol.act(_obs(blob), None).primitive == "pick_and_place"  # and back, not the same refused fling
     moved = np.roll(blob, 25, axis=1)
     assert pol.act(_obs(moved), None).primitive == "pick_and_place"  # it changed: the policy decides again

@@ -26,6 +26,7 @@ DONE_COVERAGE = 0.60
 DONE_COVERAGE_BY_GARMENT: dict[str, float] = {"tshirt": 0.75, "tshirt_unseen": 0.75}
 CUT_PX = 20  # a mask touching an image edge along more than this many px is cut off by the view: recentre it
 STALE_IOU = 0.97  # a look whose mask matches the previous one this well: the last action changed nothing
+STALE_LOOKS = 2  # after this many such looks in a row, ask for the other primitive (one repeat may still work)
 # Garments smoothed with the template-guided policy (models.heuristic_template: the template's two top points, a
 # shirt's shoulders, as the first fling grasp, unfold pick-and-places); others (the towel) use the plain heuristic.
 TEMPLATE_GARMENTS = frozenset({"tshirt", "tshirt_unseen"})
@@ -58,6 +59,7 @@ class HeuristicPolicy(ModelPolicy):
         self._centre: tuple[float, float] | None = None  # the flat template's centroid in the view
         self._flat: dict[str, float] = {}
         self._last: tuple[np.ndarray, str] | None = None  # previous look's mask and the primitive proposed on it
+        self._stale = 0  # looks in a row whose mask matched the previous one
 
     @classmethod
     def from_world(cls, world: Any, **kw) -> "HeuristicPolicy":
@@ -88,7 +90,7 @@ class HeuristicPolicy(ModelPolicy):
 
             self.policy = TemplateSmoothingPolicy(replace(params, fling_below=self._fling_below(FLING_BELOW_TEMPLATE)),
                                                   template, fling_template=True)
-        self._last = None
+        self._last, self._stale = None, 0
         if self.use_reachability and self.reach is None:
             try:
                 from skills.motion.reachability import load_or_build
@@ -144,14 +146,18 @@ class HeuristicPolicy(ModelPolicy):
 
     def _unstick(self, observation) -> str | None:
         """The policy is deterministic: when the last action changed nothing (every candidate refused, a missed
-        grasp), the same image would give the same refused action until the horizon. Then ask for the other kind:
-        a fling after anything else, a pick-and-place after a fling."""
+        grasp), the same image would give the same refused action until the horizon. After ``STALE_LOOKS`` such
+        looks in a row, ask for the other kind: a fling after anything else, a pick-and-place after a fling."""
         if self._last is None:
             return None
         mask, prev = self._last
         now = self._mask(observation)
         union = np.count_nonzero(mask | now)
         if union == 0 or np.count_nonzero(mask & now) / union < STALE_IOU:
+            self._stale = 0
+            return None
+        self._stale += 1
+        if self._stale < STALE_LOOKS:
             return None
         params = getattr(self.policy, "params", None)
         if params is not None and np.count_nonzero(now) >= params.done_coverage * params.flat_area_px:
