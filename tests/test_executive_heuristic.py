@@ -83,6 +83,13 @@ def test_a_refused_action_is_not_proposed_forever():
     assert pol.act(_obs(moved), None).primitive == "pick_and_place"  # it changed: the policy decides again
 
 
+def test_the_towel_is_not_recentred():
+    blob = np.zeros((192, 256), bool)
+    blob[128:192, 60:200] = True  # 0.57 of the towel, running along the image bottom
+    a = _policy("towel").act(_obs(blob), None)
+    assert a.primitive == "pick_and_place"
+
+
 @pytest.mark.parametrize("garment", ["tshirt", "towel"])
 def test_crumpled_flings(garment):
     blob = np.zeros((192, 256), bool)

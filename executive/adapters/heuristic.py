@@ -1,8 +1,12 @@
 """The default policy until a trained BiMaMa checkpoint ships: image-only heuristic smoothing.
 
-``models.heuristic.HeuristicSmoothingPolicy`` chooses the primitive and its first candidate; this adapter adds the
-garment's flat area, the motion layer's reachability masks and next-best fling candidates along other axes of the
-mask (the tree tries them when IK or the collision check rejects one). No ground truth is used.
+``models.heuristic.HeuristicSmoothingPolicy`` (towel, other garments) or, for the t-shirts,
+``models.heuristic_template.TemplateSmoothingPolicy`` chooses the primitive and its first candidates; this adapter
+adds the garment's flat area and template, the per-garment done threshold, the motion layer's reachability masks,
+next-best fling candidates along other axes of the mask (the tree tries them when IK or the collision check rejects
+one), a recentre move for a t-shirt cut by the view, and a switch of primitive when two looks in a row show that
+the last action changed nothing. No ground truth is used (docs/executive.md, "Default heuristic policy in
+simulation").
 """
 
 from __future__ import annotations
@@ -43,7 +47,10 @@ class HeuristicPolicy(ModelPolicy):
       ``trees/instructions/``, i.e. the garment model, not the simulator's state);
     - coverage >= ``done_coverage``: Sufficiently Smoothed;
     - coverage < ``fling_below``: fling at the two mask points farthest apart along the principal axis;
-    - otherwise pick-and-place from the most folded-in side outwards.
+    - otherwise pick-and-place from the most folded-in side outwards;
+    - t-shirts (``TEMPLATE_GARMENTS``): the template policy (shoulder flings, unfold pick-and-places) and the
+      recentre move (``_recentre``);
+    - every garment: ``_unstick``.
     Candidates are filtered by the motion layer's reachability masks; when that leaves none, the unfiltered
     candidate is returned (the skill then reports ``unreachable`` and the tree falls back to a move); when even that
     has none (a pick-and-place whose place lies outside the image), a fling.
@@ -57,6 +64,7 @@ class HeuristicPolicy(ModelPolicy):
         self.inset_px = inset_px
         self.use_reachability, self.use_template, self.recentre = use_reachability, use_template, recentre
         self._centre: tuple[float, float] | None = None  # the flat template's centroid in the view
+        self._templated = False  # the garment uses the template policy (and the recentre move)
         self._flat: dict[str, float] = {}
         self._last: tuple[np.ndarray, str] | None = None  # previous look's mask and the primitive proposed on it
         self._stale = 0  # looks in a row whose mask matched the previous one
@@ -85,6 +93,7 @@ class HeuristicPolicy(ModelPolicy):
 
             self._centre = (float(tu.mean()), max(float(tv.mean()), ACTION_CENTROID_V + 2.0))
         template = template if self.use_template and garment in TEMPLATE_GARMENTS else None
+        self._templated = template is not None
         if template is not None:
             from models.heuristic_template import TemplateSmoothingPolicy
 
@@ -104,7 +113,7 @@ class HeuristicPolicy(ModelPolicy):
         if self.policy is None:
             self.bind(ctx)
         forced = primitive or self._unstick(observation)
-        if forced is None and self.recentre and (self._last is None or self._last[1] != "move"):
+        if forced is None and self.recentre and self._templated and (self._last is None or self._last[1] != "move"):
             move = self._recentre(observation)  # once: a second one in a row rarely gains and may strand the arms
             if move is not None:
                 self._last = (self._mask(observation), "move")
