@@ -27,7 +27,7 @@ log = logging.getLogger(__name__)
 # smoothing. Raise it with --policy-param done_coverage=0.85 for the real robot.
 DONE_COVERAGE = 0.60
 # Per garment (measured, docs/executive.md "Default heuristic policy in simulation"); others use DONE_COVERAGE.
-DONE_COVERAGE_BY_GARMENT: dict[str, float] = {"tshirt": 0.75, "tshirt_unseen": 0.75}
+DONE_COVERAGE_BY_GARMENT: dict[str, float] = {"tshirt": 0.70, "tshirt_unseen": 0.70}
 CUT_PX = 20  # a mask touching an image edge along more than this many px is cut off by the view: recentre it
 STALE_IOU = 0.97  # a look whose mask matches the previous one this well: the last action changed nothing
 STALE_LOOKS = 2  # after this many such looks in a row, ask for the other primitive (one repeat may still work)
