@@ -60,7 +60,7 @@ def test_flat_shirt_is_done_and_sleeve_folded_shirt_is_unfolded():
 
 def test_recentre_moves_a_shirt_cut_by_the_view_away_from_the_edge():
     pol = _policy("tshirt")
-    cut = _shirt(0.0, (0.0, 70.0))  # 70 px lower: the hem leaves the view, coverage 0.72 (done at 0.75)
+    cut = _shirt(0.0, (0.0, 80.0))  # 80 px lower: the hem leaves the view, coverage 0.67 (done at 0.70)
     cov = cut.sum() / pol.policy.params.flat_area_px
     assert pol.policy.params.fling_below <= cov < pol.policy.params.done_coverage
     a = pol.act(_obs(cut), None)
