@@ -115,3 +115,29 @@ def test_collision_certificate_agrees_with_every_sample(mp):
                                 Waypoint(gl["grasp"], gr["grasp"], FULL_SPEED)], HOME_Q)
         d, _ = mp.collisions.min_distance(tr.q)
         assert d.min() >= mp.checker.collision_margin_m
+
+
+def test_collision_certificate_ends_when_the_slack_is_below_a_millimetre(mp):
+    """Two arms resting 0.4 mm outside the margin while one joint moves: every open interval gets new samples until
+    each is certified (the ratio span / 1 mm once rounded to one sample, which added none: an endless loop)."""
+    import copy
+    import threading
+
+    m = mp.checker.collision_margin_m
+
+    class Near:
+        pair_names = (("a", "b"),)
+
+        def distances(self, q, cols=None):
+            return np.full((len(q), 1), m + 0.0004)
+
+    chk = copy.copy(mp.checker)
+    chk.collisions, chk.pair_reach = Near(), np.ones((1, 14))
+    n = 1001
+    q = np.tile(HOME_Q, (n, 1))
+    q[:, 0] += np.linspace(0.0, 0.0144, n)  # span between the 17 first samples: 0.9 mm > slack 0.8 mm, < 1 mm
+    done = threading.Event()
+    th = threading.Thread(target=lambda: (chk._collisions(np.arange(n) * 0.004, q), done.set()), daemon=True)
+    th.start()
+    th.join(20.0)
+    assert done.is_set()

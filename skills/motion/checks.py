@@ -146,7 +146,9 @@ class TrajectoryChecker:
             if not len(rows):
                 return
             need = np.where(open_[rows], np.ceil(span[rows] / np.maximum(slack[rows], 1e-3)), 0).max(axis=1)
-            need = np.minimum(need.astype(int), b[rows] - a[rows])
+            # at least one new sample per open interval: with slack < 1e-3 and span <= 1e-3 the ratio rounds to 1,
+            # which added none, and the loop never ended (seen: a home from two arms close together)
+            need = np.minimum(np.maximum(need.astype(int), 2), b[rows] - a[rows])
             new = np.unique(np.concatenate([np.linspace(a[r], b[r], k + 1)[1:-1].round().astype(int)
                                             for r, k in zip(rows, need)]))
             new = new[~np.isin(new, idx)]
