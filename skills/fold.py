@@ -45,12 +45,14 @@ class FoldParams:
     carry_speed: Speed = FULL_SPEED
     # Lift the folded part along a half-sine arc whose apex rises this fraction of the carry distance above the
     # straight carry (3 interior waypoints). The reference carried flat at h (ratio 0); in simulation a flat carry
-    # drags the whole towel ~9 cm across the mattress; 0.5 folds it in place (measured, see docs/skills.md).
-    arc_apex_ratio: float = 0.5
+    # drags the whole towel ~9 cm across the mattress; 0.5 folds it in place (measured, see docs/skills.md). With the
+    # fold mirrored exactly (mirrored_held_place), 0.3 lays the towel's three folds best: flat towel, fold-success IoU
+    # 0.85 / 0.70 / 0.62 at three flat poses vs 0.64 / 0.64 / 0.72 at 0.5 (0.2: 0.76, 0.4: 0.69 at the first pose).
+    arc_apex_ratio: float = 0.3
     # If the carry (or the retreat after it) cannot be planned, try these lower arcs, then the same arcs with the
     # wrist turned during the carry so the gripper points back at the robot (yaw pi): near the body (places at
     # x ~ 0.2 m, the t-shirt's horizontal fold) the kept pick yaw is out of reach. The reference kept the pick yaw.
-    fallback_apex_ratios: tuple[float, ...] = (0.25, 0.1)
+    fallback_apex_ratios: tuple[float, ...] = (0.2, 0.1)
     turn_wrist_fallback: bool = True
     # The carry's arc stays below a ceiling near the body, z <= c0 + slope * (x - x0) (measured with our IK: the
     # tool-down TCP reaches z = 0.146 m at x >= 0.21-0.23 m only), so a fold toward the robot keeps a high arc

@@ -44,12 +44,15 @@ def test_nominal_fold_keeps_the_reference_carry():
 def test_carry_falls_back_to_a_lower_release_then_a_flatter_arc():
     # the nominal carry (h = 0.10, arc 0.5 x 0.25 m) peaks at ~0.24 m; under a 0.20 m cap the same arc with the
     # first fold's release height (0.04) plans: a high arc is kept before the release is lowered ...
+    from skills.fold import FoldParams
+
+    fold = Fold(FoldParams(arc_apex_ratio=0.5, fallback_apex_ratios=(0.25, 0.1)))
     c = SkillContext(robot=FakeRobot(), motion=HighCarryFails(z_max_m=0.20))
-    v = Fold().plan(FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R, fold_index=2), c).notes["carry_variant"]
+    v = fold.plan(FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R, fold_index=2), c).notes["carry_variant"]
     assert v["arc_apex_ratio"] == 0.5 and v["approach_height_m"] == pytest.approx(0.04)
     # ... and a lower cap also flattens the arc
     c = SkillContext(robot=FakeRobot(), motion=HighCarryFails(z_max_m=0.12))
-    v = Fold().plan(FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R, fold_index=2), c).notes["carry_variant"]
+    v = fold.plan(FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R, fold_index=2), c).notes["carry_variant"]
     assert v["arc_apex_ratio"] < 0.5 and v["approach_height_m"] == pytest.approx(0.04)
 
 
