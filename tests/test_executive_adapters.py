@@ -136,6 +136,15 @@ def test_perception_facade_plans_typed_fold_and_move_actions():
     assert fold.fold_index == 0 and fold.pick_2 is not None
     move = MoveAction.from_generic(f.move_closer_action(mask, obs))
     assert len(move.shift_xy) == 2
+    # the fold line's part is recorded when first planned; all of it still lies on its side of the line
+    first = reg.fold_area_px[0]
+    assert first > 0 and abs(f.fold_part_area(reg, 0, mask, obs) - first) <= 0.02 * first
+    # lines from index 1 on follow a move; line 0 stays; the registration itself is not changed
+    moved = f.shift_fold_lines(reg, 1, (3.0, -5.0))
+    assert moved.fold_lines[0] == reg.fold_lines[0]
+    for a, b in zip(moved.fold_lines[1:], reg.fold_lines[1:]):
+        assert np.allclose(np.subtract(a.start, b.start), (3.0, -5.0)) and np.allclose(np.subtract(a.end, b.end),
+                                                                                       (3.0, -5.0))
 
 
 def test_oracle_policy_flings_at_keypoint_pairs_until_covered(mock_world):
