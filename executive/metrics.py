@@ -19,6 +19,7 @@ class ActionRecord:
     start_s: float
     robot_time_s: float
     phase_times_s: dict
+    folding: bool = False  # taken after the fold instruction was registered (a move before a fold line)
 
     @property
     def executed(self) -> bool:
@@ -45,11 +46,17 @@ class EpisodeMetrics:
     ticks: int = 0
     samples_saved: int = 0
     reset_s: float = 0.0  # robot time of the scene reset before the episode (part of the cycle time)
+    folding: bool = False  # the fold phase has begun (set when an instruction is registered)
     _pending_coverage: bool = False
 
+    def _smoothing(self, rec: ActionRecord) -> bool:
+        return rec.primitive in SMOOTHING_PRIMITIVES and rec.executed and not rec.folding
+
     def add_action(self, rec: ActionRecord) -> None:
+        if self.folding:
+            rec.folding = True
         self.actions.append(rec)
-        if rec.primitive in SMOOTHING_PRIMITIVES and rec.executed:
+        if self._smoothing(rec):
             self._pending_coverage = True
 
     def add_coverage(self, c: float) -> None:
@@ -61,7 +68,7 @@ class EpisodeMetrics:
     @property
     def smoothing_actions(self) -> int:
         """Executed smoothing primitives (retries included; plans refused before any motion not counted)."""
-        return sum(1 for a in self.actions if a.primitive in SMOOTHING_PRIMITIVES and a.executed)
+        return sum(1 for a in self.actions if self._smoothing(a))
 
     @property
     def refused_attempts(self) -> int:

@@ -66,8 +66,21 @@ def test_refused_candidates_are_not_actions():
             {"primitive": "move", "status": "collision", "robot_time_s": 0.0},
             {"primitive": "move", "status": "collision", "robot_time_s": 1.5},  # hit something while moving
             {"primitive": F, "status": "grasp_failed", "robot_time_s": 9.0}, {"primitive": F, "status": "ok"},
-            {"primitive": D, "status": "ok", "robot_time_s": 30.0}]  # folding is not smoothing
+            {"primitive": D, "status": "ok", "robot_time_s": 30.0},  # folding is not smoothing
+            {"primitive": "move", "status": "ok", "robot_time_s": 4.0, "folding": True}]  # nor a move before a line
     assert executed_smoothing_actions(acts) == 3
+
+
+def test_a_move_of_the_fold_phase_is_not_a_smoothing_action():
+    from executive.metrics import ActionRecord, EpisodeMetrics
+
+    m = EpisodeMetrics()
+    m.add_action(ActionRecord("fling", "ok", "", 0.0, 10.0, {}))
+    m.add_coverage(0.8)
+    m.folding = True  # the instruction was registered
+    m.add_action(ActionRecord("move", "ok", "", 10.0, 4.0, {}))
+    m.add_coverage(0.8)
+    assert m.smoothing_actions == 1 and m.coverage_after_action == [0.8] and m.actions[-1].folding
 
 
 def test_grasp_success_counts_grasping_actions_that_held():

@@ -41,8 +41,8 @@ def mean_se(xs) -> tuple[float | None, float | None]:
 
 def executed_smoothing_actions(actions: list[dict]) -> int:
     """Smoothing primitives the robot executed: ok or grasp-failed, or any that took robot time (refused candidates,
-    unreachable or colliding before the robot moved, are not actions)."""
-    return sum(1 for a in actions if a["primitive"] in SMOOTHING
+    unreachable or colliding before the robot moved, are not actions); moves of the fold phase are not smoothing."""
+    return sum(1 for a in actions if a["primitive"] in SMOOTHING and not a.get("folding", False)
                and (a["status"] in ("ok", "grasp_failed") or float(a.get("robot_time_s", 0.0)) > 0.0))
 
 

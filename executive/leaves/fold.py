@@ -24,6 +24,7 @@ class RegisterInstruction(_NeedsPerception):
     def step(self) -> Status:
         name = self.inp("instruction") or self.ctx.garment
         reg = self.ctx.perception.register_instruction(self.inp("mask"), self.inp("observation"), name)
+        self.ctx.metrics.folding = True  # moves from here on belong to the fold, not to smoothing
         self.out("registration", reg)
         self.out("fold_index", 0)
         self.feedback_message = f"instruction {name!r}: {len(reg.fold_lines)} lines"
