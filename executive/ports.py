@@ -170,6 +170,9 @@ class Perception(Protocol):
     def move_for_folding_action(self, mask: np.ndarray, observation: Observation) -> ActionLike:
         ...  # primitive "move"; details["shift_px"]: the garment's planned image shift
 
+    def shift_for_fold_action(self, fold_action: ActionLike, mask: np.ndarray, observation: Observation) -> ActionLike:
+        ...  # primitive "move" (details["shift_px"]) that brings an unplannable fold within reach; ValueError if none
+
     def shift_fold_lines(self, registration: Registration, index: int, shift_px) -> Registration: ...
 
     def fold_part_area(self, registration: Registration, index: int, mask: np.ndarray,

@@ -133,21 +133,34 @@ class InstructionFolder:
     def __init__(self, params: InstructionFoldParams = InstructionFoldParams()):
         self.params = params
 
-    def _move(self, ctx, seg, obs, target_net) -> tuple[SkillResult | None, tuple[float, float]]:
-        from perception.heuristics import MoveParams as PMoveParams, plan_move
-
+    def plan_x_move(self, seg, obs, target_net) -> tuple[MoveAction | None, tuple[float, float], str]:
+        """The move that drags the garment's centroid to ``target_net`` along image v only (world x), picks inside
+        the reference's margins: (action, planned image shift, '') or (None, (0, 0), why not)."""
         from perception.camera import full_to_net_points
+        from perception.heuristics import MoveParams as PMoveParams, plan_move
 
         u0, v0 = full_to_net_points(np.array([110.0, 60.0]))
         u1, v1 = full_to_net_points(np.array([1022.0, self.params.move_margin_bottom_full_px]))
         plan = plan_move(seg, PMoveParams(target=target_net, x_only=True,
                                           margin=(float(u0), float(v0), float(u1), float(v1))))
         if not plan.ok:
+            return None, (0.0, 0.0), str(plan.reason)
+        return move_action_from_plan(plan, seg, obs), tuple(map(float, plan.extra["shift"])), ""
+
+    def fold_move_target(self) -> tuple[float, float]:
+        """The reference's move target before a fold line (network px)."""
+        from perception.camera import full_to_net_points
+
+        return tuple(map(float, full_to_net_points(np.array(self.params.move_target_full_px, float))))
+
+    def _move(self, ctx, seg, obs, target_net) -> tuple[SkillResult | None, tuple[float, float]]:
+        action, shift, _ = self.plan_x_move(seg, obs, target_net)
+        if action is None:
             return None, (0.0, 0.0)
-        res = Move().run(move_action_from_plan(plan, seg, obs), ctx)
+        res = Move().run(action, ctx)
         Home().run(HomeAction(), ctx)
-        log.info("move by %s px: %s %s %s", plan.extra["shift"], res.status, res.reason.value, res.message[:300])
-        return res, tuple(plan.extra["shift"]) if res.ok else (0.0, 0.0)
+        log.info("move by %s px: %s %s %s", shift, res.status, res.reason.value, res.message[:300])
+        return res, shift if res.ok else (0.0, 0.0)
 
     def clamp_places(self, action: FoldAction) -> FoldAction:
         """Places nearer the robot than ``min_place_x_m`` move away (both by the same dx, so the fold stays parallel
@@ -190,7 +203,7 @@ class InstructionFolder:
             return -p.shift_step_m
         return p.shift_step_m if min(q.x for q in places) < p.near_place_x_m else 0.0
 
-    def _shift_target(self, seg, obs, dx_m: float) -> tuple[float, float]:
+    def shift_target(self, seg, obs, dx_m: float) -> tuple[float, float]:
         """Network pixel the centroid must go to for a world-x shift of ``dx_m`` (x only)."""
         from perception.camera import world_to_pixel
 
@@ -214,7 +227,7 @@ class InstructionFolder:
         alt_index, alt = choose_alternative(inst, reg)
         lines = list(alt.lines)
         reports, areas, frames = [], [int(seg.area_px)], [obs.gray]
-        target = tuple(map(float, full_to_net_points(np.array(p.move_target_full_px, float))))
+        target = self.fold_move_target()
         fold = Fold(p.fold)
         for i in range(len(lines)):
             rep = LineReport(i)
@@ -241,7 +254,7 @@ class InstructionFolder:
                 dx = self.shift_for(cands[0])
                 if dx == 0.0:
                     break
-                res, (du, dv) = self._move(ctx, seg, obs, self._shift_target(seg, obs, dx))
+                res, (du, dv) = self._move(ctx, seg, obs, self.shift_target(seg, obs, dx))
                 if res is None or not res.ok:
                     break
                 rep.moves.append(res)

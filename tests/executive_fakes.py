@@ -106,9 +106,10 @@ class FakeRegistration:
 
 
 class FakePerception:
-    def __init__(self, too_far=(), lines=2, fold_far=(), left=(), **_):
+    def __init__(self, too_far=(), lines=2, fold_far=(), left=(), shift=(), **_):
         self.too_far_script, self.lines, self.calls = list(too_far), lines, 0
         self.fold_far_script, self.left_script, self.shifts = list(fold_far), list(left), []
+        self.shift_script = list(shift)
 
     def segment(self, obs):
         return obs.gray > 90
@@ -130,6 +131,11 @@ class FakePerception:
 
     def move_for_folding_action(self, mask, obs):
         return Action("move", (0.5, 0.0, 0.0), (0.3, 0.0, 0.0), 1.0, details={"shift_px": (0.0, 10.0)})
+
+    def shift_for_fold_action(self, fold_action, mask, obs):
+        if not self.shift_script or not self.shift_script.pop(0):
+            raise ValueError("no shift helps")
+        return Action("move", (0.5, 0.0, 0.0), (0.3, 0.0, 0.0), 1.0, details={"shift_px": (0.0, -12.0)})
 
     def shift_fold_lines(self, reg, index, shift_px):
         self.shifts.append((index, tuple(shift_px)))

@@ -248,3 +248,22 @@ def test_fold_line_is_folded_again_while_part_of_it_is_left_and_lines_follow_a_m
     assert root.status == Status.SUCCESS and ctx.metrics.folded
     assert len(ctx.skills["fold"].runs) == 3 and len(ctx.skills["move"].runs) == 1
     assert perception.shifts == [(0, (0.0, 10.0))]
+
+
+def test_an_unreachable_line_shifts_the_garment_and_folds_on_the_next_pass():
+    from executive.loader import load_tree
+    from executive_fakes import FakePerception
+
+    perception = FakePerception(lines=1, shift=(True,), left=(100, 0))  # after the shift the part is still there
+    ctx = make_ctx(skills=fake_skills({"fold": ["collision"] + ["unreachable"] * 3}, ticks=1), perception=perception)
+    root = build_tree(load_tree(ROOT / "trees/fold_lines.yaml"))
+    tree = py_trees.trees.BehaviourTree(root)
+    tree.setup(context=ctx)
+    for _ in range(200):
+        tree.tick()
+        if root.status != Status.RUNNING:
+            break
+    # pass 1: bimanual + 3 one-arm candidates refused, then the shift; pass 2: the bimanual fold
+    assert [a.details.get("single_arm") for a in ctx.skills["fold"].runs] == [None, 0, 1, 2, None]
+    assert len(ctx.skills["move"].runs) == 1 and perception.shifts == [(0, (0.0, -12.0))]
+    assert root.status == Status.SUCCESS and ctx.metrics.folded

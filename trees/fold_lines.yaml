@@ -109,6 +109,21 @@ root:
                                      next_action: "{fold_action}"}
                                   - {type: RunPrimitive, name: FoldOneArm, action: "{fold_action}", primitive: fold,
                                      result: "{fold_result}"}
+                        - type: Sequence
+                          name: ShiftWhenUnreachable
+                          doc: >
+                            no candidate planned: drag the garment 5 cm toward the robot (a pick too far) or away (a
+                            place too near); the lines follow it and the next pass folds from a fresh image
+                          memory: true
+                          children:
+                            - {type: IsOutcome, name: IfStillUnreachable, result: "{fold_result}",
+                               outcomes: "unreachable,collision"}
+                            - {type: PlanShiftForFold, name: PlanShiftForFold, fold_action: "{fold_action}",
+                               observation: "{observation}", mask: "{mask}", action: "{shift_action}"}
+                            - {type: RunPrimitive, name: RunShift, action: "{shift_action}", primitive: move,
+                               result: "{move_result}"}
+                            - {type: ShiftFoldLines, name: LinesFollowTheShift, registration: "{registration}",
+                               fold_index: "{fold_index}", action: "{shift_action}", shifted: "{registration}"}
                     - {type: GoHome, name: HomeAfterFold}
                     - {type: CaptureObservation, name: CaptureAfterFold, observation: "{observation}"}
                     - {type: SegmentGarment, name: SegmentAfterFold, observation: "{observation}", mask: "{mask}",

@@ -115,20 +115,30 @@ class PerceptionFacade:
     def move_for_folding_action(self, mask, obs) -> Action:
         """The reference's move before a fold line: x only (toward the robot), to its fold target (x_offset -30
         full px), picks no lower than full-frame row 512 (skills.instruction_fold's parameters)."""
-        from perception.camera import full_to_net_points
-        from perception.heuristics import MoveParams, plan_move
-        from skills.instruction_fold import InstructionFoldParams, move_action_from_plan
+        from skills.instruction_fold import InstructionFolder
 
-        fp = InstructionFoldParams()
+        folder = InstructionFolder()
+        return self._x_move(folder, mask, obs, folder.fold_move_target(), "no move plan for folding")
+
+    def shift_for_fold_action(self, fold_action, mask, obs) -> Action:
+        """No fold candidate planned: a 5 cm x-only move of the garment, toward the robot when a pick lies beyond
+        x = 0.52 m, away when a place is nearer than 0.24 m (skills.instruction_fold's shift)."""
+        from skills.fold import FoldAction
+        from skills.instruction_fold import InstructionFolder
+
+        folder = InstructionFolder()
+        dx = folder.shift_for(folder.clamp_places(FoldAction.from_generic(fold_action)))
+        if dx == 0.0:
+            raise ValueError("no shift helps: every pick within x <= 0.52 m and every place beyond 0.24 m")
         seg = self._seg_of(mask, obs)
-        (u0, v0), (u1, v1) = full_to_net_points(np.array([[110.0, 60.0], [1022.0, fp.move_margin_bottom_full_px]]))
-        target = tuple(map(float, full_to_net_points(np.array(fp.move_target_full_px, float))))
-        plan = plan_move(seg, MoveParams(target=target, x_only=True, margin=(float(u0), float(v0), float(u1), float(v1))))
-        if not plan.ok:
-            raise ValueError(f"no move plan for folding: {plan.reason}")
-        m = move_action_from_plan(plan, seg, obs)
-        return Action("move", m.pose_1, m.pose_2, 1.0, pixel_poses=(plan.picks[0], plan.picks[-1]),
-                      details={"shift_xy": m.shift_xy, "shift_px": tuple(map(float, plan.extra["shift"]))})
+        return self._x_move(folder, mask, obs, folder.shift_target(seg, obs, dx), f"no {dx:+.2f} m shift plan")
+
+    def _x_move(self, folder, mask, obs, target, what: str) -> Action:
+        seg = self._seg_of(mask, obs)
+        m, shift, why = folder.plan_x_move(seg, obs, target)
+        if m is None:
+            raise ValueError(f"{what}: {why}")
+        return Action("move", m.pose_1, m.pose_2, 1.0, details={"shift_xy": m.shift_xy, "shift_px": shift})
 
     @staticmethod
     def shift_fold_lines(registration: FacadeRegistration, index: int, shift_px) -> FacadeRegistration:

@@ -120,6 +120,27 @@ class PlanMoveForFolding(_NeedsPerception):
 
 
 @leaf
+class PlanShiftForFold(_NeedsPerception):
+    """No fold candidate planned: plan a 5 cm x-only move of the garment, toward the robot when a pick is too far,
+    away when a place is too near (the reference's fold move; FAILURE when neither applies)."""
+
+    INPUT_PORTS = {"fold_action": port(ActionLike, "the fold that did not plan"),
+                   "observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask")}
+    OUTPUT_PORTS = {"action": port(ActionLike, "the planned move action")}
+
+    def step(self) -> Status:
+        try:
+            action = self.ctx.perception.shift_for_fold_action(self.inp("fold_action"), self.inp("mask"),
+                                                               self.inp("observation"))
+        except ValueError as e:
+            return self.fail(str(e))
+        self.out("action", action)
+        self.recorder.log_action(action, "move")
+        self.feedback_message = f"shift for the fold planned: {action.details['shift_px']} px"
+        return Status.SUCCESS
+
+
+@leaf
 class ShiftFoldLines(Leaf):
     """After a move: the registered lines from ``fold_index`` on follow the garment by the move's image shift."""
 
