@@ -101,7 +101,7 @@ def main(argv=None) -> int:
     ap.add_argument("--horizon", type=int, default=10)
     ap.add_argument("--candidates", type=int, default=5)
     ap.add_argument("--policies", default=",".join(POLICIES))
-    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--threads", type=int, default=1, help="torch threads (2 is 5-10x slower on the shared machine)")
     ap.add_argument("--jsonl", default=None, help="append each episode as a JSON line here")
     ap.add_argument("--from-jsonl", default=None, help="only print the table of the episodes in this file")
     a = ap.parse_args(argv)

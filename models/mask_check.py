@@ -117,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--data", required=True, type=Path)
     ap.add_argument("--checkpoint", action="append", required=True, type=Path)
     ap.add_argument("--tol", type=int, default=4, help="mask dilation in 256x192 px")
-    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--threads", type=int, default=1, help="torch threads (2 is 5-10x slower on the shared machine)")
     a = ap.parse_args(argv)
     import logging
 
