@@ -8,7 +8,8 @@ none plans counts as an action that did nothing. Reachability masks come from ``
 
 Per policy: mean smoothing actions to Sufficiently Smoothed (episodes that never declare it count as the horizon),
 the share that declared it, coverage after 0..3 actions (a finished episode keeps its last value), and the share
-that ended truly smoothed by the sim annotator's rule (|signed area| / flat area >= 0.9).
+that ended truly smoothed by the sim annotator's rule (|signed area| / flat area >= 0.9), the coverage at the end,
+and the share of steps whose grasp failed (the symptom of issue #7).
 
     python benchmarks/policy_quality.py --checkpoint models/checkpoints/bimama_cpu.pt --seeds 20
 """
@@ -90,6 +91,8 @@ def summarise(eps: list[dict], horizon: int) -> dict:
            "smoothed_gt": float(np.mean([e["smoothness"] >= 0.9 for e in eps]))}
     for k in range(4):
         out[f"cov{k}"] = float(np.mean([cov_at(e, k) for e in eps]))
+    out["cov_end"] = float(np.mean([e["coverage"][-1] for e in eps]))
+    out["grasp_failed"] = float(np.mean([s.endswith(":grasp_failed") for e in eps for s in e["steps"]] or [0.0]))
     return out
 
 
@@ -157,10 +160,11 @@ def report(results: dict, a, wall_s: float) -> None:
     print(f"\npolicy quality, t-shirt, {n_seeds} seeds from {a.seed0}, horizon {a.horizon}, "
           f"{wall_s:.0f} s wall, load {os.getloadavg()[0]:.1f} (shared 2-core machine)")
     print(f"{'policy':14s} {'actions to SS':>14s} {'declared':>9s} {'GT smoothed':>12s} "
-          f"{'cov0':>6s} {'cov1':>6s} {'cov2':>6s} {'cov3':>6s}")
+          f"{'cov0':>6s} {'cov1':>6s} {'cov2':>6s} {'cov3':>6s} {'cov_end':>7s} {'grasp_failed':>12s}")
     for name, r in results.items():
         print(f"{name:14s} {r['actions_mean']:8.2f} ± {r['actions_se']:.2f} {r['declared']:9.2f} "
-              f"{r['smoothed_gt']:12.2f} {r['cov0']:6.3f} {r['cov1']:6.3f} {r['cov2']:6.3f} {r['cov3']:6.3f}")
+              f"{r['smoothed_gt']:12.2f} {r['cov0']:6.3f} {r['cov1']:6.3f} {r['cov2']:6.3f} {r['cov3']:6.3f} "
+              f"{r['cov_end']:7.3f} {r['grasp_failed']:12.2f}")
     flat = {f"{name}_{k}": round(v, 4) for name, r in results.items() for k, v in r.items()}
     print(json.dumps({"seeds": n_seeds, "seed0": a.seed0, "horizon": a.horizon, **flat, "wall_s": round(wall_s, 1)}))
 
