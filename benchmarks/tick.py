@@ -12,7 +12,7 @@ import argparse
 import json
 import statistics
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import py_trees
@@ -37,6 +37,11 @@ class Clock:
 
     def wait(self, d):
         self.t += d
+
+    def joint_positions(self):  # always at home: GoHome finishes in the tick it starts
+        from world.types import HOME_Q
+
+        return HOME_Q
 
 
 class World:
@@ -63,6 +68,7 @@ class Policy:
 @dataclass
 class Reg:
     fold_lines: list
+    fold_area_px: dict = field(default_factory=dict)
 
 
 class Perception:
@@ -82,7 +88,14 @@ class Perception:
         return Reg(["a", "b", "c"])
 
     def fold_action(self, reg, i, mask, obs):
+        reg.fold_area_px.setdefault(i, 100)
         return Action("fold", (0.4, 0.1, 0), (0.4, -0.1, 0), 1.0)
+
+    def too_far_for_folding(self, mask, obs):
+        return False
+
+    def fold_part_area(self, reg, i, mask, obs):
+        return 0
 
 
 class Skill:
@@ -102,7 +115,7 @@ class Skill:
 
 def episode(spec, actions: int, snapshot: bool) -> list[float]:
     py_trees.blackboard.Blackboard.clear()
-    skills = {"fling": Skill(), "fold": Skill(False), "move": Skill(False)}
+    skills = {"fling": Skill(), "fold": Skill(False), "move": Skill(False), "home": Skill(False)}
     ctx = EpisodeContext(World(), Policy(actions), skills, Perception(),
                          Recorder(), np.random.default_rng(0), EpisodeMetrics())
     tree = py_trees.trees.BehaviourTree(build_tree(spec))
