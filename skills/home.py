@@ -3,6 +3,7 @@ arms together; when that path is refused, one arm after the other)."""
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,6 +29,7 @@ class HomeParams:
     min_height_m: float = 0.15  # a TCP lower than this first rises to it (reference minimum_height)
     speed: Speed = FULL_SPEED
     already_home_rad: float = 1e-3  # nothing to do closer than this
+    high_lift_m: tuple[float, ...] = (0.25, 0.20)  # last resort: lift the TCPs this high before the joint move
 
 
 class Home(Skill):
@@ -66,8 +68,40 @@ class Home(Skill):
             except SkillFailure as g:  # both arms together pass too close (after a one-side fold): one at a time
                 if g.reason not in RETRYABLE:
                     raise
-                self._one_arm_at_a_time(b, q0, q_home, n0, g)
+                try:
+                    self._one_arm_at_a_time(b, q0, q_home, n0, g)
+                except SkillFailure as h:
+                    if h.reason not in RETRYABLE:
+                        raise
+                    self._lift_high_first(b, q0, q_home, n0, g)
         return b.plan
+
+    def _lift_high_first(self, b, q0: np.ndarray, q_home: np.ndarray, n0: int, first: SkillFailure) -> None:
+        """The joint path from a crossed-over arm can swing its TCP down to the table (measured after a one-side
+        fold: right TCP at z = 0.0349 < 0.035 m): lift both TCPs, or one, straight up to ``high_lift_m`` first."""
+        tcp = b.tcp()
+        for z in self.params.high_lift_m:
+            for arms in (ARMS, ("right",), ("left",)):
+                del b.plan.steps[n0:]
+                b.q = q0.copy()
+                try:
+                    lift = {}
+                    for arm in arms:
+                        if tcp[arm][2, 3] < z:
+                            T = tcp[arm].copy()
+                            T[2, 3] = z
+                            lift[arm] = T
+                    if not lift:
+                        continue
+                    b.move(f"home: lift to {z:.2f} m", self.params.speed, **lift)
+                    b.joint("home", q_home, self.params.speed)
+                    b.plan.notes["lifted_first"] = (tuple(lift), z)
+                    return
+                except SkillFailure as f:
+                    if f.reason not in RETRYABLE:
+                        raise
+        logging.getLogger(__name__).debug("home refused from q = %s: %s", np.round(q0, 4).tolist(), first)
+        raise first
 
     def _one_arm_at_a_time(self, b, q0: np.ndarray, q_home: np.ndarray, n0: int, first: SkillFailure) -> None:
         for order in (("left", "right"), ("right", "left")):

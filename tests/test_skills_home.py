@@ -1,0 +1,27 @@
+"""Home from a posture measured after a one-side fold, with the real motion layer."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("placo")
+
+from skills import SkillContext  # noqa: E402
+from skills.home import Home, HomeAction  # noqa: E402
+from skills.testing import FakeRobot  # noqa: E402
+from world.types import HOME_Q  # noqa: E402
+
+# towel seed 1, 2026-12-15: the right arm crossed to y = +0.27 m; the straight joint path home swings its TCP down
+# to z = 0.0349 m (< 0.035, refused), both arms together and one at a time
+AFTER_FOLD_Q = np.array([-0.6065, -1.422, 0.9369, 0.8455, 1.8461, 1.183, 0.9295,
+                         2.8435, -1.3638, -1.5231, -0.4468, -2.5007, 1.7963, 1.8036])
+
+
+def test_home_lifts_high_first_when_the_joint_path_would_touch_the_table():
+    from skills.planning import make_motion_backend
+
+    plan = Home().plan(HomeAction(), SkillContext(robot=FakeRobot(), motion=make_motion_backend()),
+                       q_start=AFTER_FOLD_Q)
+    assert plan.notes["lifted_first"][1] == pytest.approx(0.25)
+    moves = [s for s in plan.steps if hasattr(s, "traj")]
+    assert np.allclose(moves[-1].traj.q[-1], HOME_Q, atol=1e-6)
+    assert all(s.traj.is_checked for s in plan.steps if hasattr(s, "traj"))
