@@ -29,7 +29,8 @@ class HomeParams:
     min_height_m: float = 0.15  # a TCP lower than this first rises to it (reference minimum_height)
     speed: Speed = FULL_SPEED
     already_home_rad: float = 1e-3  # nothing to do closer than this
-    high_lift_m: tuple[float, ...] = (0.25, 0.20)  # last resort: lift the TCPs this high before the joint move
+    high_lift_m: tuple[float, ...] = (0.25, 0.20)  # late resort: lift the TCPs this high before the joint move
+    sidestep_m: tuple[float, ...] = (0.15, 0.10)  # last resort: one arm this far toward its own side first
 
 
 class Home(Skill):
@@ -100,6 +101,33 @@ class Home(Skill):
                 except SkillFailure as f:
                     if f.reason not in RETRYABLE:
                         raise
+        self._sidestep_first(b, q0, q_home, n0, first)
+
+    def _sidestep_first(self, b, q0: np.ndarray, q_home: np.ndarray, n0: int, first: SkillFailure) -> None:
+        """Arms crossed after a one-side fold (measured: left TCP at y = -0.12, right at +0.05): one arm first moves
+        sideways toward its own side (``sidestep_m``), then home with both arms or one after the other."""
+        tcp = b.tcp()
+        for arm in ("right", "left"):
+            for dy in self.params.sidestep_m:
+                T = tcp[arm].copy()
+                T[1, 3] += dy if arm == "left" else -dy
+                for order in (ARMS, ("right", "left"), ("left", "right")):
+                    del b.plan.steps[n0:]
+                    b.q = q0.copy()
+                    try:
+                        b.move(f"home: {arm} arm sideways {dy:.2f} m", self.params.speed, **{arm: T})
+                        q = b.q.copy()
+                        if order is ARMS:
+                            b.joint("home", q_home, self.params.speed)
+                        else:
+                            for a in order:
+                                q[arm_slice(a)] = q_home[arm_slice(a)]
+                                b.joint(f"home ({a} arm)", q.copy(), self.params.speed)
+                        b.plan.notes["sidestep_first"] = (arm, dy, order)
+                        return
+                    except SkillFailure as f:
+                        if f.reason not in RETRYABLE:
+                            raise
         logging.getLogger(__name__).debug("home refused from q = %s: %s", np.round(q0, 4).tolist(), first)
         raise first
 

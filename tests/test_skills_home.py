@@ -25,3 +25,20 @@ def test_home_lifts_high_first_when_the_joint_path_would_touch_the_table():
     moves = [s for s in plan.steps if hasattr(s, "traj")]
     assert np.allclose(moves[-1].traj.q[-1], HOME_Q, atol=1e-6)
     assert all(s.traj.is_checked for s in plan.steps if hasattr(s, "traj"))
+
+
+# towel seed 2, 2026-12-15: the arms crossed (left TCP at y = -0.12 m, right at +0.05 m); every straight joint path
+# home, with both arms or one after the other, and after lifting, collides the arms
+CROSSED_Q = np.array([-2.9359, -0.4498, 2.7474, -0.135, 1.3361, 1.0412, 0.1402,
+                      1.8562, -1.3312, -1.3839, 0.8425, -2.281, 1.9662, 0.2359])
+
+
+def test_home_uncrosses_the_arms_with_a_sidestep_first():
+    from skills.planning import make_motion_backend
+
+    plan = Home().plan(HomeAction(), SkillContext(robot=FakeRobot(), motion=make_motion_backend()),
+                       q_start=CROSSED_Q)
+    arm, dy, _ = plan.notes["sidestep_first"]
+    assert arm == "right" and dy == pytest.approx(0.15)
+    moves = [s for s in plan.steps if hasattr(s, "traj")]
+    assert np.allclose(moves[-1].traj.q[-1], HOME_Q, atol=1e-6) and all(s.traj.is_checked for s in moves)
