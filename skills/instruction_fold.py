@@ -212,7 +212,6 @@ class InstructionFolder:
         return float(seg.centroid[0]), float(p[1])
 
     def run(self, ctx: SkillContext, instruction: str = "tshirt") -> InstructionFoldReport:
-        from perception.camera import full_to_net_points
         from perception.checks import too_far_for_folding
         from perception.folding import plan_fold
         from perception.instructions import load_instruction

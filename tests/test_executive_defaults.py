@@ -77,6 +77,20 @@ def test_go_home_recovers_only_when_needed(away, tmp_path):
     assert tree.root.status == Status.SUCCESS
 
 
+
+def run_fold_lines(ctx, max_ticks: int = 300):
+    """Tick trees/fold_lines.yaml on ``ctx`` until it stops; returns its root."""
+    from executive.loader import load_tree
+
+    root = build_tree(load_tree(ROOT / "trees/fold_lines.yaml"))
+    tree = py_trees.trees.BehaviourTree(root)
+    tree.setup(context=ctx)
+    for _ in range(max_ticks):
+        tree.tick()
+        if root.status != Status.RUNNING:
+            break
+    return root
+
 @pytest.mark.parametrize("outcomes,runs,folded", [
     (["unreachable", "ok", "ok"], [None, 0, None], True),  # line 1: bimanual refused, one arm (middle) ok
     (["grasp_failed", "ok", "ok"], [None, None, None], True),  # a grasp failure retries the same fold
@@ -84,17 +98,10 @@ def test_go_home_recovers_only_when_needed(away, tmp_path):
     (["collision"] + ["unreachable"] * 11, [None, 0, 1, 2] * 3, False),
 ])
 def test_fold_line_falls_back_to_one_arm_only_when_unreachable(outcomes, runs, folded):
-    from executive.loader import load_tree
     from executive_fakes import FakePerception
 
     ctx = make_ctx(skills=fake_skills({"fold": outcomes}, ticks=1), perception=FakePerception(lines=2))
-    root = build_tree(load_tree(ROOT / "trees/fold_lines.yaml"))
-    tree = py_trees.trees.BehaviourTree(root)
-    tree.setup(context=ctx)
-    for _ in range(100):
-        tree.tick()
-        if root.status != Status.RUNNING:
-            break
+    root = run_fold_lines(ctx)
     assert [a.details.get("single_arm") for a in ctx.skills["fold"].runs] == runs
     assert (root.status == Status.SUCCESS) == folded and ctx.metrics.folded == folded
 
@@ -231,38 +238,24 @@ def test_default_policy_flings_when_pick_and_place_has_no_candidate(mock_towel):
 
 
 def test_fold_line_is_folded_again_while_part_of_it_is_left_and_lines_follow_a_move():
-    from executive.loader import load_tree
     from executive_fakes import FakePerception
 
     # line 1: the garment is too far (moved first), the first fold leaves 60 % of the part (> 25 %): a second pass;
     # line 2: folded at once
     perception = FakePerception(lines=2, fold_far=(True, False), left=(60, 10, 0))
     ctx = make_ctx(skills=fake_skills(ticks=1), perception=perception)
-    root = build_tree(load_tree(ROOT / "trees/fold_lines.yaml"))
-    tree = py_trees.trees.BehaviourTree(root)
-    tree.setup(context=ctx)
-    for _ in range(200):
-        tree.tick()
-        if root.status != Status.RUNNING:
-            break
+    root = run_fold_lines(ctx)
     assert root.status == Status.SUCCESS and ctx.metrics.folded
     assert len(ctx.skills["fold"].runs) == 3 and len(ctx.skills["move"].runs) == 1
     assert perception.shifts == [(0, (0.0, 10.0))]
 
 
 def test_an_unreachable_line_shifts_the_garment_and_folds_on_the_next_pass():
-    from executive.loader import load_tree
     from executive_fakes import FakePerception
 
     perception = FakePerception(lines=1, shift=(True,), left=(100, 0))  # after the shift the part is still there
     ctx = make_ctx(skills=fake_skills({"fold": ["collision"] + ["unreachable"] * 3}, ticks=1), perception=perception)
-    root = build_tree(load_tree(ROOT / "trees/fold_lines.yaml"))
-    tree = py_trees.trees.BehaviourTree(root)
-    tree.setup(context=ctx)
-    for _ in range(200):
-        tree.tick()
-        if root.status != Status.RUNNING:
-            break
+    root = run_fold_lines(ctx)
     # pass 1: bimanual + 3 one-arm candidates refused, then the shift; pass 2: the bimanual fold
     assert [a.details.get("single_arm") for a in ctx.skills["fold"].runs] == [None, 0, 1, 2, None]
     assert len(ctx.skills["move"].runs) == 1 and perception.shifts == [(0, (0.0, -12.0))]
