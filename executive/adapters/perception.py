@@ -172,7 +172,6 @@ class PerceptionFacade:
         return load_instruction(name or self.garment)
 
     def register_instruction(self, mask, obs, instruction: str) -> FacadeRegistration:
-        from perception.instructions import load_instruction
         from perception.registration import choose_alternative, register
 
         inst = self.instruction(instruction)
