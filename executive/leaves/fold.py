@@ -109,14 +109,8 @@ class PlanMoveForFolding(_NeedsPerception):
     OUTPUT_PORTS = {"action": port(ActionLike, "the planned move action")}
 
     def step(self) -> Status:
-        try:
-            action = self.ctx.perception.move_for_folding_action(self.inp("mask"), self.inp("observation"))
-        except ValueError as e:
-            return self.fail(str(e))
-        self.out("action", action)
-        self.recorder.log_action(action, "move")
-        self.feedback_message = f"move for folding planned: shift {action.details['shift_px']} px"
-        return Status.SUCCESS
+        return _planned_move(self, "move for folding", lambda p: p.move_for_folding_action(self.inp("mask"),
+                                                                                             self.inp("observation")))
 
 
 @leaf
@@ -129,15 +123,20 @@ class PlanShiftForFold(_NeedsPerception):
     OUTPUT_PORTS = {"action": port(ActionLike, "the planned move action")}
 
     def step(self) -> Status:
-        try:
-            action = self.ctx.perception.shift_for_fold_action(self.inp("fold_action"), self.inp("mask"),
-                                                               self.inp("observation"))
-        except ValueError as e:
-            return self.fail(str(e))
-        self.out("action", action)
-        self.recorder.log_action(action, "move")
-        self.feedback_message = f"shift for the fold planned: {action.details['shift_px']} px"
-        return Status.SUCCESS
+        return _planned_move(self, "shift for the fold", lambda p: p.shift_for_fold_action(
+            self.inp("fold_action"), self.inp("mask"), self.inp("observation")))
+
+
+def _planned_move(leaf_: Leaf, what: str, plan) -> Status:
+    """Output the move ``plan(perception)`` returns (FAILURE with its reason when perception finds none)."""
+    try:
+        action = plan(leaf_.ctx.perception)
+    except ValueError as e:
+        return leaf_.fail(str(e))
+    leaf_.out("action", action)
+    leaf_.recorder.log_action(action, "move")
+    leaf_.feedback_message = f"{what} planned: shift {action.details['shift_px']} px"
+    return Status.SUCCESS
 
 
 @leaf
