@@ -155,3 +155,26 @@ def test_oracle_policy_flings_at_keypoint_pairs_until_covered(mock_world):
     crumpled = OraclePolicy(mock_world, smoothed_coverage=1.01).act(obs, ctx)
     assert crumpled.primitive == "fling" and len(crumpled.alternatives) >= 1
     assert OraclePolicy(mock_world, smoothed_coverage=0.0).act(obs, ctx).primitive == SMOOTHED
+
+
+def test_perception_facade_plans_the_fold_moves_along_x_only():
+    from skills.geometry import PlanarPose
+    from world.backends import make_world
+
+    w = make_world("mock", garment="towel", seed=0)
+    w.connect()
+    f = PerceptionFacade(w, garment="towel")
+    obs = w.camera.capture()
+    mask = f.segment(obs)
+    before = f.move_for_folding_action(mask, obs)
+    assert before.primitive == "move" and before.details["shift_px"][0] == 0.0  # image v only = world x only
+    # a pick beyond x = 0.52 m: 5 cm toward the robot (down the image); nothing too far or too near: no shift
+    far = Action("fold", PlanarPose(0.56, 0.1, np.pi, 0.04), None, 1.0,
+                 details={"place_1": PlanarPose(0.40, 0.1, np.pi, 0.04)})
+    shift = f.shift_for_fold_action(far, mask, obs)
+    assert shift.details["shift_xy"][0] == pytest.approx(-0.05, abs=2e-3) and shift.details["shift_px"][1] > 0
+    near = Action("fold", PlanarPose(0.40, 0.1, np.pi, 0.04), None, 1.0,
+                  details={"place_1": PlanarPose(0.42, 0.1, np.pi, 0.04)})
+    with pytest.raises(ValueError, match="no shift helps"):
+        f.shift_for_fold_action(near, mask, obs)
+    w.close()
