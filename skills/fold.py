@@ -111,7 +111,7 @@ class Fold(Skill):
                 logging.getLogger(__name__).debug("fold pairing %s rejected: %s", tuple(by_arm), f)
                 del b.plan.steps[n0:]
                 b.q = q00.copy()
-                if "fold: grasp" not in str(f):
+                if f.data.get("phase") != "grasp":
                     break  # the grasps planned, the carry did not: swapping the arms would not help the carry
         raise first
 
@@ -119,7 +119,11 @@ class Fold(Skill):
         p = self.params
         h = self.approach_height(action.fold_index)
         grasps = {arm: grasp_waypoints(pick, p.grasp) for arm, (pick, _) in by_arm.items()}
-        b.grasp(grasps, p.grasp, label="fold: grasp")
+        try:
+            b.grasp(grasps, p.grasp, label="fold: grasp")
+        except SkillFailure as f:
+            f.data["phase"] = "grasp"  # the pairing's grasps do not plan: the other pairing may
+            raise
         b.plan.notes.update(arms=tuple(by_arm), approach_height_m=h)
         # a higher arc first (a flat carry drags the garment), then at each arc: the wrist kept, turned, and the
         # same with the first fold's (lower) approach height

@@ -182,3 +182,24 @@ def test_home_goes_one_arm_at_a_time_when_both_together_are_refused():
     plan = skill.plan(HomeAction(), SkillContext(robot=FakeRobot(), motion=TwoArmCollision()), q_start=q0)
     assert plan.notes["one_arm_at_a_time"] == ("left", "right")
     assert np.allclose(plan.steps[-1].traj.q[-1], home)
+
+
+def test_a_side_fold_whose_grasps_do_not_plan_is_planned_with_the_arms_swapped():
+    from skills.testing import FakeIKError
+
+    class LeftCannotReachNear(FakeMotion):  # the left arm's grasp near the body (x < 0.3 m) does not plan
+        def plan_segment(self, segment, q_start):
+            w = segment.waypoints.get("left")
+            if segment.label.startswith("fold: grasp") and w and min(T[0, 3] for T in w) < 0.3:
+                raise FakeIKError(f"IK did not converge on {segment.label!r}")
+            return super().plan_segment(segment, q_start)
+
+    near, far = PlanarPose(0.26, -0.15, 0.5 * np.pi, 0.04), PlanarPose(0.52, -0.25, 0.5 * np.pi, 0.04)
+    action = FoldAction(near, PlanarPose(0.26, 0.05, 0.5 * np.pi, 0.04), far, PlanarPose(0.52, 0.0, 0.5 * np.pi, 0.04))
+    plan = Fold().plan(action, SkillContext(robot=FakeRobot(), motion=LeftCannotReachNear()))
+    assert plan.notes.get("arms_swapped") and "fold: grasp" in plan.notes["pairing_rejected"]
+    from skills.fold import FoldParams
+
+    with pytest.raises(Exception, match="fold: grasp"):
+        Fold(FoldParams(try_swapped_arms=False)).plan(action, SkillContext(robot=FakeRobot(),
+                                                                          motion=LeftCannotReachNear()))
