@@ -26,9 +26,14 @@ def _cmd_train(a) -> int:
         h, w = (int(x) for x in a.image_size.lower().split("x"))
         overrides = {"image_height": h, "image_width": w}
     cfg = get_config(a.config, **overrides)
+    net = None
+    if a.init:  # continue from a checkpoint's weights (fresh optimiser; pass --lr to carry on its LR schedule)
+        from models.checkpoint import load_checkpoint
+
+        net, _ = load_checkpoint(a.init, expect_config=cfg)
     ds = open_dataset(a.data)
     params = TrainParams(epochs=a.epochs, batch_size=a.batch_size, lr=a.lr, augment=not a.no_augment, seed=a.seed)
-    m = train(ds, cfg, params, a.out, manifest=ds.manifest())
+    m = train(ds, cfg, params, a.out, manifest=ds.manifest(), net=net)
     print(json.dumps({"out": str(a.out), "best_loss": m["best"], "n_train": m["n_train"], "n_test": m["n_test"],
                       "epochs": len(m["history"])}))
     return 0
@@ -46,6 +51,8 @@ def _cmd_info(a) -> int:
     print(f"epoch       {info.get('epoch')}  created {info.get('created_utc')}  torch {info.get('torch')}")
     print(f"data        {json.dumps(info.get('manifest', {}))}")
     print(f"best        {json.dumps(best)}")
+    if info.get("policy"):
+        print(f"policy      {json.dumps(info['policy'])}")
     return 0
 
 
@@ -63,6 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     t.add_argument("--image-size", help="HxW override of the network view, e.g. 96x128 (multiples of 32)")
     t.add_argument("--no-augment", action="store_true")
     t.add_argument("--threads", type=int, default=0, help="torch threads (0 = torch default)")
+    t.add_argument("--init", type=Path, help="start from this checkpoint's weights (its config must match)")
     i = sub.add_parser("info", help="print a checkpoint's config, data manifest and metrics")
     i.add_argument("checkpoint", type=Path)
     a = p.parse_args(argv)

@@ -15,9 +15,10 @@ from collections.abc import Iterator
 import numpy as np
 import torch
 
-from models.action import PRIMITIVE_DECODERS, PRIMITIVES, WIDE_PRIMITIVES, Action, PixelPose, Primitive
+from models.action import PRIMITIVE_DECODERS, WIDE_PRIMITIVES, Action, PixelPose, Primitive
 from models.network import BiMaMaNet
-from models.policy import BiMaMaPolicy, NetRunner, Policy, Proposal, done_proposal, preprocess
+from models.policy import (FROM_CHECKPOINT, BiMaMaPolicy, NetRunner, Policy, Proposal, choose_with_done_threshold,
+                           done_proposal, preprocess, resolve_done_threshold)
 
 WIDE_RADIUS_PX, NARROW_RADIUS_PX = 32, 4
 
@@ -35,13 +36,15 @@ def arms_by_side(p1: PixelPose, p2: PixelPose) -> tuple[str, str]:
 class MaxValueMapPolicy(Policy):
     name = "max_value_map"
 
-    def __init__(self, net: BiMaMaNet, *, precision: str = "fp32", max_candidates: int = 50):
+    def __init__(self, net: BiMaMaNet, *, precision: str = "fp32", max_candidates: int = 50,
+                 done_threshold: float | str | None = FROM_CHECKPOINT):
+        self.done_threshold = resolve_done_threshold(net, done_threshold)
         self.runner, self.cfg, self.max_candidates = NetRunner(net, precision), net.cfg, max_candidates
 
     def propose(self, obs, reach=None, *, primitive=None) -> Proposal:
         feats, probs = self.runner.encode(preprocess(obs))
         probs = probs[0]
-        prim = primitive if primitive is not None else PRIMITIVES[int(np.argmax(probs))]
+        prim = primitive if primitive is not None else choose_with_done_threshold(probs, self.done_threshold)
         if prim == Primitive.DONE:
             return done_proposal(probs)
         names = PRIMITIVE_DECODERS[prim]
@@ -71,4 +74,5 @@ class OnlyFlingsPolicy(BiMaMaPolicy):
     name = "only_flings"
 
     def choose_primitive(self, probs: np.ndarray) -> Primitive:
-        return Primitive.DONE if PRIMITIVES[int(np.argmax(probs))] == Primitive.DONE else Primitive.FLING
+        done = choose_with_done_threshold(probs, self.done_threshold) == Primitive.DONE
+        return Primitive.DONE if done else Primitive.FLING

@@ -1,7 +1,9 @@
 """Checkpoints that record the config, the data manifest and the metrics; typed errors for bad files.
 
 File content (torch.save of a dict, loaded with ``weights_only=True``): format, format_version, config (dict),
-state_dict, manifest, metrics, epoch, created_utc, torch version. Written to a temp name, then renamed.
+state_dict, manifest, metrics, epoch, created_utc, torch version, and optionally ``policy`` (inference settings
+calibrated for these weights, e.g. ``done_threshold`` from ``models.calibrate``; ``load_checkpoint`` puts it on
+the network as ``net.policy_config``, which ``BiMaMaPolicy`` reads). Written to a temp name, then renamed.
 """
 
 from __future__ import annotations
@@ -28,10 +30,21 @@ def save_checkpoint(path: str | Path, net: BiMaMaNet, *, manifest: dict | None =
                "manifest": manifest or {}, "metrics": metrics or {}, "epoch": epoch,
                "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
                "torch": str(torch.__version__)}
+    _write(path, payload)  # no "policy" entry: a calibration holds for the weights it was made on only
+    return path
+
+
+def _write(path: Path, payload: dict) -> None:
     tmp = path.with_name(path.name + ".tmp")
     torch.save(payload, tmp)
     os.replace(tmp, path)
-    return path
+
+
+def set_policy_config(path: str | Path, policy: dict) -> None:
+    """Store ``policy`` (JSON-like: numbers, strings, lists, dicts) as the checkpoint's inference settings."""
+    payload = read_checkpoint(path)
+    payload["policy"] = dict(policy)
+    _write(Path(path), payload)
 
 
 def read_checkpoint(path: str | Path) -> dict:
@@ -92,6 +105,7 @@ def load_checkpoint(path: str | Path, expect_config: str | NetConfig | None = No
     if extra:
         raise CheckpointMismatchError(path, "tensors", "none extra", extra[:3])
     net.load_state_dict(state)
+    net.policy_config = dict(payload.get("policy") or {})
     info = {k: v for k, v in payload.items() if k != "state_dict"}
     info["n_parameters"] = count_parameters(net)
     return net.eval(), info

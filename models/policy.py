@@ -114,6 +114,35 @@ class Policy(abc.ABC):
         return self.propose(obs, reach, primitive=primitive).best()
 
 
+FROM_CHECKPOINT = "checkpoint"
+DONE_INDEX = PRIMITIVES.index(Primitive.DONE)
+
+
+def resolve_done_threshold(net: BiMaMaNet, done_threshold) -> float | None:
+    """``"checkpoint"``: the calibrated threshold stored with the weights (``net.policy_config["done_threshold"]``,
+    set by ``load_checkpoint``; ``models.calibrate`` writes it), else None; None: the plain argmax rule."""
+    if isinstance(done_threshold, str):
+        if done_threshold != FROM_CHECKPOINT:
+            raise ConfigError("done_threshold", done_threshold, f"a float in (0, 1], None or {FROM_CHECKPOINT!r}")
+        t = (getattr(net, "policy_config", None) or {}).get("done_threshold")
+        return None if t is None else float(t)
+    if done_threshold is not None and not 0.0 < float(done_threshold) <= 1.0:
+        raise ConfigError("done_threshold", done_threshold, "a float in (0, 1]")
+    return None if done_threshold is None else float(done_threshold)
+
+
+def choose_with_done_threshold(probs: np.ndarray, threshold: float | None) -> Primitive:
+    """Argmax, except that Sufficiently Smoothed needs P(done) >= ``threshold`` (when set): below it the best
+    other primitive; at or above it done, whatever the others say."""
+    if threshold is None:
+        return PRIMITIVES[int(np.argmax(probs))]
+    if probs[DONE_INDEX] >= threshold:
+        return Primitive.DONE
+    others = np.array(probs, dtype=np.float64)
+    others[DONE_INDEX] = -np.inf
+    return PRIMITIVES[int(np.argmax(others))]
+
+
 def done_proposal(probs: np.ndarray | None) -> Proposal:
     score = float(probs[PRIMITIVES.index(Primitive.DONE)]) if probs is not None else 1.0
     return Proposal(Primitive.DONE, probs, iter([Action(Primitive.DONE, None, None, score)]), 1)
@@ -207,7 +236,9 @@ class BiMaMaPolicy(Policy):
     name = "bimama"
 
     def __init__(self, net: BiMaMaNet, *, samples_per_map: int = 150, selection=Max(), precision: str = "fp32",
-                 compile: bool = False, seed: int | None = None, keep_maps: bool = False):
+                 compile: bool = False, seed: int | None = None, keep_maps: bool = False,
+                 done_threshold: float | str | None = FROM_CHECKPOINT):
+        self.done_threshold = resolve_done_threshold(net, done_threshold)
         self.runner = NetRunner(net, precision, compile)
         self.cfg = net.cfg
         self.samples_per_map, self.selection = samples_per_map, selection
@@ -215,7 +246,7 @@ class BiMaMaPolicy(Policy):
         self.rng = np.random.default_rng(seed)
 
     def choose_primitive(self, probs: np.ndarray) -> Primitive:
-        return PRIMITIVES[int(np.argmax(probs))]
+        return choose_with_done_threshold(probs, self.done_threshold)
 
     def propose(self, obs, reach=None, *, primitive=None) -> Proposal:
         x = preprocess(obs)

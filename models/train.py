@@ -3,6 +3,7 @@ checkpoint (facts §2.6). Prints a simple progress bar to stderr (no tqdm depend
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import sys
@@ -112,6 +113,8 @@ def train(records: Sequence[ActionRecord], cfg: NetConfig, params: TrainParams, 
         history.append(row)
         score = row.get("test_loss", row["train_loss"])
         log.info("epoch %d: %s", epoch + 1, row)
+        if progress:  # one line per epoch, so a run stopped early still has its history in the log
+            print("epoch_row " + json.dumps(row), file=sys.stderr, flush=True)
         if score < best:
             best = score
             save_checkpoint(out, net, manifest=manifest,
