@@ -5,7 +5,7 @@ grows with each fold of a garment (0.04 + 0.03 i metres of approach height), sin
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import logging
 
@@ -69,6 +69,10 @@ class FoldParams:
     retreat_min_x_m: float = 0.25  # ... and forward to at least this x (10 cm up at x < 0.21 m is out of reach)
     compensate_push_in: bool = True  # the held point lands on its mirror image (reference: TCP to the place)
     try_swapped_arms: bool = True  # a bimanual fold the usual pairing cannot plan is tried with the arms swapped
+    # If a pairing's grasps do not plan (IK: the tilt + push-in crosses a wrist flip or a joint limit), push in at
+    # these offsets from the inward normal (rad, both arms turned alike, in this order). The push only has to pass
+    # under the edge; measured: the t-shirt's right side fold (seed 0) plans at none of the exact normals.
+    grasp_yaw_offsets_rad: tuple[float, ...] = (0.0, 0.35, -0.35, 0.7, -0.7)
 
 
 class Fold(Skill):
@@ -115,15 +119,31 @@ class Fold(Skill):
                     break  # the grasps planned, the carry did not: swapping the arms would not help the carry
         raise first
 
+    def _grasp(self, b, by_arm: dict) -> dict:
+        """Plan the pairing's grasps, at the first push-in yaw offset that plans; returns the grasp waypoints."""
+        p = self.params
+        n0, q0, first = len(b.plan.steps), b.q.copy(), None
+        for k, off in enumerate(p.grasp_yaw_offsets_rad or (0.0,)):
+            grasps = {arm: grasp_waypoints(replace(pick, yaw=pick.yaw + off), p.grasp)
+                      for arm, (pick, _) in by_arm.items()}
+            try:
+                b.grasp(grasps, p.grasp, label="fold: grasp")
+                if k:
+                    b.plan.notes.update(grasp_yaw_offset_rad=off, grasp_rejected=str(first)[:200])
+                return grasps
+            except SkillFailure as f:
+                if f.reason not in (Reason.IK_FAILED, Reason.COLLISION, Reason.UNREACHABLE):
+                    raise
+                first = first or f
+                del b.plan.steps[n0:]
+                b.q = q0.copy()
+        first.data["phase"] = "grasp"  # the pairing's grasps do not plan: the other pairing may
+        raise first
+
     def _plan_pairing(self, b, action: FoldAction, by_arm: dict) -> MotionPlan:
         p = self.params
         h = self.approach_height(action.fold_index)
-        grasps = {arm: grasp_waypoints(pick, p.grasp) for arm, (pick, _) in by_arm.items()}
-        try:
-            b.grasp(grasps, p.grasp, label="fold: grasp")
-        except SkillFailure as f:
-            f.data["phase"] = "grasp"  # the pairing's grasps do not plan: the other pairing may
-            raise
+        grasps = self._grasp(b, by_arm)
         b.plan.notes.update(arms=tuple(by_arm), approach_height_m=h)
         # a higher arc first (a flat carry drags the garment), then at each arc: the wrist kept, turned, and the
         # same with the first fold's (lower) approach height

@@ -132,8 +132,6 @@ class PlanBuilder:
     def grasp(self, grasps: dict[str, GraspWaypoints], p: GraspParams, label: str = "grasp",
               synchronised_approach: bool = True) -> None:
         """The common grasp for one or both arms: approach, tilt + push-in, close (must hold), settle."""
-        for arm, g in grasps.items():
-            self.plan.grasp_poses.setdefault(arm, []).append(g.push)
         if synchronised_approach:
             self.move(f"{label}: approach", p.approach_speed, free_space=True,
                       **{a: g.approach for a, g in grasps.items()})
@@ -143,6 +141,8 @@ class PlanBuilder:
                 self.move(f"{label}: approach {arm}", p.approach_speed, free_space=True, **{arm: g.approach})
             for arm, g in grasps.items():
                 self.move(f"{label}: tilt + push in {arm}", p.grasp_speed, **{arm: [g.tilt, g.push]})
+        for arm, g in grasps.items():  # recorded once the grasp planned (a rejected variant leaves no pose behind)
+            self.plan.grasp_poses.setdefault(arm, []).append(g.push)
         for arm in grasps:
             self.gripper(arm, True, require_hold=True, label=label)
         self.wait(p.close_wait_s, "after closing")

@@ -203,3 +203,25 @@ def test_a_side_fold_whose_grasps_do_not_plan_is_planned_with_the_arms_swapped()
     with pytest.raises(Exception, match="fold: grasp"):
         Fold(FoldParams(try_swapped_arms=False)).plan(action, SkillContext(robot=FakeRobot(),
                                                                           motion=LeftCannotReachNear()))
+
+
+def test_a_fold_whose_push_in_does_not_plan_at_the_normal_pushes_in_turned():
+    from skills.fold import FoldParams
+    from skills.testing import FakeIKError
+
+    class WristFlipAtTheNormal(FakeMotion):  # the tilt + push-in crosses a wrist flip at the exact normal only
+        def plan_segment(self, segment, q_start):
+            if segment.label.startswith("fold: grasp: tilt"):
+                yaws = [np.arctan2(T[1, 0], T[0, 0]) for w in segment.waypoints.values() for T in w]
+                if any(abs(abs(y) - np.pi) < 0.1 for y in yaws):
+                    raise FakeIKError("joint path not continuous along the straight segment")
+            return super().plan_segment(segment, q_start)
+
+    action = FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R)
+    plan = Fold().plan(action, SkillContext(robot=FakeRobot(), motion=WristFlipAtTheNormal()))
+    assert plan.notes["grasp_yaw_offset_rad"] == pytest.approx(0.35)
+    assert "not continuous" in plan.notes["grasp_rejected"]
+    assert {a: len(v) for a, v in plan.grasp_poses.items()} == {"left": 1, "right": 1}  # rejected try left nothing
+    with pytest.raises(Exception, match="not continuous"):
+        Fold(FoldParams(grasp_yaw_offsets_rad=(0.0,))).plan(
+            action, SkillContext(robot=FakeRobot(), motion=WristFlipAtTheNormal()))
