@@ -73,6 +73,10 @@ class FoldParams:
     # these offsets from the inward normal (rad, both arms turned alike, in this order). The push only has to pass
     # under the edge; measured: the t-shirt's right side fold (seed 0) plans at none of the exact normals.
     grasp_yaw_offsets_rad: tuple[float, ...] = (0.0, 0.35, -0.35, 0.7, -0.7)
+    # If no pairing plans, fold the two picks one after the other, each with the arm on its side of the body (both
+    # with the same arm for a side fold). Measured: the towel's right quarter (seed 0) had no two-arm plan in any
+    # pass, and the tree's one-arm fold at the middle of the edge left 38 % of the quarter unfolded.
+    one_arm_in_turn: bool = True
 
 
 class Fold(Skill):
@@ -117,6 +121,20 @@ class Fold(Skill):
                 b.q = q00.copy()
                 if f.data.get("phase") != "grasp":
                     break  # the grasps planned, the carry did not: swapping the arms would not help the carry
+        if len(pairs) == 2 and p.one_arm_in_turn:
+            try:
+                used = []
+                for pick, place in pairs:
+                    used.append("right" if pick.y < 0 else "left")
+                    self._plan_pairing(b, action, {used[-1]: (pick, place)})
+                b.plan.notes.update(arms=tuple(used), one_arm_in_turn=True, pairing_rejected=str(first)[:200])
+                return b.plan
+            except SkillFailure as f:
+                if f.reason not in (Reason.IK_FAILED, Reason.COLLISION, Reason.UNREACHABLE):
+                    raise
+                logging.getLogger(__name__).debug("fold in turn rejected: %s", f)
+                del b.plan.steps[n0:]
+                b.q = q00.copy()
         raise first
 
     def _grasp(self, b, by_arm: dict) -> dict:

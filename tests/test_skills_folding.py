@@ -201,7 +201,7 @@ def test_a_side_fold_whose_grasps_do_not_plan_is_planned_with_the_arms_swapped()
     from skills.fold import FoldParams
 
     with pytest.raises(Exception, match="fold: grasp"):
-        Fold(FoldParams(try_swapped_arms=False)).plan(action, SkillContext(robot=FakeRobot(),
+        Fold(FoldParams(try_swapped_arms=False, one_arm_in_turn=False)).plan(action, SkillContext(robot=FakeRobot(),
                                                                           motion=LeftCannotReachNear()))
 
 
@@ -225,3 +225,25 @@ def test_a_fold_whose_push_in_does_not_plan_at_the_normal_pushes_in_turned():
     with pytest.raises(Exception, match="not continuous"):
         Fold(FoldParams(grasp_yaw_offsets_rad=(0.0,))).plan(
             action, SkillContext(robot=FakeRobot(), motion=WristFlipAtTheNormal()))
+
+
+def test_a_side_fold_no_pairing_plans_is_folded_one_pick_after_the_other_by_the_near_arm():
+    from skills.fold import FoldParams
+    from skills.testing import FakeIKError
+
+    class OneArmAtATime(FakeMotion):  # any segment moving both arms fails (the arms would collide)
+        def plan_segment(self, segment, q_start):
+            if len(segment.waypoints) == 2:
+                raise FakeIKError(f"IK reached only self-colliding poses on {segment.label!r}")
+            return super().plan_segment(segment, q_start)
+
+    near, far = PlanarPose(0.30, -0.22, 0.5 * np.pi, 0.04), PlanarPose(0.52, -0.22, 0.5 * np.pi, 0.04)
+    action = FoldAction(near, PlanarPose(0.30, -0.02, 0.5 * np.pi, 0.04), far,
+                        PlanarPose(0.52, -0.02, 0.5 * np.pi, 0.04))
+    plan = Fold().plan(action, SkillContext(robot=FakeRobot(), motion=OneArmAtATime()))
+    assert plan.notes["one_arm_in_turn"] and plan.notes["arms"] == ("right", "right")
+    assert len(plan.grasp_poses["right"]) == 2 and "left" not in plan.grasp_poses
+    grasps = [T[:2, 3] for T in plan.grasp_poses["right"]]
+    assert np.linalg.norm(grasps[0] - near.xy) < 0.03 and np.linalg.norm(grasps[1] - far.xy) < 0.03
+    with pytest.raises(Exception, match="self-colliding"):
+        Fold(FoldParams(one_arm_in_turn=False)).plan(action, SkillContext(robot=FakeRobot(), motion=OneArmAtATime()))
