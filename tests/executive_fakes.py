@@ -110,6 +110,7 @@ class FakePerception:
         self.too_far_script, self.lines, self.calls = list(too_far), lines, 0
         self.fold_far_script, self.left_script, self.shifts = list(fold_far), list(left), []
         self.shift_script = list(shift)
+        self.fold_plans = 0  # fold_action calls (one per plan of a line)
 
     def segment(self, obs):
         return obs.gray > 90
@@ -145,6 +146,7 @@ class FakePerception:
         return int(self.left_script.pop(0)) if self.left_script else 0
 
     def fold_action(self, reg, index, mask, obs):
+        self.fold_plans += 1
         reg.fold_area_px.setdefault(index, 100)
         one_arm = tuple(Action("fold", (0.4, 0.1 * k, 0.0), None, 0.5 - 0.1 * k,
                                details={"line": reg.fold_lines[index], "single_arm": k}) for k in range(3))

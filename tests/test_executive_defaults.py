@@ -93,7 +93,7 @@ def run_fold_lines(ctx, max_ticks: int = 300):
 
 @pytest.mark.parametrize("outcomes,runs,folded", [
     (["unreachable", "ok", "ok"], [None, 0, None], True),  # line 1: bimanual refused, one arm (middle) ok
-    (["grasp_failed", "ok", "ok"], [None, None, None], True),  # a grasp failure retries the same fold
+    (["grasp_failed", "ok", "ok"], [None, None, None], True),  # a grasp failure retries the (re-planned) fold
     # nothing reachable: each of the 3 passes (from a fresh image) tries every candidate, then a clean FAILURE
     (["collision"] + ["unreachable"] * 11, [None, 0, 1, 2] * 3, False),
 ])
@@ -104,6 +104,15 @@ def test_fold_line_falls_back_to_one_arm_only_when_unreachable(outcomes, runs, f
     root = run_fold_lines(ctx)
     assert [a.details.get("single_arm") for a in ctx.skills["fold"].runs] == runs
     assert (root.status == Status.SUCCESS) == folded and ctx.metrics.folded == folded
+
+
+def test_a_fold_retried_after_a_grasp_failure_is_planned_again_on_a_fresh_image():
+    from executive_fakes import FakePerception
+
+    perception = FakePerception(lines=2)
+    ctx = make_ctx(skills=fake_skills({"fold": ["grasp_failed", "ok", "ok"]}, ticks=1), perception=perception)
+    assert run_fold_lines(ctx).status == Status.SUCCESS
+    assert perception.fold_plans == 3  # line 1, its retry, line 2
 
 
 @pytest.fixture(scope="module")

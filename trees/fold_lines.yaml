@@ -85,9 +85,24 @@ root:
                                outcomes: grasp_failed}
                             - type: Retry
                               name: FoldRetries
+                              doc: >
+                                each retry plans the line again on a fresh image: the failed attempt may have moved
+                                the cloth (a fold done one pick after the other can miss the second pick)
                               num_failures: $fold_retries
-                              child: {type: RunPrimitive, name: RetryFold, action: "{fold_action}", primitive: fold,
-                                      result: "{fold_result}"}
+                              child:
+                                type: Sequence
+                                name: RetryFoldFromFreshImage
+                                memory: true
+                                children:
+                                  - {type: GoHome, name: HomeBeforeRetry}
+                                  - {type: CaptureObservation, name: CaptureRetry, observation: "{observation}"}
+                                  - {type: SegmentGarment, name: SegmentRetry, observation: "{observation}",
+                                     mask: "{mask}", coverage: "{coverage}"}
+                                  - {type: PlanFoldLine, name: ReplanFoldLine, registration: "{registration}",
+                                     fold_index: "{fold_index}", observation: "{observation}", mask: "{mask}",
+                                     action: "{fold_action}"}
+                                  - {type: RunPrimitive, name: RetryFold, action: "{fold_action}", primitive: fold,
+                                     result: "{fold_result}"}
                         - type: Sequence
                           name: OnFoldUnreachable
                           doc: >
