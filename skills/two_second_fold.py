@@ -60,6 +60,15 @@ class TwoSecondFoldParams:
     settle_after_release_s: float = 0.5
 
 
+def _inside_x(T: np.ndarray, margin_m: float = 0.01) -> np.ndarray:
+    """``T`` with its x kept ``margin_m`` inside the TCP workspace box's near face. The lay-down and regrasp poses sit
+    1-4 cm along tool x (toward the robot) from p2; with p2 near the body that left the box (t-shirt seed 0: x =
+    0.1199 m, limit 0.12), which the motion layer rightly refuses."""
+    T = T.copy()
+    T[0, 3] = max(T[0, 3], WORKSPACE_M["x"][0] + margin_m)
+    return T
+
+
 class TwoSecondFold(Skill):
     name = "two_second_fold"
     action_type = TwoSecondFoldAction
@@ -98,10 +107,10 @@ class TwoSecondFold(Skill):
                left=top_down(action.p1.x, action.p1.y, z_mid + p.carry_height_m, lyaw))
         b.move("2s: over the middle", FULL_SPEED, free_space=True, left=over)
         b.move("2s: lay p1 on p2", MOVE_CLOTHES_SPEED, free_space=True,
-               left=tool(regrasp, x=p.regrasp_open_offset_m, a=p.regrasp_open_roll_rad))
+               left=_inside_x(tool(regrasp, x=p.regrasp_open_offset_m, a=p.regrasp_open_roll_rad)))
         b.gripper("left", False, label="lay p1")
         b.move("2s: regrasp both layers", FULL_SPEED, free_space=True,
-               left=tool(regrasp, x=p.regrasp_close_offset_m, b=p.regrasp_close_pitch_rad))
+               left=_inside_x(tool(regrasp, x=p.regrasp_close_offset_m, b=p.regrasp_close_pitch_rad)))
         b.gripper("left", True, require_hold=True, label="regrasp")
         b.wait(p.regrasp_wait_s)
         d = float(np.linalg.norm(action.p1.xy - mid))

@@ -269,3 +269,45 @@ def test_an_unreachable_line_shifts_the_garment_and_folds_on_the_next_pass():
     assert [a.details.get("single_arm") for a in ctx.skills["fold"].runs] == [None, 0, 1, 2, None]
     assert len(ctx.skills["move"].runs) == 1 and perception.shifts == [(0, (0.0, -12.0))]
     assert root.status == Status.SUCCESS and ctx.metrics.folded
+
+
+def _run_tree_file(name: str, ctx, max_ticks: int = 400):
+    from executive.loader import load_tree
+
+    root = build_tree(load_tree(ROOT / f"trees/{name}.yaml"))
+    tree = py_trees.trees.BehaviourTree(root)
+    tree.setup(context=ctx)
+    for _ in range(max_ticks):
+        tree.tick()
+        if root.status != Status.RUNNING:
+            break
+    return root
+
+
+@pytest.mark.parametrize("shift_helps,folded", [(True, True), (False, False)])
+def test_an_unplannable_two_second_fold_shifts_the_garment_and_folds_again(shift_helps, folded):
+    from executive_fakes import FakePerception, FakePolicy
+
+    perception = FakePerception(lines=1, shift=(shift_helps,))
+    ctx = make_ctx(policy=FakePolicy([]), skills=fake_skills({"two_second_fold": ["collision"]}, ticks=1),
+                   perception=perception)
+    root = _run_tree_file("two_second_fold", ctx)
+    assert len(ctx.skills["two_second_fold"].runs) == (2 if shift_helps else 1)
+    assert len(ctx.skills["move"].runs) == (1 if shift_helps else 0)
+    assert (root.status == Status.SUCCESS) == folded and ctx.metrics.folded == folded
+    if shift_helps:
+        assert perception.fold_plans == 2  # planned again on the image after the shift
+
+
+@pytest.mark.parametrize("xs,dx", [
+    ((0.40, 0.13), 0.09),     # lay-down near the body (t-shirt seed 0): away by 9 cm
+    ((0.30, 0.25), 0.0),      # both in the band: nothing to do
+    ((0.58, 0.40), -0.03),    # grasp too far: toward the robot
+    ((0.60, 0.15), 0.0),      # spans more than the band: no shift fits both
+])
+def test_two_second_shift_brings_grasp_and_lay_down_into_the_band(xs, dx):
+    from executive.adapters.perception import two_second_shift
+    from executive.ports import Action
+
+    a = Action("two_second_fold", (xs[0], 0.1, 0.0), (xs[1], -0.1, 0.0), 1.0)
+    assert two_second_shift(a) == pytest.approx(dx)

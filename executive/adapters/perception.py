@@ -20,6 +20,22 @@ class FacadeRegistration:
     fold_area_px: dict = field(default_factory=dict)  # line index -> area of its fold part when first planned
 
 
+# The 2-second fold's grasp (p1) and lay-down (p2) must lie in this world-x band (m): nearer the body the left arm
+# laying p1 down self-collides (t-shirt seed 0: p2 at x = 0.13 m), farther it cannot reach at table height.
+TWO_SECOND_X_M = (0.22, 0.55)
+
+
+def two_second_shift(action) -> float:
+    """World-x shift (m, rounded up to 5 mm) that brings the 2-second fold's p1 and p2 into ``TWO_SECOND_X_M``; 0
+    when they are in it, or when no shift fits both."""
+    xs = [float(q.x if hasattr(q, "x") else q[0]) for q in (action.pose_1, action.pose_2)]
+    lo, hi = TWO_SECOND_X_M
+    need = lo - min(xs) if min(xs) < lo else (hi - max(xs) if max(xs) > hi else 0.0)
+    if need == 0.0 or not (lo <= min(xs) + need and max(xs) + need <= hi):
+        return 0.0
+    return float(np.sign(need) * np.ceil(abs(need) / 0.005) * 0.005)
+
+
 class PerceptionFacade:
     """``flat_area_px``: coverage denominator; default: the garment's flat layout (ground truth, projected once)
     or, without ground truth, the instruction template of the episode's garment."""
@@ -127,7 +143,13 @@ class PerceptionFacade:
         from skills.instruction_fold import InstructionFolder
 
         folder = InstructionFolder()
-        dx = folder.shift_for(folder.clamp_places(FoldAction.from_generic(fold_action)))
+        if getattr(fold_action, "primitive", "fold") == "two_second_fold":
+            dx = two_second_shift(fold_action)
+            if dx == 0.0:
+                raise ValueError(f"no shift helps the 2-second fold: its grasp and lay-down already lie within "
+                                 f"x = {TWO_SECOND_X_M[0]:.2f}-{TWO_SECOND_X_M[1]:.2f} m")
+        else:
+            dx = folder.shift_for(folder.clamp_places(FoldAction.from_generic(fold_action)))
         if dx == 0.0:
             raise ValueError("no shift helps: every pick within x <= 0.52 m and every place beyond 0.24 m")
         seg = self._seg_of(mask, obs)
