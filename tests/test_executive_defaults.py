@@ -311,3 +311,24 @@ def test_two_second_shift_brings_grasp_and_lay_down_into_the_band(xs, dx):
 
     a = Action("two_second_fold", (xs[0], 0.1, 0.0), (xs[1], -0.1, 0.0), 1.0)
     assert two_second_shift(a) == pytest.approx(dx)
+
+
+def test_a_line_is_not_folded_when_the_garment_left_the_view():
+    from executive_fakes import FakePerception
+
+    skills = fake_skills(ticks=1)
+
+    class GoneAfterAFold(FakePerception):  # the fold carried the garment out of the camera's view
+        def segment(self, obs):
+            m = super().segment(obs)
+            if skills["fold"].runs:  # a corner of it is still seen (an empty mask already fails SegmentGarment)
+                m = m.copy()
+                m[:, :] = False
+                m[60:63, 80:84] = True
+            return m
+
+    ctx = make_ctx(skills=skills, perception=GoneAfterAFold(lines=1))
+    root = run_fold_lines(ctx)
+    # without the check, 0 px "still on the fold side" of an empty mask read as a folded line (seen in simulation)
+    assert len(skills["fold"].runs) >= 1
+    assert root.status == Status.FAILURE and not ctx.metrics.folded

@@ -160,17 +160,25 @@ class ShiftFoldLines(Leaf):
 @leaf
 class LineFolded(_NeedsPerception):
     """SUCCESS when at most ``max_left`` of the line's fold part (its area when first planned) is still on the fold
-    side of the line; FAILURE otherwise (a one-arm fold left a corner behind: fold again from this image)."""
+    side of the line; FAILURE otherwise (a one-arm fold left a corner behind: fold again from this image). Also
+    FAILURE when the garment seen is smaller than ``min_mask_share`` of that fold part: a fold lays the part on the
+    base, so less than that means the garment left the view or is still held, not that the line is done."""
 
     INPUT_PORTS = {"registration": port(object, "registered instruction"), "fold_index": port(int, "line folded"),
                    "observation": port(Observation, "frame after the fold"), "mask": port(np.ndarray, "garment mask"),
-                   "max_left": port(float, "share of the fold part that may stay on its side", default=0.25)}
+                   "max_left": port(float, "share of the fold part that may stay on its side", default=0.25),
+                   "min_mask_share": port(float, "garment pixels needed, as a share of the fold part", default=0.5)}
     OUTPUT_PORTS: dict = {}
 
     def step(self) -> Status:
         reg, i = self.inp("registration"), self.inp("fold_index")
         first = reg.fold_area_px.get(i)
-        now = self.ctx.perception.fold_part_area(reg, i, self.inp("mask"), self.inp("observation"))
+        mask = self.inp("mask")
+        seen = int(np.count_nonzero(mask))
+        if first is not None and seen < float(self.inp("min_mask_share")) * first:
+            return self.fail(f"line {i + 1}: only {seen} garment px in view (its fold part had {first}): the garment "
+                             "left the view or is still held")
+        now = self.ctx.perception.fold_part_area(reg, i, mask, self.inp("observation"))
         if first is None or now <= float(self.inp("max_left")) * first:
             self.feedback_message = f"line {i + 1} folded ({now} of {first} px left)"
             return Status.SUCCESS
