@@ -25,10 +25,14 @@ class FacadeRegistration:
 TWO_SECOND_X_M = (0.22, 0.55)
 
 
+def _x(pose) -> float:
+    return float(pose.x if hasattr(pose, "x") else pose[0])
+
+
 def two_second_shift(action) -> float:
     """World-x shift (m, rounded up to 5 mm) that brings the 2-second fold's p1 and p2 into ``TWO_SECOND_X_M``; 0
     when they are in it, or when no shift fits both."""
-    xs = [float(q.x if hasattr(q, "x") else q[0]) for q in (action.pose_1, action.pose_2)]
+    xs = [_x(q) for q in (action.pose_1, action.pose_2)]
     lo, hi = TWO_SECOND_X_M
     need = lo - min(xs) if min(xs) < lo else (hi - max(xs) if max(xs) > hi else 0.0)
     if need == 0.0 or not (lo <= min(xs) + need and max(xs) + need <= hi):
@@ -146,8 +150,9 @@ class PerceptionFacade:
         if getattr(fold_action, "primitive", "fold") == "two_second_fold":
             dx = two_second_shift(fold_action)
             if dx == 0.0:
-                raise ValueError(f"no shift helps the 2-second fold: its grasp and lay-down already lie within "
-                                 f"x = {TWO_SECOND_X_M[0]:.2f}-{TWO_SECOND_X_M[1]:.2f} m")
+                xs = ", ".join(f"{_x(q):.2f}" for q in (fold_action.pose_1, fold_action.pose_2))
+                raise ValueError(f"no shift helps the 2-second fold: grasp and lay-down at x = {xs} m, band "
+                                 f"{TWO_SECOND_X_M[0]:.2f}-{TWO_SECOND_X_M[1]:.2f} m (already in it, or wider)")
         else:
             dx = folder.shift_for(folder.clamp_places(FoldAction.from_generic(fold_action)))
         if dx == 0.0:
