@@ -17,7 +17,7 @@ from typing import Any, ClassVar, Sequence
 import numpy as np
 
 from skills.errors import BadActionError, SkillFailure
-from skills.planning import MotionBackend, PlanBuilder
+from skills.planning import PLANNING_REASONS, MotionBackend, PlanBuilder
 from skills.types import (CheckHoldStep, GripperStep, MotionPlan, Reason, ReplanStep, SkillResult, Step,
                           TrajectoryStep, WaitStep)
 from world.errors import ClothUnstableError, WorldError
@@ -25,8 +25,8 @@ from world.interfaces import Robot, World
 from world.types import ARMS
 
 log = logging.getLogger(__name__)
-_START_TOL_RAD = 1e-3
-RETRYABLE = (Reason.IK_FAILED, Reason.UNREACHABLE, Reason.COLLISION)  # planning failures: try the next candidate  # Robot.execute contract: a trajectory starts within 1e-3 rad of the joint state
+_START_TOL_RAD = 1e-3  # Robot.execute contract: a trajectory starts within 1e-3 rad of the joint state
+RETRYABLE = PLANNING_REASONS  # planning failures: try the next candidate
 
 
 @dataclass

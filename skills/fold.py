@@ -6,17 +6,16 @@ grows with each fold of a garment (0.04 + 0.03 i metres of approach height), sin
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-
-import logging
+from functools import partial
 
 import numpy as np
 
 from skills.arms import assign_to_arm, require_in_workspace
-from skills.base import Skill, SkillContext
+from skills.base import RETRYABLE, Skill, SkillContext
 from skills.geometry import arc, as_planar, PlanarPose, top_down
 from skills.grasp import PLACE_GRASP, GraspParams, grasp_waypoints, mirrored_held_place
 from skills.errors import SkillFailure
-from skills.types import FULL_SPEED, MotionPlan, Reason, Speed
+from skills.types import FULL_SPEED, MotionPlan, Speed
 
 
 @dataclass(frozen=True)
@@ -105,58 +104,52 @@ class Fold(Skill):
         else:
             arm = "right" if pairs[0][0].y < 0 else "left"
             pairings = [{arm: pairs[0]}]
-        n0, q00, first = len(b.plan.steps), b.q.copy(), None
-        for k, by_arm in enumerate(pairings):
-            try:
-                plan = self._plan_pairing(b, action, by_arm)
-                if k:
-                    plan.notes.update(arms_swapped=True, pairing_rejected=str(first)[:200])
-                return plan
-            except SkillFailure as f:
-                if f.reason not in (Reason.IK_FAILED, Reason.COLLISION, Reason.UNREACHABLE):
-                    raise
-                first = first or f
-                logging.getLogger(__name__).debug("fold pairing %s rejected: %s", tuple(by_arm), f)
-                del b.plan.steps[n0:]
-                b.q = q00.copy()
-                if f.data.get("phase") != "grasp":
-                    break  # the grasps planned, the carry did not: swapping the arms would not help the carry
-        if len(pairs) == 2 and p.one_arm_in_turn:
-            try:
-                used = []
-                for pick, place in pairs:
-                    used.append("right" if pick.y < 0 else "left")
-                    self._plan_pairing(b, action, {used[-1]: (pick, place)})
-                b.plan.notes.update(arms=tuple(used), one_arm_in_turn=True, pairing_rejected=str(first)[:200])
-                return b.plan
-            except SkillFailure as f:
-                if f.reason not in (Reason.IK_FAILED, Reason.COLLISION, Reason.UNREACHABLE):
-                    raise
-                logging.getLogger(__name__).debug("fold in turn rejected: %s", f)
-                del b.plan.steps[n0:]
-                b.q = q00.copy()
-        raise first
+        try:
+            k, plan, first = b.first_that_plans(
+                [partial(self._plan_pairing, b, action, by_arm) for by_arm in pairings], "fold pairing",
+                stop=lambda f: f.data.get("phase") != "grasp")  # the carry failed: other arms would not help it
+            if k:
+                plan.notes.update(arms_swapped=True, pairing_rejected=str(first)[:200])
+            return plan
+        except SkillFailure as f:
+            if len(pairs) < 2 or not p.one_arm_in_turn or f.reason not in RETRYABLE:
+                raise
+            first = f
+        try:
+            b.first_that_plans([partial(self._plan_in_turn, b, action, pairs)], "fold in turn")
+        except SkillFailure:
+            raise first from None
+        b.plan.notes.update(one_arm_in_turn=True, pairing_rejected=str(first)[:200])
+        return b.plan
+
+    def _plan_in_turn(self, b, action: FoldAction, pairs: list) -> MotionPlan:
+        """Each (pick, place) folded alone, one after the other, by the arm on the pick's side of the body."""
+        used = []
+        for pick, place in pairs:
+            used.append("right" if pick.y < 0 else "left")
+            self._plan_pairing(b, action, {used[-1]: (pick, place)})
+        b.plan.notes.update(arms=tuple(used))
+        return b.plan
 
     def _grasp(self, b, by_arm: dict) -> dict:
         """Plan the pairing's grasps, at the first push-in yaw offset that plans; returns the grasp waypoints."""
         p = self.params
-        n0, q0, first = len(b.plan.steps), b.q.copy(), None
-        for k, off in enumerate(p.grasp_yaw_offsets_rad or (0.0,)):
+
+        def at(off: float) -> dict:
             grasps = {arm: grasp_waypoints(replace(pick, yaw=pick.yaw + off), p.grasp)
                       for arm, (pick, _) in by_arm.items()}
-            try:
-                b.grasp(grasps, p.grasp, label="fold: grasp")
-                if k:
-                    b.plan.notes.update(grasp_yaw_offset_rad=off, grasp_rejected=str(first)[:200])
-                return grasps
-            except SkillFailure as f:
-                if f.reason not in (Reason.IK_FAILED, Reason.COLLISION, Reason.UNREACHABLE):
-                    raise
-                first = first or f
-                del b.plan.steps[n0:]
-                b.q = q0.copy()
-        first.data["phase"] = "grasp"  # the pairing's grasps do not plan: the other pairing may
-        raise first
+            b.grasp(grasps, p.grasp, label="fold: grasp")
+            return grasps
+
+        offsets = p.grasp_yaw_offsets_rad or (0.0,)
+        try:
+            k, grasps, first = b.first_that_plans([partial(at, off) for off in offsets], "fold grasp yaw")
+        except SkillFailure as f:
+            f.data["phase"] = "grasp"  # the pairing's grasps do not plan: the other pairing may
+            raise
+        if k:
+            b.plan.notes.update(grasp_yaw_offset_rad=offsets[k], grasp_rejected=str(first)[:200])
+        return grasps
 
     def _plan_pairing(self, b, action: FoldAction, by_arm: dict) -> MotionPlan:
         p = self.params
@@ -169,22 +162,14 @@ class Fold(Skill):
                          and p.fallback_approach_height_m < h else [])
         turns = (False, True) if p.turn_wrist_fallback else (False,)
         variants = [(r, t, hk) for r in (p.arc_apex_ratio, *p.fallback_apex_ratios) for hk in heights for t in turns]
-        n_steps, q0, first = len(b.plan.steps), b.q.copy(), None
-        for k, (ratio, turn, hk) in enumerate(variants):
-            try:
-                self._carry_and_release(b, by_arm, grasps, hk, ratio, turn)
-                if k:
-                    b.plan.notes.update(carry_variant=dict(arc_apex_ratio=ratio, turn_wrist=turn, approach_height_m=hk),
-                                        carry_rejected=str(first)[:200])
-                return b.plan
-            except SkillFailure as f:
-                if f.reason not in (Reason.IK_FAILED, Reason.COLLISION, Reason.UNREACHABLE):
-                    raise
-                first = first or f
-                logging.getLogger(__name__).debug("fold carry variant %s rejected: %s", (ratio, turn, hk), f)
-                del b.plan.steps[n_steps:]
-                b.q = q0.copy()
-        raise first
+        k, _, first = b.first_that_plans(
+            [partial(self._carry_and_release, b, by_arm, grasps, hk, ratio, turn) for ratio, turn, hk in variants],
+            "fold carry variant")
+        if k:
+            ratio, turn, hk = variants[k]
+            b.plan.notes.update(carry_variant=dict(arc_apex_ratio=ratio, turn_wrist=turn, approach_height_m=hk),
+                                carry_rejected=str(first)[:200])
+        return b.plan
 
     def _carry_and_release(self, b, by_arm: dict, grasps: dict, h: float, ratio: float, turn_wrist: bool) -> None:
         p = self.params

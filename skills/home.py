@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
-from skills.base import RETRYABLE, Skill, SkillContext
+from skills.base import Skill, SkillContext
 from skills.errors import SkillFailure
-from skills.types import FULL_SPEED, MotionPlan, Speed
+from skills.types import FULL_SPEED, MotionPlan, Reason, Speed
 from world.types import ARMS, HOME_Q, arm_slice
 
 
@@ -53,96 +54,69 @@ class Home(Skill):
                 T = T.copy()
                 T[2, 3] = p.min_height_m
                 lift[arm] = T
-        q0, n0 = b.q.copy(), len(b.plan.steps)
-        try:
+        p_ = self.params
+
+        def lift_then_home():
             if lift:
-                b.move("home: lift clear", p.speed, **lift)
-            b.joint("home", q_home, p.speed)
-        except SkillFailure as f:  # a straight lift can fail beside the body: go home in joint space directly
-            if f.reason not in RETRYABLE:
-                raise
-            del b.plan.steps[n0:]
-            b.q = q0
-            b.plan.notes["lift_failed"] = f.detail
-            try:
-                b.joint("home (joint space)", q_home, p.speed)
-            except SkillFailure as g:  # both arms together pass too close (after a one-side fold): one at a time
-                if g.reason not in RETRYABLE:
-                    raise
-                try:
-                    self._one_arm_at_a_time(b, q0, q_home, n0, g)
-                except SkillFailure as h:
-                    if h.reason not in RETRYABLE:
-                        raise
-                    self._lift_high_first(b, q0, q_home, n0, g)
+                b.move("home: lift clear", p_.speed, **lift)
+            b.joint("home", q_home, p_.speed)
+
+        def joint_home():  # a straight lift can fail beside the body: go home in joint space directly
+            b.joint("home (joint space)", q_home, p_.speed)
+
+        q0 = b.q.copy()
+        attempts = [lift_then_home, joint_home]
+        # both arms together pass too close (after a one-side fold): one at a time
+        attempts += [partial(self._one_arm_at_a_time, b, q0, q_home, order)
+                     for order in (("left", "right"), ("right", "left"))]
+        attempts += [partial(self._lift_high_first, b, q_home, z, arms)
+                     for z in p_.high_lift_m for arms in (ARMS, ("right",), ("left",))]
+        attempts += [partial(self._sidestep_first, b, q_home, arm, dy, order)
+                     for arm in ("right", "left") for dy in p_.sidestep_m
+                     for order in (ARMS, ("right", "left"), ("left", "right"))]
+        try:
+            k, _, first = b.first_that_plans(attempts, "home path")
+            if k:
+                b.plan.notes["refused_first"] = str(first)[:200]
+        except SkillFailure as f:
+            logging.getLogger(__name__).debug("home refused from q = %s: %s", np.round(q0, 4).tolist(), f)
+            raise
         return b.plan
 
-    def _lift_high_first(self, b, q0: np.ndarray, q_home: np.ndarray, n0: int, first: SkillFailure) -> None:
+    def _lift_high_first(self, b, q_home: np.ndarray, z: float, arms: tuple) -> None:
         """The joint path from a crossed-over arm can swing its TCP down to the table (measured after a one-side
-        fold: right TCP at z = 0.0349 < 0.035 m): lift both TCPs, or one, straight up to ``high_lift_m`` first."""
+        fold: right TCP at z = 0.0349 < 0.035 m): lift both TCPs, or one, straight up to ``z`` first."""
         tcp = b.tcp()
-        for z in self.params.high_lift_m:
-            for arms in (ARMS, ("right",), ("left",)):
-                del b.plan.steps[n0:]
-                b.q = q0.copy()
-                try:
-                    lift = {}
-                    for arm in arms:
-                        if tcp[arm][2, 3] < z:
-                            T = tcp[arm].copy()
-                            T[2, 3] = z
-                            lift[arm] = T
-                    if not lift:
-                        continue
-                    b.move(f"home: lift to {z:.2f} m", self.params.speed, **lift)
-                    b.joint("home", q_home, self.params.speed)
-                    b.plan.notes["lifted_first"] = (tuple(lift), z)
-                    return
-                except SkillFailure as f:
-                    if f.reason not in RETRYABLE:
-                        raise
-        self._sidestep_first(b, q0, q_home, n0, first)
-
-    def _sidestep_first(self, b, q0: np.ndarray, q_home: np.ndarray, n0: int, first: SkillFailure) -> None:
-        """Arms crossed after a one-side fold (measured: left TCP at y = -0.12, right at +0.05): one arm first moves
-        sideways toward its own side (``sidestep_m``), then home with both arms or one after the other."""
-        tcp = b.tcp()
-        for arm in ("right", "left"):
-            for dy in self.params.sidestep_m:
+        lift = {}
+        for arm in arms:
+            if tcp[arm][2, 3] < z:
                 T = tcp[arm].copy()
-                T[1, 3] += dy if arm == "left" else -dy
-                for order in (ARMS, ("right", "left"), ("left", "right")):
-                    del b.plan.steps[n0:]
-                    b.q = q0.copy()
-                    try:
-                        b.move(f"home: {arm} arm sideways {dy:.2f} m", self.params.speed, **{arm: T})
-                        q = b.q.copy()
-                        if order is ARMS:
-                            b.joint("home", q_home, self.params.speed)
-                        else:
-                            for a in order:
-                                q[arm_slice(a)] = q_home[arm_slice(a)]
-                                b.joint(f"home ({a} arm)", q.copy(), self.params.speed)
-                        b.plan.notes["sidestep_first"] = (arm, dy, order)
-                        return
-                    except SkillFailure as f:
-                        if f.reason not in RETRYABLE:
-                            raise
-        logging.getLogger(__name__).debug("home refused from q = %s: %s", np.round(q0, 4).tolist(), first)
-        raise first
+                T[2, 3] = z
+                lift[arm] = T
+        if not lift:
+            raise SkillFailure(Reason.UNREACHABLE, f"home: nothing to lift to {z:.2f} m")
+        b.move(f"home: lift to {z:.2f} m", self.params.speed, **lift)
+        b.joint("home", q_home, self.params.speed)
+        b.plan.notes["lifted_first"] = (tuple(lift), z)
 
-    def _one_arm_at_a_time(self, b, q0: np.ndarray, q_home: np.ndarray, n0: int, first: SkillFailure) -> None:
-        for order in (("left", "right"), ("right", "left")):
-            del b.plan.steps[n0:]
-            b.q = q0.copy()
-            try:
-                q = q0.copy()
-                for arm in order:
-                    q[arm_slice(arm)] = q_home[arm_slice(arm)]
-                    b.joint(f"home ({arm} arm)", q.copy(), self.params.speed)
-                b.plan.notes["one_arm_at_a_time"] = order
-                return
-            except SkillFailure as f:
-                if f.reason not in RETRYABLE:
-                    raise
-        raise first
+    def _sidestep_first(self, b, q_home: np.ndarray, arm: str, dy: float, order: tuple) -> None:
+        """Arms crossed after a one-side fold (measured: left TCP at y = -0.12, right at +0.05): one arm first moves
+        sideways toward its own side (``dy``), then home with both arms or one after the other."""
+        T = b.tcp()[arm].copy()
+        T[1, 3] += dy if arm == "left" else -dy
+        b.move(f"home: {arm} arm sideways {dy:.2f} m", self.params.speed, **{arm: T})
+        q = b.q.copy()
+        if order is ARMS:
+            b.joint("home", q_home, self.params.speed)
+        else:
+            for a in order:
+                q[arm_slice(a)] = q_home[arm_slice(a)]
+                b.joint(f"home ({a} arm)", q.copy(), self.params.speed)
+        b.plan.notes["sidestep_first"] = (arm, dy, order)
+
+    def _one_arm_at_a_time(self, b, q0: np.ndarray, q_home: np.ndarray, order: tuple) -> None:
+        q = q0.copy()
+        for arm in order:
+            q[arm_slice(arm)] = q_home[arm_slice(arm)]
+            b.joint(f"home ({arm} arm)", q.copy(), self.params.speed)
+        b.plan.notes["one_arm_at_a_time"] = order

@@ -7,6 +7,7 @@ planned from the joint state the previous one ends in, so the whole plan exists 
 
 from __future__ import annotations
 
+import logging
 from functools import lru_cache
 from typing import Protocol
 
@@ -48,6 +49,10 @@ def failure_from_exception(exc: Exception, label: str) -> SkillFailure:
     return SkillFailure(reason, f"{label}: {exc}", error=exc)
 
 
+PLANNING_REASONS = (Reason.IK_FAILED, Reason.COLLISION, Reason.UNREACHABLE)  # refused before anything moved
+log = logging.getLogger(__name__)
+
+
 class PlanBuilder:
     """Accumulates the steps of one MotionPlan, planning each segment from the previous segment's end."""
 
@@ -55,6 +60,31 @@ class PlanBuilder:
         self.motion = motion
         self.plan = MotionPlan(skill=skill, q_start=np.asarray(q_start, dtype=float).copy())
         self.q = self.plan.q_start.copy()
+
+    def first_that_plans(self, attempts, what: str = "variant", stop=None):
+        """Call each zero-argument ``attempts[k]`` (which adds steps to this builder) until one plans. A refused one
+        (IK failed, collision, unreachable) is rolled back -- steps, joint state, grasp poses -- before the next;
+        ``stop(failure)`` True ends the search early. Returns (k, its value, the first refusal or None); raises the
+        first refusal when none plans, any other failure at once."""
+        n0, q0 = len(self.plan.steps), self.q.copy()
+        poses0 = {arm: list(v) for arm, v in self.plan.grasp_poses.items()}
+        first = None
+        for k, attempt in enumerate(attempts):
+            try:
+                return k, attempt(), first
+            except SkillFailure as f:
+                if f.reason not in PLANNING_REASONS:
+                    raise
+                first = first or f
+                log.debug("%s %d rejected: %s", what, k, f)
+                del self.plan.steps[n0:]
+                self.q = q0.copy()
+                self.plan.grasp_poses = {arm: list(v) for arm, v in poses0.items()}
+                if stop is not None and stop(f):
+                    break
+        if first is None:
+            raise ValueError(f"{what}: nothing to try")
+        raise first
 
     def tcp(self) -> dict[str, np.ndarray]:
         """TCP poses at the current end of the plan."""
