@@ -247,3 +247,20 @@ def test_a_side_fold_no_pairing_plans_is_folded_one_pick_after_the_other_by_the_
     assert np.linalg.norm(grasps[0] - near.xy) < 0.03 and np.linalg.norm(grasps[1] - far.xy) < 0.03
     with pytest.raises(Exception, match="self-colliding"):
         Fold(FoldParams(one_arm_in_turn=False)).plan(action, SkillContext(robot=FakeRobot(), motion=OneArmAtATime()))
+
+
+def test_a_pairing_whose_carry_fails_leaves_no_grasp_pose_behind():
+    from skills.testing import FakeIKError
+
+    class TwoArmCarryFails(FakeMotion):  # the grasps plan with both arms, carrying together does not
+        def plan_segment(self, segment, q_start):
+            if "carry" in segment.label and len(segment.waypoints) == 2:
+                raise FakeIKError("IK failed on the straight line (carry)")
+            return super().plan_segment(segment, q_start)
+
+    near, far = PlanarPose(0.30, -0.22, 0.5 * np.pi, 0.04), PlanarPose(0.52, -0.22, 0.5 * np.pi, 0.04)
+    action = FoldAction(near, PlanarPose(0.30, -0.02, 0.5 * np.pi, 0.04), far,
+                        PlanarPose(0.52, -0.02, 0.5 * np.pi, 0.04))
+    plan = Fold().plan(action, SkillContext(robot=FakeRobot(), motion=TwoArmCarryFails()))
+    assert plan.notes["one_arm_in_turn"] and "carry" in plan.notes["pairing_rejected"]
+    assert set(plan.grasp_poses) == {"right"} and len(plan.grasp_poses["right"]) == 2
