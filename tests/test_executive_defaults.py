@@ -300,9 +300,9 @@ def test_an_unplannable_two_second_fold_shifts_the_garment_and_folds_again(shift
 
 
 @pytest.mark.parametrize("xs,dx", [
-    ((0.40, 0.13), 0.09),     # lay-down near the body (t-shirt seed 0): away by 9 cm
+    ((0.50, 0.13), 0.04),     # lay-down near the body (t-shirt seed 0): away by 4 cm
     ((0.30, 0.25), 0.0),      # both in the band: nothing to do
-    ((0.58, 0.40), -0.03),    # grasp too far: toward the robot
+    ((0.58, 0.40), -0.02),    # grasp too far: toward the robot
     ((0.60, 0.15), 0.0),      # spans more than the band: no shift fits both
 ])
 def test_two_second_shift_brings_grasp_and_lay_down_into_the_band(xs, dx):

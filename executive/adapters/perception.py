@@ -21,8 +21,9 @@ class FacadeRegistration:
 
 
 # The 2-second fold's grasp (p1) and lay-down (p2) must lie in this world-x band (m): nearer the body the left arm
-# laying p1 down self-collides (t-shirt seed 0: p2 at x = 0.13 m), farther it cannot reach at table height.
-TWO_SECOND_X_M = (0.22, 0.55)
+# laying p1 down self-collides (t-shirt seed 0: p2 at x = 0.13 m; after a 4 cm shift the fold runs), farther it
+# cannot reach at table height (the fold reach box, skills.pixels.FOLD_REACH_BOX_M, ends at 0.57 m).
+TWO_SECOND_X_M = (0.17, 0.56)
 
 
 def _x(pose) -> float:
