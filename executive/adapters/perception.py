@@ -38,7 +38,7 @@ def two_second_shift(action) -> float:
     need = lo - min(xs) if min(xs) < lo else (hi - max(xs) if max(xs) > hi else 0.0)
     if need == 0.0 or not (lo <= min(xs) + need and max(xs) + need <= hi):
         return 0.0
-    return float(np.sign(need) * np.ceil(abs(need) / 0.005) * 0.005)
+    return float(np.sign(need) * np.ceil(abs(need) / 0.005 - 1e-9) * 0.005)
 
 
 class PerceptionFacade:
