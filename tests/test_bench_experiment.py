@@ -81,3 +81,31 @@ def test_cli_bad_file_is_one_line_and_exit_1(tmp_path):
     r = subprocess.run([sys.executable, "-m", "executive", "bench", p], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 1 and "Traceback" not in r.stderr
     assert r.stderr.strip().splitlines()[-1].startswith("error: ") and "unknown garment 'sock'" in r.stderr
+
+
+def test_from_jsonl_tables_a_cut_short_run(tmp_path):
+    """A run killed mid-way leaves episodes.jsonl (maybe with a torn last line); --from-jsonl writes its results."""
+    import json
+
+    exp = write(tmp_path, "name: t\nbackend: mock\nepisodes: 2\nhorizon: 1\ncells:\n  - name: h\n"
+                          f"    tree: {ROOT}/trees/instruction_fold.yaml\n    garment: towel\n    policy: heuristic\n")
+    run = subprocess.run([sys.executable, "-m", "executive", "bench", exp, "--workers", "1", "--quiet", "--out",
+                          str(tmp_path / "full")], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert run.returncode == 0, run.stderr
+    lines = (tmp_path / "full" / "episodes.jsonl").read_text().splitlines()
+    assert len(lines) == 2
+    cut = tmp_path / "cut.jsonl"
+    cut.write_text(lines[0] + "\n" + lines[1][: len(lines[1]) // 2])  # killed while writing the second trial
+    r = subprocess.run([sys.executable, "-m", "executive", "bench", exp, "--from-jsonl", str(cut), "--out",
+                        str(tmp_path / "partial")], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "torn last line dropped" in r.stderr
+    res = json.loads((tmp_path / "partial" / "results.json").read_text())
+    assert "1 of 2 trials" in res["mode"]
+    assert json.loads(r.stdout.strip().splitlines()[-1])["h"]["trials"] == 1
+    other = tmp_path / "other.jsonl"
+    other.write_text(json.dumps({**json.loads(lines[0]), "cell": "nope"}) + "\n")
+    bad = subprocess.run([sys.executable, "-m", "executive", "bench", exp, "--from-jsonl", str(other)],
+                         capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert bad.returncode != 0 and "other.jsonl:1: cell 'nope' is not in the experiment" in bad.stderr
+    assert "Traceback" not in bad.stderr

@@ -28,7 +28,37 @@ def add_parser(sub) -> None:
     b.add_argument("--backend", help="override the file's backend (e.g. mock for a dry run)")
     b.add_argument("--max-ticks", type=int, default=20000)
     b.add_argument("--quiet", action="store_true", help="no progress bar")
+    b.add_argument("--from-jsonl", metavar="FILE", help="run nothing: write the results of the trials in FILE (the "
+                   "episodes.jsonl of an earlier, possibly cut-short run of EXPERIMENT) into --out (default: FILE's "
+                   "folder)")
     b.set_defaults(fn=cmd_bench)
+
+
+def read_trials(path: Path, names: set[str]) -> list[dict]:
+    """The trial records of an episodes.jsonl; a torn last line (a run killed mid-write) is dropped, a record of a
+    cell ``names`` does not hold is an error naming the line."""
+    from executive.errors import ExecutiveError
+
+    try:
+        lines = path.read_text().splitlines()
+    except OSError as e:
+        raise ExecutiveError(f"--from-jsonl {path}: cannot read: {e.strerror}") from None
+    out = []
+    for i, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        try:
+            r = json.loads(line)
+        except json.JSONDecodeError:
+            if i == len(lines):
+                print(f"{path}:{i}: torn last line dropped", file=sys.stderr)
+                continue
+            raise ExecutiveError(f"{path}:{i}: not a JSON trial record") from None
+        if r.get("cell") not in names:
+            raise ExecutiveError(f"{path}:{i}: cell {r.get('cell')!r} is not in the experiment "
+                                 f"(cells: {', '.join(sorted(names))})")
+        out.append(r)
+    return out
 
 
 def preflight(cell, backend: str) -> str:
@@ -70,7 +100,6 @@ def cmd_bench(a) -> int:
     from executive.bench.episode import Trial
     from executive.bench.experiment import load_experiment
     from executive.bench.parallel import import_ray, run_trials
-    from executive.bench.report import table_md, write_results
     from executive.errors import ExecutiveError
 
     if a.episodes is not None and a.episodes < 1:
@@ -86,7 +115,10 @@ def cmd_bench(a) -> int:
         raise ExecutiveError(f"no cell matches --cells {a.cells}; cells: {', '.join(c.name for c in exp.cells)}")
     mode = "quick" if a.quick else f"{max(c.episodes for c in cells)} trials per cell"
     stamp = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H%MZ")
-    out = Path(a.out or f"results/{exp.name}-{'quick' if a.quick else 'full'}-{stamp}")
+    if a.from_jsonl:
+        out = Path(a.out or Path(a.from_jsonl).parent)
+    else:
+        out = Path(a.out or f"results/{exp.name}-{'quick' if a.quick else 'full'}-{stamp}")
     records, trials = [], []
     for c in cells:
         why = preflight(c, backend)
@@ -105,6 +137,14 @@ def cmd_bench(a) -> int:
                                     c.checkpoint, c.instruction, c.judge_with, dict(c.params), a.max_ticks))
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "episodes.jsonl"
+    if a.from_jsonl:
+        done = read_trials(Path(a.from_jsonl), set(by_name))
+        for r in done:
+            by_name[r["cell"]]["episodes"].append(r)
+        if Path(a.from_jsonl).resolve() != log_path.resolve():
+            log_path.write_text("".join(json.dumps(r, default=str) + "\n" for r in done))
+        return _finish(a, exp, out, records, backend, f"{len(done)} of {len(trials)} trials (from {a.from_jsonl})",
+                       n_max, a.workers, 0.0)
     log_path.write_text("")
 
     def keep(r: dict) -> None:
@@ -119,13 +159,26 @@ def cmd_bench(a) -> int:
     print(f"{len(trials)} trials on {'ray ' + a.ray if a.ray else f'{workers} local worker(s)'}; "
           f"results -> {out}", file=sys.stderr)
     t0 = time.perf_counter()
-    for r in run_trials(trials, workers, a.ray, keep, not a.quiet):
-        by_name[r["cell"]]["episodes"].append(r)
+    n_done = 0
+    try:
+        for r in run_trials(trials, workers, a.ray, keep, not a.quiet):
+            by_name[r["cell"]]["episodes"].append(r)
+            n_done += 1
+    except KeyboardInterrupt:  # keep what finished: the results of a cut-short run
+        print(f"\ninterrupted: writing the {n_done} of {len(trials)} trials that finished", file=sys.stderr)
+        mode = f"{mode}, interrupted after {n_done} of {len(trials)} trials"
+    return _finish(a, exp, out, records, backend, mode, n_max, a.ray or workers, time.perf_counter() - t0)
+
+
+def _finish(a, exp, out: Path, records: list[dict], backend: str, mode: str, n_max: int, workers,
+            wall_s: float) -> int:
+    from executive.bench.report import table_md, write_results
+
     meta = {"experiment": exp.name, "file": exp.path, "commit": _commit(), "mode": mode, "backend": backend, "horizon": exp.horizon,
-            "seeds": f"{exp.seed}..{exp.seed + n_max - 1}", "workers": a.ray or workers,
+            "seeds": f"{exp.seed}..{exp.seed + n_max - 1}", "workers": workers,
             "command": "python -m executive " + " ".join(shlex.quote(x) for x in sys.argv[1:])
             if sys.argv and sys.argv[0].endswith("__main__.py") else f"bench {a.experiment}",
-            "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "wall_s": time.perf_counter() - t0}
+            "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "wall_s": wall_s}
     write_results(out, meta, records, exp.horizon)
     print(table_md(records))
     print(json.dumps({r["name"]: ({"skipped": True} if r["skipped"] else {
