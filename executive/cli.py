@@ -143,7 +143,7 @@ def cmd_run(a) -> int:
         events = None if a.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
         cfg = RunConfig(episodes=a.episodes, seed=a.seed, garment=a.garment, max_ticks=a.max_ticks,
                         progress=progress, events=events, reset_before_episode=not a.no_reset)
-        episodes = []
+        episodes, verdicts = [], []
         for i in range(a.episodes):
             progress.prefix = f"[{spec.name} ep {i + 1}/{a.episodes} seed {a.seed + i}]"
             cfg_i = RunConfig(**{**cfg.__dict__, "episodes": 1, "seed": a.seed + i})
@@ -153,16 +153,41 @@ def cmd_run(a) -> int:
             progress.done()
             print(f"episode {i}: {m.status} after {m.smoothing_actions} smoothing actions, "
                   f"{m.duration_s:.1f} s robot time" + (f" -- {m.failure}" if m.failure else ""), file=sys.stderr)
+            verdicts.append(_judge_fold(world, perception, motion, spec, a.garment) if m.folded else None)
     finally:
         recorder.close()
         world.close()
     print(format_table(episodes))
+    for m, v in zip(episodes, verdicts):
+        if v:
+            print(f"episode {m.episode}: {_verdict_line(v)}")
     if a.json:
-        Path(a.json).write_text(json.dumps({"episodes": [e.to_dict() for e in episodes],
+        Path(a.json).write_text(json.dumps({"episodes": [{**e.to_dict(), "fold_rule": v}
+                                                         for e, v in zip(episodes, verdicts)],
                                             "summary": summarise(episodes)}, indent=1, default=str))
     if a.record:
         print(f"recording: {a.record} ({Path(a.record).stat().st_size / 1e6:.1f} MB)")
     return 0 if all(e.status == "SUCCESS" for e in episodes) else 1
+
+
+def _judge_fold(world, perception, motion, spec, garment: str) -> dict | None:
+    """In simulation, the bench's fold-success rule on the folded garment (docs/evaluation.md); None elsewhere. The
+    2-second fold is judged against the garment's own instruction, as the bench does."""
+    if getattr(world, "ground_truth", None) is None:
+        return None
+    from executive.bench.episode import judge
+
+    inst = str(spec.params.get("instruction", "") or "")
+    verdict, _png = judge(world, perception, garment, "" if inst.startswith("2s") else inst, motion)
+    return verdict
+
+
+def _verdict_line(v: dict) -> str:
+    if "error" in v:
+        return f"fold rule not applied: {v['error']}"
+    head = (f"fold rule (sim ground truth) {'PASS' if v['success'] else 'FAIL'}: IoU {v['iou']:.2f}, worst keypoint "
+            f"{100 * v['keypoint_err_max_m']:.1f} cm, highest node {100 * v['height_max_m']:.1f} cm")
+    return head + ("" if v["success"] else " -- " + "; ".join(v.get("reasons", [])))
 
 
 class _Parser(argparse.ArgumentParser):

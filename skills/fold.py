@@ -73,9 +73,10 @@ class FoldParams:
     # under the edge; measured: the t-shirt's right side fold (seed 0) plans at none of the exact normals.
     grasp_yaw_offsets_rad: tuple[float, ...] = (0.0, 0.35, -0.35, 0.7, -0.7)
     # If no pairing plans, fold the two picks one after the other, each with the arm on its side of the body (both
-    # with the same arm for a side fold). Measured: the towel's right quarter (seed 0) had no two-arm plan in any
-    # pass, and the tree's one-arm fold at the middle of the edge left 38 % of the quarter unfolded.
-    one_arm_in_turn: bool = True
+    # with the same arm for a side fold). Off by default, measured: the first pick's fold drags the cloth from under
+    # the second pick (its grasp closes on nothing), and the flat towel's three lines, which fold with the tree's
+    # one-arm candidates (SUCCESS, 21.1 s), then fail at line 2; the crumpled towel (seed 0) passed once, failed once.
+    one_arm_in_turn: bool = False
 
 
 class Fold(Skill):
@@ -104,12 +105,17 @@ class Fold(Skill):
         else:
             arm = "right" if pairs[0][0].y < 0 else "left"
             pairings = [{arm: pairs[0]}]
+        # every pairing at the inward normal first (the swapped pairing grasps as intended), then turned push-ins
+        offsets = p.grasp_yaw_offsets_rad or (0.0,)
+        variants = [(by_arm, off) for off in offsets for by_arm in pairings]
         try:
             k, plan, first = b.first_that_plans(
-                [partial(self._plan_pairing, b, action, by_arm) for by_arm in pairings], "fold pairing",
-                stop=lambda f: f.data.get("phase") != "grasp")  # the carry failed: other arms would not help it
+                [partial(self._plan_pairing, b, action, by_arm, off) for by_arm, off in variants], "fold pairing",
+                stop=lambda f: f.data.get("phase") != "grasp")  # the carry failed: other grasps would not help it
             if k:
-                plan.notes.update(arms_swapped=True, pairing_rejected=str(first)[:200])
+                by_arm, off = variants[k]
+                plan.notes.update(pairing_rejected=str(first)[:200], arms_swapped=by_arm is not pairings[0],
+                                  grasp_yaw_offset_rad=off)
             return plan
         except SkillFailure as f:
             if len(pairs) < 2 or not p.one_arm_in_turn or f.reason not in RETRYABLE:
@@ -123,38 +129,28 @@ class Fold(Skill):
         return b.plan
 
     def _plan_in_turn(self, b, action: FoldAction, pairs: list) -> MotionPlan:
-        """Each (pick, place) folded alone, one after the other, by the arm on the pick's side of the body."""
+        """Each (pick, place) folded alone, one after the other, by the arm on the pick's side of the body (each at
+        the first push-in yaw that plans)."""
         used = []
         for pick, place in pairs:
             used.append("right" if pick.y < 0 else "left")
-            self._plan_pairing(b, action, {used[-1]: (pick, place)})
+            one = {used[-1]: (pick, place)}
+            b.first_that_plans([partial(self._plan_pairing, b, action, one, off)
+                                for off in self.params.grasp_yaw_offsets_rad or (0.0,)], "fold in turn",
+                               stop=lambda f: f.data.get("phase") != "grasp")
         b.plan.notes.update(arms=tuple(used))
         return b.plan
 
-    def _grasp(self, b, by_arm: dict) -> dict:
-        """Plan the pairing's grasps, at the first push-in yaw offset that plans; returns the grasp waypoints."""
-        p = self.params
-
-        def at(off: float) -> dict:
-            grasps = {arm: grasp_waypoints(replace(pick, yaw=pick.yaw + off), p.grasp)
-                      for arm, (pick, _) in by_arm.items()}
-            b.grasp(grasps, p.grasp, label="fold: grasp")
-            return grasps
-
-        offsets = p.grasp_yaw_offsets_rad or (0.0,)
-        try:
-            k, grasps, first = b.first_that_plans([partial(at, off) for off in offsets], "fold grasp yaw")
-        except SkillFailure as f:
-            f.data["phase"] = "grasp"  # the pairing's grasps do not plan: the other pairing may
-            raise
-        if k:
-            b.plan.notes.update(grasp_yaw_offset_rad=offsets[k], grasp_rejected=str(first)[:200])
-        return grasps
-
-    def _plan_pairing(self, b, action: FoldAction, by_arm: dict) -> MotionPlan:
+    def _plan_pairing(self, b, action: FoldAction, by_arm: dict, yaw_offset: float = 0.0) -> MotionPlan:
         p = self.params
         h = self.approach_height(action.fold_index)
-        grasps = self._grasp(b, by_arm)
+        grasps = {arm: grasp_waypoints(replace(pick, yaw=pick.yaw + yaw_offset), p.grasp)
+                  for arm, (pick, _) in by_arm.items()}
+        try:
+            b.grasp(grasps, p.grasp, label="fold: grasp")
+        except SkillFailure as f:
+            f.data["phase"] = "grasp"  # these grasps do not plan: another pairing or push-in yaw may
+            raise
         b.plan.notes.update(arms=tuple(by_arm), approach_height_m=h)
         # a higher arc first (a flat carry drags the garment), then at each arc: the wrist kept, turned, and the
         # same with the first fold's (lower) approach height

@@ -220,7 +220,7 @@ def test_a_fold_whose_push_in_does_not_plan_at_the_normal_pushes_in_turned():
     action = FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R)
     plan = Fold().plan(action, SkillContext(robot=FakeRobot(), motion=WristFlipAtTheNormal()))
     assert plan.notes["grasp_yaw_offset_rad"] == pytest.approx(0.35)
-    assert "not continuous" in plan.notes["grasp_rejected"]
+    assert "not continuous" in plan.notes["pairing_rejected"] and not plan.notes["arms_swapped"]
     assert {a: len(v) for a, v in plan.grasp_poses.items()} == {"left": 1, "right": 1}  # rejected try left nothing
     with pytest.raises(Exception, match="not continuous"):
         Fold(FoldParams(grasp_yaw_offsets_rad=(0.0,))).plan(
@@ -240,7 +240,7 @@ def test_a_side_fold_no_pairing_plans_is_folded_one_pick_after_the_other_by_the_
     near, far = PlanarPose(0.30, -0.22, 0.5 * np.pi, 0.04), PlanarPose(0.52, -0.22, 0.5 * np.pi, 0.04)
     action = FoldAction(near, PlanarPose(0.30, -0.02, 0.5 * np.pi, 0.04), far,
                         PlanarPose(0.52, -0.02, 0.5 * np.pi, 0.04))
-    plan = Fold().plan(action, SkillContext(robot=FakeRobot(), motion=OneArmAtATime()))
+    plan = Fold(FoldParams(one_arm_in_turn=True)).plan(action, SkillContext(robot=FakeRobot(), motion=OneArmAtATime()))
     assert plan.notes["one_arm_in_turn"] and plan.notes["arms"] == ("right", "right")
     assert len(plan.grasp_poses["right"]) == 2 and "left" not in plan.grasp_poses
     grasps = [T[:2, 3] for T in plan.grasp_poses["right"]]
@@ -261,6 +261,29 @@ def test_a_pairing_whose_carry_fails_leaves_no_grasp_pose_behind():
     near, far = PlanarPose(0.30, -0.22, 0.5 * np.pi, 0.04), PlanarPose(0.52, -0.22, 0.5 * np.pi, 0.04)
     action = FoldAction(near, PlanarPose(0.30, -0.02, 0.5 * np.pi, 0.04), far,
                         PlanarPose(0.52, -0.02, 0.5 * np.pi, 0.04))
-    plan = Fold().plan(action, SkillContext(robot=FakeRobot(), motion=TwoArmCarryFails()))
+    from skills.fold import FoldParams
+
+    plan = Fold(FoldParams(one_arm_in_turn=True)).plan(action, SkillContext(robot=FakeRobot(),
+                                                                            motion=TwoArmCarryFails()))
     assert plan.notes["one_arm_in_turn"] and "carry" in plan.notes["pairing_rejected"]
     assert set(plan.grasp_poses) == {"right"} and len(plan.grasp_poses["right"]) == 2
+
+
+def test_the_swapped_pairing_at_the_normal_comes_before_a_turned_push_in():
+    from skills.grasp import gripper_yaw
+    from skills.testing import FakeIKError
+
+    near, far = PlanarPose(0.26, -0.15, 0.5 * np.pi, 0.04), PlanarPose(0.52, -0.25, 0.5 * np.pi, 0.04)
+    normal_yaw = gripper_yaw(near.yaw)[0]
+
+    class LeftNearOnlyTurned(FakeMotion):  # the left arm reaches the near pick only with the push-in turned
+        def plan_segment(self, segment, q_start):
+            w = segment.waypoints.get("left")
+            if segment.label.startswith("fold: grasp") and w and min(T[0, 3] for T in w) < 0.3 and any(
+                    abs(np.arctan2(T[1, 0], T[0, 0]) - normal_yaw) < 0.1 for T in w):
+                raise FakeIKError(f"IK did not converge on {segment.label!r}")
+            return super().plan_segment(segment, q_start)
+
+    action = FoldAction(near, PlanarPose(0.26, 0.05, 0.5 * np.pi, 0.04), far, PlanarPose(0.52, 0.0, 0.5 * np.pi, 0.04))
+    plan = Fold().plan(action, SkillContext(robot=FakeRobot(), motion=LeftNearOnlyTurned()))
+    assert plan.notes["arms_swapped"] and plan.notes["grasp_yaw_offset_rad"] == 0.0
