@@ -178,3 +178,17 @@ def test_perception_facade_plans_the_fold_moves_along_x_only():
     with pytest.raises(ValueError, match="no shift helps"):
         f.shift_for_fold_action(near, mask, obs)
     w.close()
+
+
+def test_oracle_policy_flings_the_unseen_tshirt_at_its_tshirt_keypoints():
+    from executive.adapters.policy import OraclePolicy
+    from world.backends import make_world
+
+    w = make_world("mock", garment="tshirt_unseen", seed=0)
+    w.connect()
+    try:
+        ctx = make_ctx(world=w, perception=PerceptionFacade(w, garment="tshirt_unseen"), garment="tshirt_unseen")
+        a = OraclePolicy(w, smoothed_coverage=1.01).act(w.camera.capture(), ctx)
+        assert a.primitive == "fling" and len(a.details["keypoints"]) == 2  # before: ValueError, no action at all
+    finally:
+        w.close()

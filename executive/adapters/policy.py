@@ -117,8 +117,11 @@ class OraclePolicy:
         cov = float(ctx.perception.coverage(ctx.perception.segment(observation), observation))
         if cov >= self.smoothed_coverage:
             return Action(SMOOTHED, score=cov)
+        from world.garments import GARMENTS
+
         gt = self.world.ground_truth
-        pairs = FLING_KEYPOINTS.get(ctx.garment)
+        spec = GARMENTS.get(ctx.garment)  # keypoints are named per garment kind (the unseen t-shirt is a t-shirt)
+        pairs = FLING_KEYPOINTS.get(ctx.garment) or (FLING_KEYPOINTS.get(spec.kind) if spec else None)
         if pairs is None:
             raise ValueError(f"no oracle fling keypoints for garment {ctx.garment!r}; known: "
                              f"{', '.join(FLING_KEYPOINTS)}")
