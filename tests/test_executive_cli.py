@@ -116,3 +116,32 @@ def test_failed_episode_gives_exit_1_and_the_reason():
             env={"FAKE_POLICY": "fling,fling,fling,fling"})
     assert r.returncode == 1
     assert "horizon of 2 actions reached without Sufficiently Smoothed" in r.stdout
+
+
+@pytest.mark.parametrize("verdict,expect", [
+    ({"success": True, "iou": 0.85, "keypoint_err_max_m": 0.048, "height_max_m": 0.053, "reasons": []},
+     "fold rule (sim ground truth) PASS: IoU 0.85, worst keypoint 4.8 cm, highest node 5.3 cm"),
+    ({"success": False, "iou": 0.62, "keypoint_err_max_m": 0.169, "height_max_m": 0.073,
+      "reasons": ["mask IoU 0.62 < 0.70", "keypoint shoulder_left 16.9 cm from its folded place (> 6 cm)"]},
+     "FAIL: IoU 0.62, worst keypoint 16.9 cm, highest node 7.3 cm -- mask IoU 0.62 < 0.70; keypoint shoulder_left"),
+    ({"error": "no instruction 'x'"}, "fold rule not applied: no instruction 'x'"),
+])
+def test_the_fold_rule_verdict_line(verdict, expect):
+    from executive.cli import _verdict_line
+
+    assert expect in _verdict_line(verdict)
+
+
+@pytest.mark.slow
+def test_run_judges_the_folded_flat_towel_by_the_fold_rule(tmp_path):
+    """From the flat towel the tree folds its 3 lines; in simulation run prints the rule's verdict and stores it."""
+    import json
+
+    out = tmp_path / "m.json"
+    r = subprocess.run([sys.executable, "-m", "executive", "run", "trees/fold_lines.yaml", "--garment", "towel",
+                        "--no-reset", "--quiet", "--json", str(out)], capture_output=True, text=True, cwd=ROOT,
+                       timeout=900)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert re.search(r"episode 0: fold rule \(sim ground truth\) (PASS|FAIL): IoU 0\.\d\d", r.stdout)
+    rule = json.loads(out.read_text())["episodes"][0]["fold_rule"]
+    assert rule["iou"] > 0.7 and rule["keypoint_err_max_m"] < 0.08  # measured 0.78 / 5.1 cm (2026-12-15)
