@@ -78,11 +78,11 @@ def test_go_home_recovers_only_when_needed(away, tmp_path):
 
 
 
-def run_fold_lines(ctx, max_ticks: int = 300):
-    """Tick trees/fold_lines.yaml on ``ctx`` until it stops; returns its root."""
+def run_tree_file(name: str, ctx, max_ticks: int = 400):
+    """Tick trees/<name>.yaml on ``ctx`` until it stops; returns its root."""
     from executive.loader import load_tree
 
-    root = build_tree(load_tree(ROOT / "trees/fold_lines.yaml"))
+    root = build_tree(load_tree(ROOT / f"trees/{name}.yaml"))
     tree = py_trees.trees.BehaviourTree(root)
     tree.setup(context=ctx)
     for _ in range(max_ticks):
@@ -90,6 +90,10 @@ def run_fold_lines(ctx, max_ticks: int = 300):
         if root.status != Status.RUNNING:
             break
     return root
+
+
+def run_fold_lines(ctx, max_ticks: int = 300):
+    return run_tree_file("fold_lines", ctx, max_ticks)
 
 @pytest.mark.parametrize("outcomes,runs,folded", [
     (["unreachable", "ok", "ok"], [None, 0, None], True),  # line 1: bimanual refused, one arm (middle) ok
@@ -271,19 +275,6 @@ def test_an_unreachable_line_shifts_the_garment_and_folds_on_the_next_pass():
     assert root.status == Status.SUCCESS and ctx.metrics.folded
 
 
-def _run_tree_file(name: str, ctx, max_ticks: int = 400):
-    from executive.loader import load_tree
-
-    root = build_tree(load_tree(ROOT / f"trees/{name}.yaml"))
-    tree = py_trees.trees.BehaviourTree(root)
-    tree.setup(context=ctx)
-    for _ in range(max_ticks):
-        tree.tick()
-        if root.status != Status.RUNNING:
-            break
-    return root
-
-
 @pytest.mark.parametrize("shift_helps,folded", [(True, True), (False, False)])
 def test_an_unplannable_two_second_fold_shifts_the_garment_and_folds_again(shift_helps, folded):
     from executive_fakes import FakePerception, FakePolicy
@@ -291,7 +282,7 @@ def test_an_unplannable_two_second_fold_shifts_the_garment_and_folds_again(shift
     perception = FakePerception(lines=1, shift=(shift_helps,))
     ctx = make_ctx(policy=FakePolicy([]), skills=fake_skills({"two_second_fold": ["collision"]}, ticks=1),
                    perception=perception)
-    root = _run_tree_file("two_second_fold", ctx)
+    root = run_tree_file("two_second_fold", ctx)
     assert len(ctx.skills["two_second_fold"].runs) == (2 if shift_helps else 1)
     assert len(ctx.skills["move"].runs) == (1 if shift_helps else 0)
     assert (root.status == Status.SUCCESS) == folded and ctx.metrics.folded == folded
