@@ -69,46 +69,64 @@ def _probs(prop):
     return None if p is None else [round(float(x), 5) for x in p]
 
 
-def episode(world, policy, reach, seed: int, horizon: int, n_candidates: int, never_done: bool = False) -> dict:
-    from models.action import Primitive
+def rollout(world, seed: int, horizon: int, n_candidates: int, decide, start=None) -> dict:
+    """The smoothing loop both kinds of policy share: reset, then per step ``decide(obs, ctx)`` -> None (declared
+    Sufficiently Smoothed) or (primitive label, candidates: an iterable of (skill name, typed action), best first);
+    the first candidate the motion layer accepts runs (at most ``n_candidates``), then home and a look."""
     from models.collect import smoothness
-    from models.policy import choose_with_done_threshold
     from skills import SkillContext, make_skill
     from skills.home import Home, HomeAction
-    from skills.pixels import skill_action_from_pixels
 
     world.reset_scene(seed)
     ctx = SkillContext(robot=world.robot, motion=None, rng=np.random.default_rng(seed), world=world, garment="tshirt")
-    cov, prims, declared, robot_s = [world.coverage()], [], False, 0.0
-    smooth, probs = [smoothness(world.ground_truth)], []
+    if start is not None:
+        start(ctx)
+    cov, smooth, prims, declared = [world.coverage()], [smoothness(world.ground_truth)], [], False
     t0 = world.robot.now()
     while len(prims) < horizon:
-        obs = world.camera.capture()
+        decision = decide(world.camera.capture(), ctx)
+        if decision is None:
+            declared = True
+            break
+        label, candidates = decision
+        status = "no_candidate"
+        for k, (name, typed) in enumerate(candidates):
+            if k >= n_candidates:
+                break
+            res = make_skill(name).run(typed, ctx)
+            if res.ok or res.reason.value not in PLANNING_FAILURES:
+                status = "ok" if res.ok else res.reason.value
+                break
+            status = res.reason.value
+        Home().run(HomeAction(), ctx)
+        prims.append(f"{label}:{status}")
+        cov.append(world.coverage())
+        smooth.append(smoothness(world.ground_truth))
+    return {"seed": seed, "actions": len(prims), "declared": declared, "coverage": [round(c, 4) for c in cov],
+            "smoothness": round(smooth[-1], 4), "smooth": [round(x, 4) for x in smooth], "steps": prims,
+            "robot_s": round(world.robot.now() - t0, 1)}
+
+
+def episode(world, policy, reach, seed: int, horizon: int, n_candidates: int, never_done: bool = False) -> dict:
+    """A network (or models.heuristic) policy: ``propose(obs, reach)`` -> pixel actions, next-best by iteration."""
+    from models.action import Primitive
+    from models.policy import choose_with_done_threshold
+    from skills.pixels import skill_action_from_pixels
+
+    probs = []
+
+    def decide(obs, ctx):
         prop = policy.propose(obs, reach)
         probs.append(_probs(prop))
         if prop.primitive == Primitive.DONE and never_done and prop.primitive_probs is not None:
             # calibration rollouts: record the state, then carry on with the best other primitive
             prop = policy.propose(obs, reach, primitive=choose_with_done_threshold(prop.primitive_probs, 2.0))
         if prop.primitive == Primitive.DONE:
-            declared = True
-            break
-        status = "no_candidate"
-        for k, action in enumerate(prop):
-            if k >= n_candidates:
-                break
-            res = make_skill(action.primitive.value).run(skill_action_from_pixels(action, obs), ctx)
-            if res.ok or res.reason.value not in PLANNING_FAILURES:
-                status = "ok" if res.ok else res.reason.value
-                break
-            status = res.reason.value
-        Home().run(HomeAction(), ctx)
-        prims.append(f"{prop.primitive.value}:{status}")
-        cov.append(world.coverage())
-        smooth.append(smoothness(world.ground_truth))
-    robot_s = world.robot.now() - t0
-    return {"seed": seed, "actions": len(prims), "declared": declared, "coverage": [round(c, 4) for c in cov],
-            "smoothness": round(smooth[-1], 4), "smooth": [round(x, 4) for x in smooth], "probs": probs,
-            "steps": prims, "robot_s": round(robot_s, 1)}
+            return None
+        return prop.primitive.value, ((a.primitive.value, skill_action_from_pixels(a, obs)) for a in prop)
+
+    e = rollout(world, seed, horizon, n_candidates, decide)
+    return {**e, "probs": probs}
 
 
 def exec_episode(world, policy, seed: int, horizon: int, n_candidates: int) -> dict:
@@ -116,48 +134,26 @@ def exec_episode(world, policy, seed: int, horizon: int, n_candidates: int) -> d
     with next-best ``alternatives``); poses run through the same skills as the network policies' pixel actions."""
     from executive.ports import SMOOTHED
     from models.action import Action, PixelPose, primitive_from_name
-    from models.collect import smoothness
-    from skills import SkillContext, make_skill
-    from skills.home import Home, HomeAction
+    from skills import make_skill
     from skills.pixels import skill_action_from_pixels
 
-    world.reset_scene(seed)
-    ctx = SkillContext(robot=world.robot, motion=None, rng=np.random.default_rng(seed), world=world, garment="tshirt")
-    policy.bind(ctx)
-    cov, smooth, prims, declared = [world.coverage()], [smoothness(world.ground_truth)], [], False
-    t0 = world.robot.now()
-    while len(prims) < horizon:
-        obs = world.camera.capture()
+    def typed(a, obs):
+        if a.primitive == "move":
+            return make_skill("move").action_type.from_generic(a)
+        (u1, v1, h1), (u2, v2, h2) = a.pixel_poses
+        return skill_action_from_pixels(Action(primitive_from_name(a.primitive), PixelPose(u1, v1, h1),
+                                               PixelPose(u2, v2, h2), a.score), obs)
+
+    def decide(obs, ctx):
         try:
             act = policy.act(obs, ctx)
         except ValueError:  # no candidate at all
-            act = None
-        if act is not None and act.primitive == SMOOTHED:
-            declared = True
-            break
-        status, prim = "no_candidate", "none" if act is None else act.primitive
-        for k, a in enumerate(() if act is None else (act,) + tuple(a for a in act.alternatives)):
-            if k >= n_candidates:
-                break
-            skill = make_skill(a.primitive)
-            if a.primitive == "move":
-                typed = skill.action_type.from_generic(a)
-            else:
-                (u1, v1, h1), (u2, v2, h2) = a.pixel_poses
-                typed = skill_action_from_pixels(Action(primitive_from_name(a.primitive), PixelPose(u1, v1, h1),
-                                                        PixelPose(u2, v2, h2), a.score), obs)
-            res = skill.run(typed, ctx)
-            if res.ok or res.reason.value not in PLANNING_FAILURES:
-                status = "ok" if res.ok else res.reason.value
-                break
-            status = res.reason.value
-        Home().run(HomeAction(), ctx)
-        prims.append(f"{prim}:{status}")
-        cov.append(world.coverage())
-        smooth.append(smoothness(world.ground_truth))
-    return {"seed": seed, "actions": len(prims), "declared": declared, "coverage": [round(c, 4) for c in cov],
-            "smoothness": round(smooth[-1], 4), "smooth": [round(x, 4) for x in smooth], "steps": prims,
-            "robot_s": round(world.robot.now() - t0, 1)}
+            return "none", ()
+        if act.primitive == SMOOTHED:
+            return None
+        return act.primitive, ((a.primitive, typed(a, obs)) for a in (act, *act.alternatives))
+
+    return rollout(world, seed, horizon, n_candidates, decide, start=policy.bind)
 
 
 def replay_argmax(e: dict) -> dict | None:
