@@ -14,7 +14,7 @@ import numpy as np
 
 from skills.arms import require_in_workspace
 from skills.base import Skill, SkillContext
-from skills.fling import hand_pose
+from skills.fling import MIN_HAND_X_M, hand_pose
 from skills.geometry import as_planar, PlanarPose, top_down, tool, transform
 from skills.grasp import GraspParams, grasp_waypoints, gripper_yaw
 from world.types import WORKSPACE_M
@@ -60,12 +60,13 @@ class TwoSecondFoldParams:
     settle_after_release_s: float = 0.5
 
 
-def _inside_x(T: np.ndarray, margin_m: float = 0.01) -> np.ndarray:
-    """``T`` with its x kept ``margin_m`` inside the TCP workspace box's near face. The lay-down and regrasp poses sit
+def _inside_x(T: np.ndarray) -> np.ndarray:
+    """``T`` with its x kept 1 cm inside the TCP workspace box's near face (``skills.fling.MIN_HAND_X_M``, the
+    fling's stroke clamp). The lay-down and regrasp poses sit
     1-4 cm along tool x (toward the robot) from p2; with p2 near the body that left the box (t-shirt seed 0: x =
     0.1199 m, limit 0.12), which the motion layer rightly refuses."""
     T = T.copy()
-    T[0, 3] = max(T[0, 3], WORKSPACE_M["x"][0] + margin_m)
+    T[0, 3] = max(T[0, 3], MIN_HAND_X_M)
     return T
 
 
