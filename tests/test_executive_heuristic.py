@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 from executive.adapters.heuristic import DONE_COVERAGE, DONE_COVERAGE_BY_GARMENT, HeuristicPolicy
+from models.heuristic import HeuristicSmoothingPolicy
+from models.heuristic_corners import CornerFlingPolicy, template_sides_px
 from models.heuristic_template import TemplateSmoothingPolicy, _affine
 from perception.instructions import load_instruction
 from world.types import MATTRESS_TOP_Z_M, PHOXI_T_WORLD_CAMERA, Observation, network_intrinsics
@@ -43,8 +45,9 @@ def test_per_garment_policy_and_threshold():
     shirt, towel = _policy("tshirt"), _policy("towel")
     assert isinstance(shirt.policy, TemplateSmoothingPolicy)
     assert shirt.policy.params.done_coverage == DONE_COVERAGE_BY_GARMENT["tshirt"] > DONE_COVERAGE
-    assert not isinstance(towel.policy, TemplateSmoothingPolicy)
-    assert towel.policy.params.done_coverage == DONE_COVERAGE
+    assert not isinstance(towel.policy, TemplateSmoothingPolicy) and isinstance(towel.policy, CornerFlingPolicy)
+    assert towel.policy.params.done_coverage == DONE_COVERAGE_BY_GARMENT.get("towel", DONE_COVERAGE)
+    assert type(_policy("towel", corner_flings=False).policy) is HeuristicSmoothingPolicy
     assert _policy("tshirt", done_coverage=0.9).policy.params.done_coverage == 0.9  # --policy-param wins
     assert not isinstance(_policy("tshirt", use_template=False).policy, TemplateSmoothingPolicy)
 
@@ -96,3 +99,36 @@ def test_crumpled_flings(garment):
     blob[70:120, 90:160] = True
     a = _policy(garment).act(_obs(blob), None)
     assert a.primitive == "fling" and a.alternatives
+
+
+def _towel_half(centre, angle_deg=0.0):
+    """A towel with 0.65 of its long side spread, its two short sides (full length) intact, and its 4 corners."""
+    short, long_ = template_sides_px(load_instruction("towel").template_net())
+    box = cv2.boxPoints(((float(centre[0]), float(centre[1])), (long_ * 0.65, short), float(angle_deg)))
+    m = np.zeros((192, 256), np.uint8)
+    cv2.fillPoly(m, [np.round(box).astype(np.int32)], 1)
+    return m.astype(bool), box
+
+
+def test_a_half_spread_towel_is_flung_by_its_corners():
+    mask, box = _towel_half((128, 96), 12.0)
+    a = _policy("towel", done_coverage=0.8).act(_obs(mask), None)
+    assert a.primitive == "fling"
+    for u, v, _ in a.pixel_poses:
+        assert min(math.hypot(u - q[0], v - q[1]) for q in box) < 6  # at two corners of a short side
+    plain = _policy("towel", done_coverage=0.8, corner_flings=False).act(_obs(mask), None)
+    assert plain.primitive == "pick_and_place"  # what the plain heuristic does at this coverage
+
+
+def test_a_towel_whose_corners_are_out_of_reach_is_moved_to_the_middle_first():
+    mask, _ = _towel_half((200, 40))  # far right and far away
+    pol = _policy("towel", done_coverage=0.8)
+    pol.reach = np.ones((2, 20, 192, 256), bool)
+    pol.reach[:, :, :, 150:] = False  # nothing right of u = 150 is reachable
+    a = pol.act(_obs(mask), None)
+    assert a.primitive == "move" and "corner" in a.details["why"]
+    dx, dy = a.details["shift_xy"]
+    assert dx < -0.05 and dy > 0.05  # toward the robot (world -x) and to the image left (world +y)
+    assert pol.act(_obs(mask), None).primitive != "move"  # not twice in a row
+    pol = _policy("towel", done_coverage=0.8)  # everything reachable: no move, a corner fling
+    assert pol.act(_obs(mask), None).primitive == "fling"

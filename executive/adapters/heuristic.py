@@ -37,6 +37,10 @@ TEMPLATE_GARMENTS = frozenset({"tshirt", "tshirt_unseen"})
 FLING_BELOW = 0.5  # plain heuristic: fling below this coverage
 FLING_BELOW_TEMPLATE = 0.65  # template policy: its shoulder flings keep improving a half-spread shirt
 FLING_AXES_DEG = (0, 30, -30, 60, -60, 90)  # fling axes tried, relative to the mask's principal axis
+# Rectangular garments: flings start at the two ends of a straight mask side as long as a side of the flat template
+# (models.heuristic_corners); a corner fling spreads a half-smoothed towel where the plain one does not.
+CORNER_GARMENTS = frozenset({"towel"})
+CENTRE_TOL_PX = 10  # a garment this close to the flat template's centroid is not moved to bring corners into reach
 
 
 class HeuristicPolicy(ModelPolicy):
@@ -58,13 +62,16 @@ class HeuristicPolicy(ModelPolicy):
 
     def __init__(self, world: Any = None, garment: str = "", done_coverage: float | None = None,
                  fling_below: float | None = None, place_px: float = 30.0, inset_px: float = 4.0,
-                 use_reachability: bool = True, use_template: bool = True, recentre: bool = True):
+                 use_reachability: bool = True, use_template: bool = True, recentre: bool = True,
+                 corner_flings: bool = True):
         super().__init__(None)
+        self.corner_flings = corner_flings
         self.garment, self.done_coverage, self.fling_below, self.place_px = garment, done_coverage, fling_below, place_px
         self.inset_px = inset_px
         self.use_reachability, self.use_template, self.recentre = use_reachability, use_template, recentre
         self._centre: tuple[float, float] | None = None  # the flat template's centroid in the view
         self._templated = False  # the garment uses the template policy (and the recentre move)
+        self._cornered = False  # the garment uses corner flings (and the move that brings its corners into reach)
         self._flat: dict[str, float] = {}
         self._last: tuple[np.ndarray, str] | None = None  # previous look's mask and the primitive proposed on it
         self._stale = 0  # looks in a row whose mask matched the previous one
@@ -92,6 +99,11 @@ class HeuristicPolicy(ModelPolicy):
             from perception.checks import ACTION_CENTROID_V
 
             self._centre = (float(tu.mean()), max(float(tv.mean()), ACTION_CENTROID_V + 2.0))
+        if template is not None and self.corner_flings and garment in CORNER_GARMENTS:
+            from models.heuristic_corners import CornerFlingPolicy
+
+            self.policy = CornerFlingPolicy(params, template)
+            self._cornered = True
         template = template if self.use_template and garment in TEMPLATE_GARMENTS else None
         self._templated = template is not None
         if template is not None:
@@ -115,6 +127,11 @@ class HeuristicPolicy(ModelPolicy):
         forced = primitive or self._unstick(observation)
         if forced is None and self.recentre and self._templated and (self._last is None or self._last[1] != "move"):
             move = self._recentre(observation)  # once: a second one in a row rarely gains and may strand the arms
+            if move is not None:
+                self._last = (self._mask(observation), "move")
+                return move
+        if forced is None and self.recentre and self._cornered and (self._last is None or self._last[1] != "move"):
+            move = self._centre_for_corners(observation)
             if move is not None:
                 self._last = (self._mask(observation), "move")
                 return move
@@ -178,9 +195,7 @@ class HeuristicPolicy(ModelPolicy):
         """A move (the tree's move skill) that brings the garment's centroid to the flat template's, when the mask
         is cut off by an image edge and not yet smoothed: a fling lays the garment toward the robot, partly out of
         the view, where no pick-and-place can smooth it and the coverage cannot count it."""
-        from perception.heuristics import MoveParams, plan_move
         from perception.segmentation import coverage, segment_observation
-        from skills.pixels import pose_from_pixel, xy_from_pixel
 
         seg = segment_observation(observation)
         params = getattr(self.policy, "params", None)
@@ -194,6 +209,30 @@ class HeuristicPolicy(ModelPolicy):
                   int(m[:, -2:].any(axis=1).sum()))
         if cut <= CUT_PX:
             return None
+        return self._move_to_centre(seg, observation, f"cut by the view ({cut} px)")
+
+    def _centre_for_corners(self, observation) -> Action | None:
+        """A move to the flat template's centroid when the mask shows corner pairs (models.heuristic_corners) but
+        none the arms reach, and the garment is not yet smoothed: a corner fling after the move spreads it better
+        than any fling or pick-and-place that reaches from where it lies."""
+        from perception.segmentation import coverage, segment_observation
+
+        seg = segment_observation(observation)
+        params = getattr(self.policy, "params", None)
+        if seg.empty or params is None or self._centre is None:
+            return None
+        cov = coverage(seg, params.flat_area_px)
+        if cov >= min(params.done_coverage, self.policy.corner_fling_below):
+            return None
+        reachable, unreachable = self.policy.corner_flings(seg, self.reach)
+        if reachable or not unreachable or math.dist(seg.centroid, self._centre) < CENTRE_TOL_PX:
+            return None
+        return self._move_to_centre(seg, observation, f"{unreachable} corner pair(s) out of reach")
+
+    def _move_to_centre(self, seg, observation, why: str) -> Action | None:
+        from perception.heuristics import MoveParams, plan_move
+        from skills.pixels import pose_from_pixel, xy_from_pixel
+
         plan = plan_move(seg, MoveParams(target=self._centre))
         if not plan.ok:
             return None
@@ -203,7 +242,7 @@ class HeuristicPolicy(ModelPolicy):
         c = np.array(xy_from_pixel(*seg.centroid, observation))
         t = np.array(xy_from_pixel(*plan.extra["target"], observation))
         return Action("move", p1, p2, 0.5, pixel_poses=((u1, v1, 0), (u2, v2, 0)),
-                      details={"shift_xy": tuple(map(float, t - c)), "why": f"cut by the view ({cut} px)"})
+                      details={"shift_xy": tuple(map(float, t - c)), "why": why})
 
     def _fling_alternatives(self, observation, first: Action) -> list[Action]:
         """Flings at the two extreme mask points along axes turned from the principal axis (FLING_AXES_DEG),
