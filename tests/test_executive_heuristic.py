@@ -132,3 +132,19 @@ def test_a_towel_whose_corners_are_out_of_reach_is_moved_to_the_middle_first():
     assert pol.act(_obs(mask), None).primitive != "move"  # not twice in a row
     pol = _policy("towel", done_coverage=0.8)  # everything reachable: no move, a corner fling
     assert pol.act(_obs(mask), None).primitive == "fling"
+
+
+def test_a_spread_towel_cut_by_the_view_is_moved_into_it_before_it_is_declared_smoothed():
+    short, long_ = template_sides_px(load_instruction("towel").template_net())
+    full = np.zeros((192, 256), np.uint8)
+    box = cv2.boxPoints(((128.0, 150.0), (short, long_), 0.0))  # spread, long side along the view, bottom cut off
+    cv2.fillPoly(full, [np.round(box).astype(np.int32)], 1)
+    full = full.astype(bool)
+    pol = _policy("towel", done_coverage=0.6)
+    assert full.sum() / pol.policy.params.flat_area_px >= 0.6
+    a = pol.act(_obs(full), None)
+    assert a.primitive == "move" and "before Sufficiently Smoothed" in a.details["why"]
+    assert a.details["shift_xy"][0] > 0.03  # away from the robot: up in the view
+    assert pol.act(_obs(full), None).primitive == "sufficiently_smoothed"  # one move, then it is smoothed
+    inside = np.roll(full, -60, axis=0)  # the same towel fully in view: smoothed at once
+    assert _policy("towel", done_coverage=0.6).act(_obs(inside), None).primitive == "sufficiently_smoothed"

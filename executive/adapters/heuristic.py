@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from executive.adapters.policy import ModelPolicy
-from executive.ports import Action
+from executive.ports import SMOOTHED, Action
 
 log = logging.getLogger(__name__)
 # Sufficiently Smoothed at this coverage. models.heuristic uses 0.85 (real cloth); in our PyBullet world flings land
@@ -27,7 +27,8 @@ log = logging.getLogger(__name__)
 # smoothing. Raise it with --policy-param done_coverage=0.85 for the real robot.
 DONE_COVERAGE = 0.60
 # Per garment (measured, docs/executive.md "Default heuristic policy in simulation"); others use DONE_COVERAGE.
-DONE_COVERAGE_BY_GARMENT: dict[str, float] = {"tshirt": 0.70, "tshirt_unseen": 0.70}
+# The towel's corner flings land it at 0.83-0.94 (5 of 6 seeds within H; the plain heuristic reached 0.8 in 1 of 6).
+DONE_COVERAGE_BY_GARMENT: dict[str, float] = {"tshirt": 0.70, "tshirt_unseen": 0.70, "towel": 0.80}
 CUT_PX = 20  # a mask touching an image edge along more than this many px is cut off by the view: recentre it
 STALE_IOU = 0.97  # a look whose mask matches the previous one this well: the last action changed nothing
 STALE_LOOKS = 2  # after this many such looks in a row, ask for the other primitive (one repeat may still work)
@@ -154,6 +155,12 @@ class HeuristicPolicy(ModelPolicy):
             self.reach = saved
         if action is None:
             raise error
+        if action.primitive == SMOOTHED and self.recentre and self._cornered and \
+                (self._last is None or self._last[1] != "move"):
+            move = self._centre_before_done(observation)
+            if move is not None:
+                self._last = (self._mask(observation), "move")
+                return move
         self._last = (self._mask(observation), str(action.primitive))
         if action.primitive != "fling":
             return action
@@ -204,12 +211,22 @@ class HeuristicPolicy(ModelPolicy):
         cov = coverage(seg, params.flat_area_px)
         if cov >= params.done_coverage or cov < params.fling_below:  # smoothed, or crumpled: fling first
             return None
-        m = seg.mask
-        cut = max(int(m[-2:].any(axis=0).sum()), int(m[:2].any(axis=0).sum()), int(m[:, :2].any(axis=1).sum()),
-                  int(m[:, -2:].any(axis=1).sum()))
+        cut = _cut_px(seg.mask)
         if cut <= CUT_PX:
             return None
         return self._move_to_centre(seg, observation, f"cut by the view ({cut} px)")
+
+    def _centre_before_done(self, observation) -> Action | None:
+        """A move to the flat template's centroid instead of Sufficiently Smoothed while the mask is cut by the view:
+        a corner fling lays the towel spread but toward the robot, partly below the view, where neither the
+        coverage nor the fold's registration sees all of it and its near quarter is out of the fold's reach."""
+        from perception.segmentation import segment_observation
+
+        seg = segment_observation(observation)
+        cut = _cut_px(seg.mask)
+        if seg.empty or self._centre is None or cut <= CUT_PX:
+            return None
+        return self._move_to_centre(seg, observation, f"cut by the view ({cut} px) before Sufficiently Smoothed")
 
     def _centre_for_corners(self, observation) -> Action | None:
         """A move to the flat template's centroid when the mask shows corner pairs (models.heuristic_corners) but
@@ -277,6 +294,12 @@ class HeuristicPolicy(ModelPolicy):
                                                  pose_from_pixel_pose(p2, observation), first.score * 0.9,
                                                  pixel_poses=px, details={"axis_deg": deg, "reachable": ok})))
         return [a for _, _, a in sorted(out, key=lambda x: (x[0], x[1]))]
+
+
+def _cut_px(m: np.ndarray) -> int:
+    """The longest run of mask pixels along one image edge (a garment cut off by the view)."""
+    return max(int(m[-2:].any(axis=0).sum()), int(m[:2].any(axis=0).sum()), int(m[:, :2].any(axis=1).sum()),
+               int(m[:, -2:].any(axis=1).sum()))
 
 
 def _flat_area_px(garment: str, ctx: Any = None) -> float:
