@@ -1,5 +1,6 @@
 """Home (code facts 4.10): open the grippers, lift low TCPs clear of the cloth, joint move to the home state (both
-arms together; when that path is refused, one arm after the other)."""
+arms together; when that path is refused, one arm after the other, lifts and sidesteps first, and last a sampled
+joint path around self-collisions)."""
 
 from __future__ import annotations
 
@@ -31,7 +32,8 @@ class HomeParams:
     speed: Speed = FULL_SPEED
     already_home_rad: float = 1e-3  # nothing to do closer than this
     high_lift_m: tuple[float, ...] = (0.25, 0.20)  # late resort: lift the TCPs this high before the joint move
-    sidestep_m: tuple[float, ...] = (0.15, 0.10)  # last resort: one arm this far toward its own side first
+    sidestep_m: tuple[float, ...] = (0.15, 0.10)  # late resort: one arm this far toward its own side first
+    plan_around: bool = True  # last resort: a joint path around self-collisions (RRT-Connect, skills.motion)
 
 
 class Home(Skill):
@@ -74,6 +76,8 @@ class Home(Skill):
         attempts += [partial(self._sidestep_first, b, q_home, arm, dy, order)
                      for arm in ("right", "left") for dy in p_.sidestep_m
                      for order in (ARMS, ("right", "left"), ("left", "right"))]
+        if p_.plan_around:  # arms tangled so that no straight path leaves the pose: a sampled joint path
+            attempts.append(lambda: b.joint_around("home (joint path around)", q_home, p_.speed))
         try:
             k, _, first = b.first_that_plans(attempts, "home path")
             if k:

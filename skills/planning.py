@@ -149,6 +149,23 @@ class PlanBuilder:
         self.q = traj.q[-1].copy()
         return step
 
+    def joint_around(self, label: str, q_goal: np.ndarray, speed: Speed) -> TrajectoryStep | None:
+        """Like :meth:`joint`, on a collision-free joint path found by sampling when the straight line is refused
+        (the motion backend's optional ``plan_joint_around``)."""
+        plan_around = getattr(self.motion, "plan_joint_around", None)
+        if plan_around is None:
+            raise SkillFailure(Reason.UNREACHABLE, f"{label}: the motion backend plans no joint paths around obstacles")
+        try:
+            traj = plan_around(np.asarray(q_goal, dtype=float), self.q, speed, label)
+        except NothingToPlan:
+            return None
+        except Exception as exc:
+            raise failure_from_exception(exc, label) from exc
+        step = TrajectoryStep(traj, None, label)
+        self.plan.steps.append(step)
+        self.q = traj.q[-1].copy()
+        return step
+
     def gripper(self, arm: str, closed: bool, require_hold: bool = False, label: str = "") -> None:
         self.plan.steps.append(GripperStep(arm, closed, require_hold, label))
 
@@ -221,6 +238,16 @@ class MotionLayerBackend:
     def plan_joint(self, q_goal: np.ndarray, q_start: np.ndarray, speed: Speed, label: str) -> JointTrajectory:
         try:
             return self.planner.plan_joint(q_goal, q_start, self._speed(speed), label=label)
+        except Exception as e:
+            if "nothing to plan" in str(e):
+                raise NothingToPlan(str(e)) from e
+            raise
+
+    def plan_joint_around(self, q_goal: np.ndarray, q_start: np.ndarray, speed: Speed, label: str) -> JointTrajectory:
+        """A joint path around self-collisions (RRT-Connect, ``MotionPlanner.plan_joint_around``); optional in the
+        protocol: backends without it make ``PlanBuilder.joint_around`` refuse."""
+        try:
+            return self.planner.plan_joint_around(q_goal, q_start, self._speed(speed), label=label)
         except Exception as e:
             if "nothing to plan" in str(e):
                 raise NothingToPlan(str(e)) from e

@@ -42,3 +42,32 @@ def test_home_uncrosses_the_arms_with_a_sidestep_first():
     assert arm == "right" and dy == pytest.approx(0.15)
     moves = [s for s in plan.steps if hasattr(s, "traj")]
     assert np.allclose(moves[-1].traj.q[-1], HOME_Q, atol=1e-6) and all(s.traj.is_checked for s in moves)
+
+
+# towel seed 3, 2026-12-15 (fourth session): arms crossed, links 5 l and 4 r 10 mm apart; no straight path leaves it
+TANGLED_Q = np.array([-0.0358, 0.0435, -0.019, 0.8986, 1.748, 0.8302, -3.2441,
+                      2.6077, -0.3407, -2.3757, 0.1311, -1.4468, 1.0925, 2.2523])
+
+
+@pytest.mark.slow
+def test_home_from_tangled_arms_takes_a_sampled_joint_path():
+    from skills.errors import SkillFailure
+    from skills.home import HomeParams
+    from skills.planning import make_motion_backend
+
+    ctx = SkillContext(robot=FakeRobot(), motion=make_motion_backend())
+    with pytest.raises(SkillFailure):
+        Home(HomeParams(plan_around=False)).plan(HomeAction(), ctx, q_start=TANGLED_Q)
+    plan = Home().plan(HomeAction(), ctx, q_start=TANGLED_Q)
+    moves = [s for s in plan.steps if hasattr(s, "traj")]
+    assert moves[-1].label == "home (joint path around)"
+    assert np.allclose(moves[-1].traj.q[-1], HOME_Q, atol=1e-6) and all(s.traj.is_checked for s in moves)
+
+
+def test_a_backend_without_paths_around_refuses_them_clearly():
+    from skills.errors import SkillFailure
+    from skills.planning import PlanBuilder
+
+    b = PlanBuilder("home", object(), np.asarray(HOME_Q))
+    with pytest.raises(SkillFailure, match="no joint paths around"):
+        b.joint_around("home", np.zeros(14), None)

@@ -183,6 +183,43 @@ class MotionPlanner:
         return self._finish([np.array([0.0, length])], [np.vstack([q0, q1])], [speed], [moving], label,
                             velocity_scale, check_workspace).trajectory
 
+    def plan_joint_around(self, q_goal: np.ndarray, q_start: np.ndarray, speed: Speed = FULL_SPEED,
+                          label: str = "", clearances_m: tuple[float, ...] = (0.01, 0.02),
+                          seed: int = 0) -> JointTrajectory:
+        """A joint-space path q_start -> q_goal around self-collisions and outside-workspace poses (RRT-Connect,
+        ``skills.motion.joint_path``), timed like ``plan_joint`` and limit-checked. Each clearance is tried in turn
+        (a larger one when the timed spline cut a corner too close). Raises :class:`PlanRefused` when none works."""
+        from skills.motion.joint_path import NoPath, PathParams, densify, rrt_connect
+
+        q0, q1 = self._validate_q(q_start), self._validate_q(q_goal)
+        if float(np.linalg.norm(q1 - q0)) < 1e-9:
+            raise PlanRefused("q_goal equals q_start; nothing to plan")
+        ws = self.checker.workspace
+        lo = np.array([ws["x"][0], ws["y"][0], self.checker.z_min_m])
+        hi = np.array([ws["x"][1], ws["y"][1], ws["z"][1]])
+        errors = []
+        for clearance in clearances_m:
+            def valid(Q, clearance=clearance):
+                Q = np.atleast_2d(Q)
+                # the clearance grows from 0 at the start over ESCAPE_RAD: a start inside it (arms tangled a few
+                # mm beyond the check's margin) can still move away
+                ramp = np.clip(np.linalg.norm(Q - q0, axis=1) / ESCAPE_RAD, 0.0, 1.0)
+                ok = self.collisions.min_distance(Q)[0] >= self.checker.collision_margin_m + clearance * ramp
+                for T in self.batch_fk.tcp(Q).values():
+                    p = T[:, :3, 3]
+                    ok &= np.all((p >= lo) & (p <= hi), axis=1)
+                return ok
+
+            params = PathParams(clearance_m=clearance, seed=seed)
+            try:
+                path = rrt_connect(q0, q1, self.limits, valid, params)
+                knots = densify(path, 0.1)
+                s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(knots, axis=0), axis=1))])
+                return self._finish([s], [knots], [speed], [ARMS], label).trajectory
+            except (NoPath, LimitViolation) as e:
+                errors.append(f"clearance {clearance * 100:.0f} cm: {e}")
+        raise PlanRefused("no joint path around the obstacles: " + "; ".join(errors))
+
     def check(self, traj: JointTrajectory, check_workspace: bool = True) -> JointTrajectory:
         """Run the limit check on any trajectory; returns it with ``checked_fingerprint`` set or raises."""
         return self.checker.check(traj, check_workspace=check_workspace)
@@ -224,6 +261,9 @@ class MotionPlanner:
             e.segment = int(np.clip(np.searchsorted(timed.waypoint_samples, e.sample) - 1, 0, len(knots_q) - 1))
             raise
         return PlannedMotion(checked, timed.waypoint_samples, list(knots_q))
+
+
+ESCAPE_RAD = 0.5  # plan_joint_around: joint-space distance from the start over which the clearance ramps up
 
 
 @lru_cache(maxsize=4)
