@@ -222,22 +222,11 @@ class HeuristicPolicy(ModelPolicy):
         coverage nor the fold's registration sees all of it and its near quarter is out of the fold's reach."""
         from perception.segmentation import segment_observation
 
-        from perception.checks import FOLD_THRESHOLDS
-
         seg = segment_observation(observation)
         cut = _cut_px(seg.mask)
         if seg.empty or self._centre is None or cut <= CUT_PX:
             return None
-        # not so far that the fold's "too far for folding" check (bbox top above its row) drags it straight back
-        # (seen: towel seed 0, a 4 s move before the first line), as long as the near edge stays in view
-        u0, v0, w, h = seg.bbox
-        cu, cv = seg.centroid
-        H = seg.mask.shape[0]
-        v_min = cv + (FOLD_THRESHOLDS.top_v + 2.0) - v0  # centroid row that puts the bbox top below the fold's row
-        v_max = cv + (H - 3.0) - (v0 + h)  # centroid row that keeps the bbox bottom in view
-        target = (self._centre[0], float(np.clip(self._centre[1], min(v_min, v_max), v_max)))
-        return self._move_to_centre(seg, observation, f"cut by the view ({cut} px) before Sufficiently Smoothed",
-                                    target)
+        return self._move_to_centre(seg, observation, f"cut by the view ({cut} px) before Sufficiently Smoothed")
 
     def _centre_for_corners(self, observation) -> Action | None:
         """A move to the flat template's centroid when the mask shows corner pairs (models.heuristic_corners) but
@@ -257,11 +246,11 @@ class HeuristicPolicy(ModelPolicy):
             return None
         return self._move_to_centre(seg, observation, f"{unreachable} corner pair(s) out of reach")
 
-    def _move_to_centre(self, seg, observation, why: str, target=None) -> Action | None:
+    def _move_to_centre(self, seg, observation, why: str) -> Action | None:
         from perception.heuristics import MoveParams, plan_move
         from skills.pixels import pose_from_pixel, xy_from_pixel
 
-        plan = plan_move(seg, MoveParams(target=self._centre if target is None else target))
+        plan = plan_move(seg, MoveParams(target=self._centre))
         if not plan.ok:
             return None
         (u1, v1), (u2, v2) = plan.picks[0], plan.picks[-1]
