@@ -141,3 +141,24 @@ def test_collision_certificate_ends_when_the_slack_is_below_a_millimetre(mp):
     th.start()
     th.join(20.0)
     assert done.is_set()
+
+
+def test_a_crawling_timing_is_refused_not_executed():
+    """TOPP-RA once timed a 0.6 m fling stroke at 1 m/s as 947 s (towel seed 4); every limit holds on such a
+    trajectory, so the timing itself is checked against what the limits allow."""
+    from types import SimpleNamespace
+
+    from skills.motion import FULL_SPEED, PlanRefused
+    from skills.motion.timing import PiecewisePath, _check_stall
+
+    q0 = np.asarray(HOME_Q, float)
+    q1 = q0.copy()
+    q1[0] += 0.5  # 0.5 rad on one joint
+    path = PiecewisePath([np.array([0.0, 0.5])], [np.vstack([q0, q1])], False)
+    grid = np.linspace(0.0, 0.5, 11)
+    fk = SimpleNamespace(tcp=lambda q: {"left": np.tile(np.eye(4), (len(q), 1, 1))})  # the TCP does not move
+    vmax = np.full(14, 1.0)
+    seg = np.zeros(10, int)
+    _check_stall(fk, path, grid, np.full(10, 0.06), seg, [FULL_SPEED], [("left",)], vmax)  # 0.6 s: fine
+    with pytest.raises(PlanRefused, match="stalls"):
+        _check_stall(fk, path, grid, np.full(10, 2.0), seg, [FULL_SPEED], [("left",)], vmax)  # 20 s for 0.5 rad

@@ -228,6 +228,7 @@ def _time_path(fk, path, knots_s, speeds, arms, vmax, amax, dt_s, safety, grid_p
     dt_int = 2.0 * ds / denom  # exact for constant sddot per interval
     u = (x[1:] - x[:-1]) / (2.0 * ds)
     seg_of_int = np.clip(np.searchsorted(path.bounds, grid[:-1], side="right") - 1, 0, len(knots_s) - 1)
+    _check_stall(fk, path, grid, dt_int, seg_of_int, speeds, arms, vmax * safety)
     ts, qs, qds, wp = [np.zeros(1)], [path(grid[:1])], [np.zeros((1, path.dof))], [0]
     t_off = 0.0
     for k in range(len(knots_s)):
@@ -251,3 +252,26 @@ def _time_path(fk, path, knots_s, speeds, arms, vmax, amax, dt_s, safety, grid_p
         wp.append(wp[-1] + n)
     q_all = np.vstack(qs)
     return TimedPath(np.arange(len(q_all)) * dt_s, q_all, np.vstack(qds), np.array(wp))
+
+
+STALL_FACTOR = 10.0  # a segment timed slower than this many times its limit-bound duration ...
+STALL_SLACK_S = 5.0  # ... plus this (rest-to-rest acceleration of short moves) is a stalled timing
+
+
+def _check_stall(fk, path, grid, dt_int, seg_of_int, speeds, arms, vmax) -> None:
+    """Refuse a timing that crawls: TOPP-RA can return a path velocity near zero over many grid intervals where the
+    spline's curvature is extreme (measured: a 0.6 m fling stroke at 1 m/s timed as 947 s, which every limit
+    check passes). The bound per segment is the slowest of its joints' travel at full joint speed and its TCPs'
+    path length at the segment's speed."""
+    for k in np.unique(seg_of_int):
+        idx = np.nonzero(seg_of_int == k)[0]
+        t_seg = float(dt_int[idx].sum())
+        q = path(np.r_[grid[idx], grid[idx[-1] + 1]])
+        bound = float((np.abs(np.diff(q, axis=0)).sum(axis=0) / vmax).max())
+        T = fk.tcp(q)
+        for arm in arms[k]:
+            length = float(np.linalg.norm(np.diff(T[arm][:, :3, 3], axis=0), axis=1).sum())
+            bound = max(bound, length / speeds[k].linear_mps)
+        if t_seg > STALL_FACTOR * bound + STALL_SLACK_S:
+            raise PlanRefused(f"TOPP-RA timing stalls: segment {k} timed {t_seg:.1f} s, its limits allow "
+                              f"{bound:.2f} s")
