@@ -127,6 +127,9 @@ def test_fold_properties(case):
     if plan.reason == "line_misses_garment":
         assert len(line_contour_intersections(seg.contour, line)) < 2
         return
+    if plan.reason == "nothing_to_fold":  # the line only grazes the garment (a polygon cut by the image border)
+        assert split_mask(seg.mask, line)[1].sum() < FoldParams().min_fold_area_px
+        return
     assert plan.ok, plan.reason
     picks, places = np.array(plan.picks), np.array(plan.places)
     # Mirror of a mirror is the identity; places are the mirrored picks, on the base side.
