@@ -18,6 +18,16 @@ def plane_depth(z_m, K, T_world_camera: np.ndarray) -> np.ndarray:
     return (np.asarray(z_m) - T_world_camera[2, 3]) / factor
 
 
+def observation_from_mask(mask: np.ndarray, height_m: float = 0.005, t_s: float = 0.0) -> Observation:
+    """A network-view observation of a hand-made garment mask (H, W): bright garment ``height_m`` above the
+    mattress, dark mattress, depth from the camera geometry (tests of policies and heuristics on drawn shapes)."""
+    K = network_intrinsics()
+    m = np.asarray(mask, bool)
+    z = np.where(m, MATTRESS_TOP_Z_M + height_m, MATTRESS_TOP_Z_M)
+    return Observation(np.where(m, 200, 30).astype(np.uint8),
+                       plane_depth(z, K, PHOXI_T_WORLD_CAMERA).astype(np.float32), K, PHOXI_T_WORLD_CAMERA.copy(), t_s)
+
+
 def warp_params(instruction: Instruction, params, centre=(128.0, 96.0)) -> np.ndarray:
     """Template-pixel -> net affine for registration parameters (tx, ty, rot, log sx, log sy, shear) about the
     template's nominal centroid, placed at ``centre``."""

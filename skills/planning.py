@@ -138,8 +138,11 @@ class PlanBuilder:
         return step
 
     def joint(self, label: str, q_goal: np.ndarray, speed: Speed) -> TrajectoryStep | None:
+        return self._joint_step(self.motion.plan_joint, label, q_goal, speed)
+
+    def _joint_step(self, plan_fn, label: str, q_goal: np.ndarray, speed: Speed) -> TrajectoryStep | None:
         try:
-            traj = self.motion.plan_joint(np.asarray(q_goal, dtype=float), self.q, speed, label)
+            traj = plan_fn(np.asarray(q_goal, dtype=float), self.q, speed, label)
         except NothingToPlan:
             return None
         except Exception as exc:
@@ -155,16 +158,7 @@ class PlanBuilder:
         plan_around = getattr(self.motion, "plan_joint_around", None)
         if plan_around is None:
             raise SkillFailure(Reason.UNREACHABLE, f"{label}: the motion backend plans no joint paths around obstacles")
-        try:
-            traj = plan_around(np.asarray(q_goal, dtype=float), self.q, speed, label)
-        except NothingToPlan:
-            return None
-        except Exception as exc:
-            raise failure_from_exception(exc, label) from exc
-        step = TrajectoryStep(traj, None, label)
-        self.plan.steps.append(step)
-        self.q = traj.q[-1].copy()
-        return step
+        return self._joint_step(plan_around, label, q_goal, speed)
 
     def gripper(self, arm: str, closed: bool, require_hold: bool = False, label: str = "") -> None:
         self.plan.steps.append(GripperStep(arm, closed, require_hold, label))

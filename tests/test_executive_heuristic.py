@@ -13,16 +13,11 @@ from models.heuristic import HeuristicSmoothingPolicy
 from models.heuristic_corners import CornerFlingPolicy, template_sides_px
 from models.heuristic_template import TemplateSmoothingPolicy, _affine
 from perception.instructions import load_instruction
-from world.types import MATTRESS_TOP_Z_M, PHOXI_T_WORLD_CAMERA, Observation, network_intrinsics
+from perception.synthetic import observation_from_mask
 
 
 def _obs(mask):
-    from perception.synthetic import plane_depth
-
-    K = network_intrinsics()
-    z = np.where(mask, MATTRESS_TOP_Z_M + 0.005, MATTRESS_TOP_Z_M)
-    return Observation(np.where(mask, 200, 30).astype(np.uint8),
-                       plane_depth(z, K, PHOXI_T_WORLD_CAMERA).astype(np.float32), K, PHOXI_T_WORLD_CAMERA.copy(), 0.0)
+    return observation_from_mask(mask)
 
 
 def _policy(garment, **kw):

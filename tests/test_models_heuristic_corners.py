@@ -10,7 +10,7 @@ from models.action import Primitive
 from models.heuristic import HeuristicParams
 from models.heuristic_corners import CornerFlingPolicy, corner_pairs, template_sides_px
 from perception.instructions import load_instruction
-from world.types import MATTRESS_TOP_Z_M, PHOXI_T_WORLD_CAMERA, Observation, network_intrinsics
+from perception.synthetic import observation_from_mask
 
 
 @pytest.fixture(scope="module")
@@ -27,13 +27,7 @@ def _rect(centre, w, h, angle_deg, shape=(192, 256)):
 
 
 def _obs(mask):
-    from perception.synthetic import plane_depth
-
-    K = network_intrinsics()
-    gray = np.where(mask, 200, 30).astype(np.uint8)
-    z = np.where(mask, MATTRESS_TOP_Z_M + 0.005, MATTRESS_TOP_Z_M)
-    return Observation(gray, plane_depth(z, K, PHOXI_T_WORLD_CAMERA).astype(np.float32), K,
-                       PHOXI_T_WORLD_CAMERA.copy(), 0.0)
+    return observation_from_mask(mask)
 
 
 def _near_any(p, pts, tol):

@@ -11,7 +11,7 @@ from models.action import Primitive
 from models.heuristic import HeuristicParams
 from models.heuristic_template import TemplateSmoothingPolicy, _affine, fit_template, missing_parts, plan_unfold
 from perception.instructions import load_instruction
-from world.types import MATTRESS_TOP_Z_M, PHOXI_T_WORLD_CAMERA, Observation, network_intrinsics
+from perception.synthetic import observation_from_mask
 
 
 @pytest.fixture(scope="module")
@@ -31,13 +31,7 @@ def _place(mask, angle_deg, shift=(0.0, 0.0), about=None):
 
 
 def _obs(mask):
-    from perception.synthetic import plane_depth
-
-    K = network_intrinsics()
-    gray = np.where(mask, 200, 30).astype(np.uint8)
-    z = np.where(mask, MATTRESS_TOP_Z_M + 0.005, MATTRESS_TOP_Z_M)
-    return Observation(gray, plane_depth(z, K, PHOXI_T_WORLD_CAMERA).astype(np.float32), K,
-                       PHOXI_T_WORLD_CAMERA.copy(), 0.0)
+    return observation_from_mask(mask)
 
 
 def _shirt_without_left_sleeve(template, angle_deg=15.0):
