@@ -149,16 +149,15 @@ def test_a_crawling_timing_is_refused_not_executed():
     from types import SimpleNamespace
 
     from skills.motion import FULL_SPEED, PlanRefused
-    from skills.motion.timing import PiecewisePath, _check_stall
+    from skills.motion.timing import _check_stall
 
     q0 = np.asarray(HOME_Q, float)
     q1 = q0.copy()
     q1[0] += 0.5  # 0.5 rad on one joint
-    path = PiecewisePath([np.array([0.0, 0.5])], [np.vstack([q0, q1])], False)
-    grid = np.linspace(0.0, 0.5, 11)
+    knots = [np.vstack([q0, q1])]
     fk = SimpleNamespace(tcp=lambda q: {"left": np.tile(np.eye(4), (len(q), 1, 1))})  # the TCP does not move
     vmax = np.full(14, 1.0)
     seg = np.zeros(10, int)
-    _check_stall(fk, path, grid, np.full(10, 0.06), seg, [FULL_SPEED], [("left",)], vmax)  # 0.6 s: fine
+    _check_stall(fk, knots, np.full(10, 0.06), seg, [FULL_SPEED], [("left",)], vmax)  # 0.6 s: fine
     with pytest.raises(PlanRefused, match="stalls"):
-        _check_stall(fk, path, grid, np.full(10, 2.0), seg, [FULL_SPEED], [("left",)], vmax)  # 20 s for 0.5 rad
+        _check_stall(fk, knots, np.full(10, 2.0), seg, [FULL_SPEED], [("left",)], vmax)  # 20 s for 0.5 rad

@@ -110,6 +110,7 @@ class PiecewisePath(ta.interpolator.AbstractGeometricPath):
     def __init__(self, knots_s: list[np.ndarray], knots_q: list[np.ndarray], monotone: bool = False):
         kind = MonotoneSpline if monotone else NaturalSpline
         self.splines = [kind(s, q) for s, q in zip(knots_s, knots_q)]
+        self.knots_q = [np.asarray(q, dtype=float) for q in knots_q]
         self.bounds = np.array([s[0] for s in knots_s] + [knots_s[-1][-1]])
         self._dof = knots_q[0].shape[1]
 
@@ -228,7 +229,7 @@ def _time_path(fk, path, knots_s, speeds, arms, vmax, amax, dt_s, safety, grid_p
     dt_int = 2.0 * ds / denom  # exact for constant sddot per interval
     u = (x[1:] - x[:-1]) / (2.0 * ds)
     seg_of_int = np.clip(np.searchsorted(path.bounds, grid[:-1], side="right") - 1, 0, len(knots_s) - 1)
-    _check_stall(fk, path, grid, dt_int, seg_of_int, speeds, arms, vmax * safety)
+    _check_stall(fk, path.knots_q, dt_int, seg_of_int, speeds, arms, vmax * safety)
     ts, qs, qds, wp = [np.zeros(1)], [path(grid[:1])], [np.zeros((1, path.dof))], [0]
     t_off = 0.0
     for k in range(len(knots_s)):
@@ -258,20 +259,21 @@ STALL_FACTOR = 10.0  # a segment timed slower than this many times its limit-bou
 STALL_SLACK_S = 5.0  # ... plus this (rest-to-rest acceleration of short moves) is a stalled timing
 
 
-def _check_stall(fk, path, grid, dt_int, seg_of_int, speeds, arms, vmax) -> None:
+def _check_stall(fk, knots_q, dt_int, seg_of_int, speeds, arms, vmax) -> None:
     """Refuse a timing that crawls: TOPP-RA can return a path velocity near zero over many grid intervals where the
     spline's curvature is extreme (measured: a 0.6 m fling stroke at 1 m/s timed as 947 s, which every limit
-    check passes). The bound per segment is the slowest of its joints' travel at full joint speed and its TCPs'
-    path length at the segment's speed."""
+    check passes). The bound per segment is the slower of its joints' travel through the knots at full joint
+    speed and its TCPs' straight start-to-end distance at the segment's speed (both cheap lower bounds, hence the
+    generous factor)."""
+    ends = np.vstack([np.asarray(knots_q[k])[[0, -1]] for k in range(len(knots_q))])  # (2 K, 14)
+    T = fk.tcp(ends)
     for k in np.unique(seg_of_int):
-        idx = np.nonzero(seg_of_int == k)[0]
-        t_seg = float(dt_int[idx].sum())
-        q = path(np.r_[grid[idx], grid[idx[-1] + 1]])
+        t_seg = float(dt_int[seg_of_int == k].sum())
+        q = np.asarray(knots_q[k])
         bound = float((np.abs(np.diff(q, axis=0)).sum(axis=0) / vmax).max())
-        T = fk.tcp(q)
         for arm in arms[k]:
-            length = float(np.linalg.norm(np.diff(T[arm][:, :3, 3], axis=0), axis=1).sum())
-            bound = max(bound, length / speeds[k].linear_mps)
+            chord = float(np.linalg.norm(T[arm][2 * k + 1, :3, 3] - T[arm][2 * k, :3, 3]))
+            bound = max(bound, chord / speeds[k].linear_mps)
         if t_seg > STALL_FACTOR * bound + STALL_SLACK_S:
             raise PlanRefused(f"TOPP-RA timing stalls: segment {k} timed {t_seg:.1f} s, its limits allow "
                               f"{bound:.2f} s")
