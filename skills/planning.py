@@ -230,18 +230,16 @@ class MotionLayerBackend:
                     raise
 
     def plan_joint(self, q_goal: np.ndarray, q_start: np.ndarray, speed: Speed, label: str) -> JointTrajectory:
-        try:
-            return self.planner.plan_joint(q_goal, q_start, self._speed(speed), label=label)
-        except Exception as e:
-            if "nothing to plan" in str(e):
-                raise NothingToPlan(str(e)) from e
-            raise
+        return self._joint(self.planner.plan_joint, q_goal, q_start, speed, label)
 
     def plan_joint_around(self, q_goal: np.ndarray, q_start: np.ndarray, speed: Speed, label: str) -> JointTrajectory:
         """A joint path around self-collisions (RRT-Connect, ``MotionPlanner.plan_joint_around``); optional in the
         protocol: backends without it make ``PlanBuilder.joint_around`` refuse."""
+        return self._joint(self.planner.plan_joint_around, q_goal, q_start, speed, label)
+
+    def _joint(self, plan_fn, q_goal, q_start, speed: Speed, label: str) -> JointTrajectory:
         try:
-            return self.planner.plan_joint_around(q_goal, q_start, self._speed(speed), label=label)
+            return plan_fn(q_goal, q_start, self._speed(speed), label=label)
         except Exception as e:
             if "nothing to plan" in str(e):
                 raise NothingToPlan(str(e)) from e
