@@ -96,10 +96,13 @@ class TrajectoryChecker:
                 raise LimitViolation("joint_velocity", int(i + offset), JOINT_NAMES[j], vel[i, j], self.vmax[j],
                                      t[i + offset])
 
-    def _workspace(self, t, T):
+    def workspace_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lo, hi) xyz bounds every TCP sample must lie within."""
         ws = self.workspace
-        lo = np.array([ws["x"][0], ws["y"][0], self.z_min_m])
-        hi = np.array([ws["x"][1], ws["y"][1], ws["z"][1]])
+        return (np.array([ws["x"][0], ws["y"][0], self.z_min_m]), np.array([ws["x"][1], ws["y"][1], ws["z"][1]]))
+
+    def _workspace(self, t, T):
+        lo, hi = self.workspace_box()
         for arm in ARMS:
             p = T[arm][:, :3, 3]
             bad = (p < lo) | (p > hi)

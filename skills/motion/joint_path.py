@@ -6,7 +6,7 @@ Where it is needed: after a one-arm fold the two arms can stand crossed with the
 straight TCP lift or sidestep out of that pose is refused. A configuration is valid when its self-collision
 distance clears the check's margin plus ``clearance_m`` (the timed spline through the path's knots deviates a
 little from the polyline) and both TCPs lie inside the checker's workspace box; an edge is valid when its samples,
-at most ``edge_step_rad`` apart on every joint, are. Seeded: the same start, goal and seed give the same path.
+at most ``edge_step_rad`` apart on every joint, are (the caller's ``valid``: ``MotionPlanner.plan_joint_around``). Seeded: the same start, goal and seed give the same path.
 The path is timed and limit-checked like every other trajectory (``MotionPlanner.plan_joint_around``).
 """
 
@@ -20,7 +20,6 @@ import numpy as np
 
 @dataclass(frozen=True)
 class PathParams:
-    clearance_m: float = 0.01  # beyond the check's collision margin
     step_rad: float = 0.3  # RRT extension step (joint-space norm)
     edge_step_rad: float = 0.04  # edge samples: at most this apart on every joint
     max_samples: int = 1500  # random samples before giving up

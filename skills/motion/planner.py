@@ -194,9 +194,7 @@ class MotionPlanner:
         q0, q1 = self._validate_q(q_start), self._validate_q(q_goal)
         if float(np.linalg.norm(q1 - q0)) < 1e-9:
             raise PlanRefused("q_goal equals q_start; nothing to plan")
-        ws = self.checker.workspace
-        lo = np.array([ws["x"][0], ws["y"][0], self.checker.z_min_m])
-        hi = np.array([ws["x"][1], ws["y"][1], ws["z"][1]])
+        lo, hi = self.checker.workspace_box()
         errors = []
         for clearance in clearances_m:
             def valid(Q, clearance=clearance):
@@ -210,13 +208,12 @@ class MotionPlanner:
                     ok &= np.all((p >= lo) & (p <= hi), axis=1)
                 return ok
 
-            params = PathParams(clearance_m=clearance, seed=seed)
             try:
-                path = rrt_connect(q0, q1, self.limits, valid, params)
+                path = rrt_connect(q0, q1, self.limits, valid, PathParams(seed=seed))
                 knots = densify(path, 0.1)
                 s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(knots, axis=0), axis=1))])
                 return self._finish([s], [knots], [speed], [ARMS], label).trajectory
-            except (NoPath, LimitViolation) as e:
+            except (NoPath, PlanRefused) as e:  # PlanRefused: a limit violation or a stalled timing
                 errors.append(f"clearance {clearance * 100:.0f} cm: {e}")
         raise PlanRefused("no joint path around the obstacles: " + "; ".join(errors))
 

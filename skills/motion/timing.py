@@ -265,12 +265,11 @@ def _check_stall(fk, knots_q, dt_int, seg_of_int, speeds, arms, vmax) -> None:
     check passes). The bound per segment is the slower of its joints' travel through the knots at full joint
     speed and its TCPs' straight start-to-end distance at the segment's speed (both cheap lower bounds, hence the
     generous factor)."""
-    ends = np.vstack([np.asarray(knots_q[k])[[0, -1]] for k in range(len(knots_q))])  # (2 K, 14)
+    ends = np.vstack([q[[0, -1]] for q in knots_q])  # (2 K, 14)
     T = fk.tcp(ends)
     for k in np.unique(seg_of_int):
         t_seg = float(dt_int[seg_of_int == k].sum())
-        q = np.asarray(knots_q[k])
-        bound = float((np.abs(np.diff(q, axis=0)).sum(axis=0) / vmax).max())
+        bound = float((np.abs(np.diff(knots_q[k], axis=0)).sum(axis=0) / vmax).max())
         for arm in arms[k]:
             chord = float(np.linalg.norm(T[arm][2 * k + 1, :3, 3] - T[arm][2 * k, :3, 3]))
             bound = max(bound, chord / speeds[k].linear_mps)
