@@ -27,7 +27,7 @@ log = logging.getLogger(__name__)
 # smoothing. Raise it with --policy-param done_coverage=0.85 for the real robot.
 DONE_COVERAGE = 0.60
 # Per garment (measured, docs/executive.md "Default heuristic policy in simulation"); others use DONE_COVERAGE.
-# The towel's corner flings land it at 0.83-0.94 (5 of 6 seeds within H; the plain heuristic reached 0.8 in 1 of 6).
+# The towel's corner flings land it at 0.83-0.96 (8 of 12 seeds within H; the plain heuristic reached 0.8 in 1 of 12).
 DONE_COVERAGE_BY_GARMENT: dict[str, float] = {"tshirt": 0.70, "tshirt_unseen": 0.70, "towel": 0.80}
 CUT_PX = 20  # a mask touching an image edge along more than this many px is cut off by the view: recentre it
 STALE_IOU = 0.97  # a look whose mask matches the previous one this well: the last action changed nothing
@@ -126,16 +126,11 @@ class HeuristicPolicy(ModelPolicy):
         if self.policy is None:
             self.bind(ctx)
         forced = primitive or self._unstick(observation)
-        if forced is None and self.recentre and self._templated and (self._last is None or self._last[1] != "move"):
-            move = self._recentre(observation)  # once: a second one in a row rarely gains and may strand the arms
+        if forced is None and self._may_move():  # once: a second move in a row rarely gains, may strand the arms
+            move = self._recentre(observation) if self._templated else \
+                self._centre_for_corners(observation) if self._cornered else None
             if move is not None:
-                self._last = (self._mask(observation), "move")
-                return move
-        if forced is None and self.recentre and self._cornered and (self._last is None or self._last[1] != "move"):
-            move = self._centre_for_corners(observation)
-            if move is not None:
-                self._last = (self._mask(observation), "move")
-                return move
+                return self._moving(observation, move)
         primitive = forced
         # filtered by reachability; else unfiltered (the skill reports unreachable, the tree moves the garment);
         # else a fling: a pick-and-place whose place lies outside the image has no candidate at all, and failing
@@ -155,18 +150,23 @@ class HeuristicPolicy(ModelPolicy):
             self.reach = saved
         if action is None:
             raise error
-        if action.primitive == SMOOTHED and self.recentre and self._cornered and \
-                (self._last is None or self._last[1] != "move"):
+        if action.primitive == SMOOTHED and self._cornered and self._may_move():
             move = self._centre_before_done(observation)
             if move is not None:
-                self._last = (self._mask(observation), "move")
-                return move
+                return self._moving(observation, move)
         self._last = (self._mask(observation), str(action.primitive))
         if action.primitive != "fling":
             return action
         extra = self._fling_alternatives(observation, action)
         return Action(action.primitive, action.pose_1, action.pose_2, action.score, action.pixel_poses,
                       action.value_maps, tuple(action.alternatives) + tuple(extra), action.details)
+
+    def _may_move(self) -> bool:
+        return self.recentre and (self._last is None or self._last[1] != "move")
+
+    def _moving(self, observation, move: Action) -> Action:
+        self._last = (self._mask(observation), "move")
+        return move
 
     def _fling_below(self, default: float) -> float:
         return default if self.fling_below is None else self.fling_below
