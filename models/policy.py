@@ -222,12 +222,11 @@ class NetRunner:
         w3, b3 = l3.weight * s2[None], l3.bias + l3.weight @ (bn2.bias - bn2.running_mean * s2)
         a = da @ l1.weight[:, :D].T + l1.bias
         b = db @ l1.weight[:, D:].T
-        h = F.leaky_relu_((a[:, None, :] + b[None, :, :]).reshape(-1, a.shape[1]))  # (Na * Nb, hidden) fp32
-        if self.precision == "bf16":
-            z = torch.addmm(b2.to(torch.bfloat16), h.to(torch.bfloat16), w2.T.to(torch.bfloat16)).float()
-        else:
-            z = torch.addmm(b2, h, w2.T)
-        return torch.sigmoid(F.leaky_relu_(z) @ w3[0] + b3)
+        if self.precision == "bf16":  # the (Na * Nb, hidden) activations stay bf16: half the memory traffic
+            a, b, w2, b2, w3 = (t.to(torch.bfloat16) for t in (a, b, w2, b2, w3))
+        h = F.leaky_relu_((a[:, None, :] + b[None, :, :]).reshape(-1, a.shape[1]))  # (Na * Nb, hidden)
+        z = F.leaky_relu_(torch.addmm(b2, h, w2.T))
+        return torch.sigmoid((z @ w3[0]).float() + b3)
 
 
 class BiMaMaPolicy(Policy):

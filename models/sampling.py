@@ -49,9 +49,11 @@ def sample_without_replacement(weights, k: int, rng: np.random.Generator, copy: 
     w = np.asarray(weights)
     B = w.shape[-1] if w.ndim > 1 else 1
     w = (np.array(w, dtype=np.float32) if copy or w.dtype != np.float32 else w).reshape(-1, B)
-    if int(np.count_nonzero(w)) <= k:
+    row = w.sum(axis=1).astype(np.float64)  # float32 pairwise sums of <= W entries: exact enough, 2x faster
+    # more than k positive rows means more than k positive entries: the full count (a pass over the whole map)
+    # is needed only for sparse maps
+    if np.count_nonzero(row) <= k and int(np.count_nonzero(w)) <= k:
         return rng.permutation(np.flatnonzero(w.reshape(-1) > 0))
-    row = w.sum(axis=1, dtype=np.float64)
     chosen: list[np.ndarray] = []
     n = 0
     for _ in range(_MAX_ROUNDS):
@@ -69,7 +71,7 @@ def sample_without_replacement(weights, k: int, rng: np.random.Generator, copy: 
         n += len(uniq)
         w.reshape(-1)[uniq] = 0.0
         rows = np.unique(uniq // B)
-        row[rows] = w[rows].sum(axis=1, dtype=np.float64)
+        row[rows] = w[rows].sum(axis=1)
         if n == k:
             break
     else:  # a very peaked map: finish exactly with the exponential race (top-k of w / Exp(1))
