@@ -109,3 +109,31 @@ def test_from_jsonl_tables_a_cut_short_run(tmp_path):
                          capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert bad.returncode != 0 and "other.jsonl:1: cell 'nope' is not in the experiment" in bad.stderr
     assert "Traceback" not in bad.stderr
+
+
+def test_commit_is_read_from_a_git_archive_export(tmp_path):
+    """`git archive` fills in executive/bench/COMMIT (export-subst); the bench records that id for the run."""
+    import executive.bench.cli as cli
+
+    root = Path(cli.__file__).parents[2]
+    if not (root / ".git").exists():
+        pytest.skip("not a git checkout")
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True).stdout
+    export = tmp_path / "export"
+    export.mkdir()
+    archive = subprocess.run(["git", "archive", "HEAD", "executive/bench/COMMIT"], cwd=root, capture_output=True)
+    subprocess.run(["tar", "-x", "-C", str(export)], input=archive.stdout, check=True)
+    stamped = (export / "executive/bench/COMMIT").read_text().strip()
+    assert stamped == head.strip()
+    assert (root / "executive/bench/COMMIT").read_text().startswith("$Format")  # the checkout keeps the template
+
+
+def test_commit_prefers_the_stamp_and_marks_local_changes(tmp_path, monkeypatch):
+    import executive.bench.cli as cli
+
+    stamp = tmp_path / "COMMIT"
+    stamp.write_text("abc1234\n")
+    monkeypatch.setattr(cli, "COMMIT_FILE", stamp)
+    assert cli._commit() == "abc1234"
+    stamp.write_text("$Format:%h$\n")  # an unsubstituted template outside any checkout: unknown, not a guess
+    assert cli._commit() == ""

@@ -86,14 +86,33 @@ def preflight(cell, backend: str) -> str:
     return ""
 
 
+COMMIT_FILE = Path(__file__).with_name("COMMIT")  # "$Format:%h$" in the repository; git archive fills it in
+
+
 def _commit() -> str:
+    """The code's commit: from COMMIT in a ``git archive`` export, else from git ("-dirty" with local changes);
+    "" when neither knows."""
     import subprocess
 
     try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+        stamped = COMMIT_FILE.read_text().strip()
+    except OSError:
+        stamped = ""
+    if stamped and not stamped.startswith("$Format"):
+        return stamped
+    root = COMMIT_FILE.parents[2]
+    try:
+        top = subprocess.run(["git", "rev-parse", "--show-toplevel"], cwd=root, capture_output=True, text=True,
+                             timeout=10).stdout.strip()
+        if not top or Path(top).resolve() != root.resolve():  # not our checkout (an export inside another repo)
+            return ""
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True,
                               timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True, timeout=10).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return ""
+    return head + ("-dirty" if head and dirty else "")
 
 
 def cmd_bench(a) -> int:
