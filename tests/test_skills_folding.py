@@ -46,7 +46,7 @@ def test_carry_falls_back_to_a_lower_release_then_a_flatter_arc():
     # first fold's release height (0.04) plans: a high arc is kept before the release is lowered ...
     from skills.fold import FoldParams
 
-    fold = Fold(FoldParams(arc_apex_ratio=0.5, fallback_apex_ratios=(0.25, 0.1)))
+    fold = Fold(FoldParams(arc_apex_ratio=0.5, fallback_apex_ratios=(0.25, 0.1), approach_height_step_m=0.03))
     c = SkillContext(robot=FakeRobot(), motion=HighCarryFails(z_max_m=0.20))
     v = fold.plan(FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R, fold_index=2), c).notes["carry_variant"]
     assert v["arc_apex_ratio"] == 0.5 and v["approach_height_m"] == pytest.approx(0.04)
