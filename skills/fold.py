@@ -47,7 +47,9 @@ class FoldParams:
     #   0.03:  0.78 / 5.1 / 7.4,  0.69 / 6.5 / 5.1,  0.69 / 19.0 / 9.1   (no pass)
     #   0.015: 0.79 / 2.8 / 4.2,  0.77 / 6.6 / 5.5,  0.64 / 21.6 / 6.6   (pass at the first pose)
     #   0.0:   0.83 / 3.8 / 5.8,  0.78 / 8.4 / 5.6,  0.65 / 22.6 / 7.0   (pass at the first pose)
-    # A flap released from h/2 = 5 cm (third fold) stands up on the stack; from 3.5 cm it lies down.
+    # A flap carried at h = 0.10 and released from h/2 = 5 cm (third fold) stands up on the stack; carried at 0.07 and
+    # released from 3.5 cm it lies down. Capping only the release (carry at the reference's h, release <= 3.5 cm) did
+    # not help: 0.78 / 5.4 / 7.8, 0.66 / 7.3 / 4.8, 0.68 / 18.8 / 7.8.
     approach_height_step_m: float = 0.015
     carry_speed: Speed = FULL_SPEED
     # Lift the folded part along a half-sine arc whose apex rises this fraction of the carry distance above the

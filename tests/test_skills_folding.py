@@ -41,6 +41,29 @@ def test_nominal_fold_keeps_the_reference_carry():
     assert "carry_variant" not in plan.notes
 
 
+class RecordsCarries(FakeMotion):
+    def __init__(self, **kw):
+        super().__init__(**kw)
+        self.carries = []
+
+    def plan_segment(self, segment, q_start):
+        if "carry" in segment.label:
+            self.carries.append(segment.waypoints)
+        return super().plan_segment(segment, q_start)
+
+
+@pytest.mark.parametrize("fold_index, apex_above_place, release_above_place", [(0, 0.04, 0.02), (1, 0.055, 0.0275),
+                                                                                (2, 0.07, 0.035)])
+def test_carry_height_and_release_grow_by_15_mm_per_fold(fold_index, apex_above_place, release_above_place):
+    m = RecordsCarries()
+    Fold().plan(FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R, fold_index=fold_index), SkillContext(FakeRobot(), m))
+    (carry,) = m.carries
+    for arm, place in (("left", PLACE_L), ("right", PLACE_R)):
+        over, release = carry[arm][-2], carry[arm][-1]
+        assert over[2, 3] == pytest.approx(place.z + apex_above_place, abs=1e-6)
+        assert release[2, 3] == pytest.approx(place.z + release_above_place, abs=1e-6)
+
+
 def test_carry_falls_back_to_a_lower_release_then_a_flatter_arc():
     # the nominal carry (h = 0.10, arc 0.5 x 0.25 m) peaks at ~0.24 m; under a 0.20 m cap the same arc with the
     # first fold's release height (0.04) plans: a high arc is kept before the release is lowered ...
