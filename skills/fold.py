@@ -1,7 +1,6 @@
 """Fold (paper "Fold"; the reference's bimanual ``pick_and_place``, code facts 4.4): both arms pick the two points
 perception's folding heuristic gives for one folding line and place them mirrored across it. The release height
-grows with each fold of a garment (reference: 0.04 + 0.03 i metres of approach height; here 0.04 + 0.015 i, measured
-in simulation), since the stack gets thicker.
+grows with each fold of a garment (0.04 + 0.03 i metres of approach height), since the stack gets thicker.
 """
 
 from __future__ import annotations
@@ -41,16 +40,12 @@ class FoldAction:
 class FoldParams:
     grasp: GraspParams = PLACE_GRASP  # approach 6 cm, 8 mm deeper on bunched cloth, settle 0.4 s
     approach_height_m: float = 0.04  # h for the first fold; h/2 above the pick, h above the place, h/2 release
-    # ... plus this per fold: 0.04, 0.055, 0.07 m (reference 0.03: 0.04, 0.07, 0.10). Measured 2026-12-15 on the flat
-    # towel's three folds (trees/fold_lines.yaml, fold rule IoU / worst keypoint cm / highest node cm) at three flat
-    # poses (x, y, yaw) = (0.44, 0.035, 0), (0.42, -0.03, 0.15), (0.46, 0.06, -0.2):
-    #   0.03:  0.78 / 5.1 / 7.4,  0.69 / 6.5 / 5.1,  0.69 / 19.0 / 9.1   (no pass)
-    #   0.015: 0.79 / 2.8 / 4.2,  0.77 / 6.6 / 5.5,  0.64 / 21.6 / 6.6   (pass at the first pose)
-    #   0.0:   0.83 / 3.8 / 5.8,  0.78 / 8.4 / 5.6,  0.65 / 22.6 / 7.0   (pass at the first pose)
-    # A flap carried at h = 0.10 and released from h/2 = 5 cm (third fold) stands up on the stack; carried at 0.07 and
-    # released from 3.5 cm it lies down. Capping only the release (carry at the reference's h, release <= 3.5 cm) did
-    # not help: 0.78 / 5.4 / 7.8, 0.66 / 7.3 / 4.8, 0.68 / 18.8 / 7.8.
-    approach_height_step_m: float = 0.015
+    # ... plus this per fold: 0.04, 0.07, 0.10 m (reference). Measured 2026-12-15 (docs/evaluation.md, fifth session):
+    # 0.015 per fold (carry 0.04 / 0.055 / 0.07 m, release at h/2) lays the flat towel's third flap down (fold rule at
+    # three flat poses 0/3 -> 1/3, highest node 7.4 / 5.1 / 9.1 -> 4.2 / 5.5 / 6.6 cm), but in towel episodes (6
+    # seeds) the rule still passed none and the trees folded 3/6 (5/6 before), and the t-shirt's seed 0 got worse
+    # (IoU 0.62 -> 0.61, shoulder 16.9 -> 22.7 cm, highest node 7.3 -> 11.2 cm): the reference's value is kept.
+    approach_height_step_m: float = 0.03
     carry_speed: Speed = FULL_SPEED
     # Lift the folded part along a half-sine arc whose apex rises this fraction of the carry distance above the
     # straight carry (3 interior waypoints). The reference carried flat at h (ratio 0); in simulation a flat carry

@@ -52,9 +52,9 @@ class RecordsCarries(FakeMotion):
         return super().plan_segment(segment, q_start)
 
 
-@pytest.mark.parametrize("fold_index, apex_above_place, release_above_place", [(0, 0.04, 0.02), (1, 0.055, 0.0275),
-                                                                                (2, 0.07, 0.035)])
-def test_carry_height_and_release_grow_by_15_mm_per_fold(fold_index, apex_above_place, release_above_place):
+@pytest.mark.parametrize("fold_index, apex_above_place, release_above_place", [(0, 0.04, 0.02), (1, 0.07, 0.035),
+                                                                                (2, 0.10, 0.05)])
+def test_carry_height_and_release_grow_by_30_mm_per_fold(fold_index, apex_above_place, release_above_place):
     m = RecordsCarries()
     Fold().plan(FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R, fold_index=fold_index), SkillContext(FakeRobot(), m))
     (carry,) = m.carries
@@ -69,7 +69,7 @@ def test_carry_falls_back_to_a_lower_release_then_a_flatter_arc():
     # first fold's release height (0.04) plans: a high arc is kept before the release is lowered ...
     from skills.fold import FoldParams
 
-    fold = Fold(FoldParams(arc_apex_ratio=0.5, fallback_apex_ratios=(0.25, 0.1), approach_height_step_m=0.03))
+    fold = Fold(FoldParams(arc_apex_ratio=0.5, fallback_apex_ratios=(0.25, 0.1)))
     c = SkillContext(robot=FakeRobot(), motion=HighCarryFails(z_max_m=0.20))
     v = fold.plan(FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R, fold_index=2), c).notes["carry_variant"]
     assert v["arc_apex_ratio"] == 0.5 and v["approach_height_m"] == pytest.approx(0.04)
