@@ -184,6 +184,20 @@ class NetRunner:
         wrap = (lambda m: torch.compile(m, options={"freezing": True})) if compile else (lambda m: m)
         self.encoder = wrap(self.net.encoder)
         self.decoders = {name: wrap(d) for name, d in self.net.decoders.items()}
+        self._pair = self._fold_pair_head()  # the private copy's weights are fixed: fold once
+
+    @torch.no_grad()
+    def _fold_pair_head(self) -> tuple[torch.Tensor, ...]:
+        """The pair head with each eval-mode BatchNorm folded into the following linear layer:
+        (W1, b1, W2, b2, w3, b3), W2 / b2 / w3 in bf16 under bf16."""
+        l1, _, bn1, l2, _, bn2, l3 = self.net.pair_head.mlp
+        s1 = bn1.weight / torch.sqrt(bn1.running_var + bn1.eps)
+        s2 = bn2.weight / torch.sqrt(bn2.running_var + bn2.eps)
+        w2, b2 = l2.weight * s1[None], l2.bias + l2.weight @ (bn1.bias - bn1.running_mean * s1)
+        w3, b3 = l3.weight * s2[None], l3.bias + l3.weight @ (bn2.bias - bn2.running_mean * s2)
+        if self.precision == "bf16":
+            w2, b2, w3 = (t.to(torch.bfloat16) for t in (w2, b2, w3))
+        return l1.weight.detach(), l1.bias.detach(), w2.T.contiguous(), b2, w3[0].contiguous(), b3
 
     def _autocast(self):
         if self.precision == "bf16":
@@ -214,19 +228,15 @@ class NetRunner:
         W_a d_a + W_b d_b (computed once per descriptor, then broadcast), and each eval-mode BatchNorm is folded
         into the following linear layer. With bf16 the two big matmuls run in bfloat16.
         """
-        l1, _, bn1, l2, _, bn2, l3 = self.net.pair_head.mlp
+        w1, b1, w2t, b2, w3, b3 = self._pair
         D = da.shape[1]
-        s1 = bn1.weight / torch.sqrt(bn1.running_var + bn1.eps)
-        s2 = bn2.weight / torch.sqrt(bn2.running_var + bn2.eps)
-        w2, b2 = l2.weight * s1[None], l2.bias + l2.weight @ (bn1.bias - bn1.running_mean * s1)
-        w3, b3 = l3.weight * s2[None], l3.bias + l3.weight @ (bn2.bias - bn2.running_mean * s2)
-        a = da @ l1.weight[:, :D].T + l1.bias
-        b = db @ l1.weight[:, D:].T
+        a = da @ w1[:, :D].T + b1
+        b = db @ w1[:, D:].T
         if self.precision == "bf16":  # the (Na * Nb, hidden) activations stay bf16: half the memory traffic
-            a, b, w2, b2, w3 = (t.to(torch.bfloat16) for t in (a, b, w2, b2, w3))
+            a, b = a.to(torch.bfloat16), b.to(torch.bfloat16)
         h = F.leaky_relu_((a[:, None, :] + b[None, :, :]).reshape(-1, a.shape[1]))  # (Na * Nb, hidden)
-        z = F.leaky_relu_(torch.addmm(b2, h, w2.T))
-        return torch.sigmoid((z @ w3[0]).float() + b3)
+        z = F.leaky_relu_(torch.addmm(b2, h, w2t))
+        return torch.sigmoid((z @ w3).float() + b3)
 
 
 class BiMaMaPolicy(Policy):
