@@ -18,7 +18,20 @@ PICK_L, PLACE_L = PlanarPose(0.50, 0.15, np.pi, 0.045), PlanarPose(0.25, 0.15, n
 PICK_R, PLACE_R = PlanarPose(0.50, -0.15, -np.pi, 0.045), PlanarPose(0.25, -0.15, -np.pi, 0.04)
 
 
-class HighCarryFails(FakeMotion):
+class RecordsCarries(FakeMotion):
+    """Keeps the waypoints of every carry segment it plans."""
+
+    def __init__(self, **kw):
+        super().__init__(**kw)
+        self.carries = []
+
+    def plan_segment(self, segment, q_start):
+        if "carry" in segment.label:
+            self.carries.append(segment.waypoints)
+        return super().plan_segment(segment, q_start)
+
+
+class HighCarryFails(RecordsCarries):
     """IK fails on carries that rise above ``z_max_m`` (the motion layer near the robot's body)."""
 
     def __init__(self, z_max_m: float, **kw):
@@ -39,17 +52,6 @@ def test_nominal_fold_keeps_the_reference_carry():
     c = SkillContext(robot=FakeRobot(), motion=HighCarryFails(z_max_m=1.0))
     plan = Fold().plan(FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R, fold_index=2), c)
     assert "carry_variant" not in plan.notes
-
-
-class RecordsCarries(FakeMotion):
-    def __init__(self, **kw):
-        super().__init__(**kw)
-        self.carries = []
-
-    def plan_segment(self, segment, q_start):
-        if "carry" in segment.label:
-            self.carries.append(segment.waypoints)
-        return super().plan_segment(segment, q_start)
 
 
 @pytest.mark.parametrize("fold_index, apex_above_place, release_above_place", [(0, 0.04, 0.02), (1, 0.07, 0.035),
