@@ -94,6 +94,9 @@ class Perception:
     def too_far_for_folding(self, mask, obs):
         return False
 
+    def turn_for_folding_action(self, mask, obs):
+        raise ValueError("no turn needed")
+
     def fold_part_area(self, reg, i, mask, obs):
         return 0
 

@@ -170,6 +170,9 @@ class Perception(Protocol):
     def move_for_folding_action(self, mask: np.ndarray, observation: Observation) -> ActionLike:
         ...  # primitive "move"; details["shift_px"]: the garment's planned image shift
 
+    def turn_for_folding_action(self, mask: np.ndarray, observation: Observation) -> ActionLike:
+        ...  # primitive "move" (details["turn_rad"], ["centre_xy"]) laying the garment across the robot; ValueError if none
+
     def shift_for_fold_action(self, fold_action: ActionLike, mask: np.ndarray, observation: Observation) -> ActionLike:
         ...  # primitive "move" (details["shift_px"]) that brings an unplannable fold within reach; ValueError if none
 

@@ -24,6 +24,7 @@ import numpy as np
 
 from skills.base import SkillContext
 from skills.fold import Fold, FoldAction, FoldParams
+from skills.geometry import PlanarPose
 from skills.home import Home, HomeAction
 from skills.move import Move, MoveAction
 from skills.pixels import pose_from_pixel, xy_from_pixel
@@ -50,6 +51,15 @@ class InstructionFoldParams:
     # side of the line from a fresh image, up to this many times, while more than this share of the part is left
     rest_passes: int = 2
     rest_area_ratio: float = 0.25
+    # before the first line: turn the garment about its centre so its long axis lies across the robot (world y)
+    # when it lies deeper in x than our arms' fold reach band (skills.pixels.FOLD_REACH_BOX_M, 0.35 m) and the turn
+    # makes it at least ``turn_min_gain_m`` shallower (a smoothed towel lying along x: 0.50 -> 0.30 m); the hands
+    # hold the long axis at ``turn_grasp_ratio`` of its length from the centre (measured on the flat towel turned
+    # 90 deg: 0.36 of 0.50 m -> coverage 0.99 / 0.92 for the two senses, 0.28 -> 0.98)
+    turn_before_fold: bool = True
+    turn_min_gain_m: float = 0.05
+    turn_grasp_ratio: float = 0.33
+    turn_centre_x_m: float | None = 0.40  # the turn also brings the centre to this x (None: stays), by <= 0.1 m
     fold: FoldParams = FoldParams()
 
 
@@ -74,6 +84,7 @@ class InstructionFoldReport:
     area_px: list[int]  # garment mask area before the first line and after each line (network px)
     robot_time_s: float
     frames: list = field(default_factory=list)  # grey (H, W) u8 view before the first line and after each line
+    turn: SkillResult | None = None  # the turn before the first line (None: none was needed)
 
     @property
     def ok(self) -> bool:
@@ -100,6 +111,45 @@ def move_action_from_plan(plan, seg, obs) -> MoveAction:
     p2 = pose_from_pixel(u2, v2, None, obs, theta=plan.angles[-1])
     c, t = np.array(xy_from_pixel(*seg.centroid, obs)), np.array(xy_from_pixel(*plan.extra["target"], obs))
     return MoveAction(p1, p2, tuple(map(float, t - c)))
+
+
+def plan_turn(seg, obs, params: InstructionFoldParams = InstructionFoldParams()) -> tuple[list[MoveAction], str]:
+    """The turns that lay the garment's long axis across the robot before folding: ([preferred, the other sense],
+    '') or ([], why no turn). From the mask alone: its pixels on the mattress plane, their principal axis and
+    extents (a real robot does the same with its camera)."""
+    from perception.camera import pixel_to_table
+    from skills.pixels import FOLD_REACH_BOX_M
+
+    vs, us = np.nonzero(seg.mask)
+    if len(us) < 50:
+        return [], f"mask too small to turn ({len(us)} px)"
+    P = pixel_to_table(np.stack([us, vs], axis=1).astype(float), obs.intrinsics, obs.T_world_camera)[:, :2]
+    c = P.mean(axis=0)
+    d = P - c
+    _, V = np.linalg.eigh(d.T @ d)
+    axis = V[:, -1]
+    band = FOLD_REACH_BOX_M[0][1] - FOLD_REACH_BOX_M[0][0]
+    depth = float(np.ptp(P[:, 0]))
+    if depth <= band:
+        return [], f"the garment lies {depth:.2f} m deep in x, inside the fold reach band ({band:.2f} m)"
+    phi = float(np.arctan2(axis[1], axis[0]))
+    turn = float(np.arctan2(np.sin(np.pi / 2 - phi), np.cos(np.pi / 2 - phi)))
+    turn = turn - np.pi if turn > np.pi / 2 else (turn + np.pi if turn <= -np.pi / 2 else turn)
+    ct, st = np.cos(turn), np.sin(turn)
+    after = float(np.ptp(ct * d[:, 0] - st * d[:, 1]))
+    if depth - after < params.turn_min_gain_m:
+        return [], f"a {np.degrees(turn):.0f} deg turn would make the garment only {depth - after:.2f} m shallower"
+    proj = d @ axis
+    off = params.turn_grasp_ratio * float(np.ptp(proj))
+    picks = []
+    for s_ in (-1.0, 1.0):  # the mask point nearest c + s * off * axis (the hands must pinch cloth)
+        k = int(np.argmin(np.linalg.norm(P - (c + s_ * off * axis), axis=1)))
+        picks.append(PlanarPose(float(P[k, 0]), float(P[k, 1]), np.pi))
+    shift = (0.0, 0.0)
+    if params.turn_centre_x_m is not None:
+        shift = (float(np.clip(params.turn_centre_x_m - c[0], -0.1, 0.1)), 0.0)
+    other = turn - np.sign(turn) * np.pi if turn != 0.0 else np.pi
+    return [MoveAction(picks[0], picks[1], shift, t, (float(c[0]), float(c[1]))) for t in (turn, other)], ""
 
 
 def fold_plan_params(obs):
@@ -221,6 +271,16 @@ class InstructionFolder:
         t0 = ctx.robot.now()
         Home().run(HomeAction(), ctx)
         obs, seg = _observe(ctx)
+        turn = None
+        if p.turn_before_fold:
+            turns, why = plan_turn(seg, obs, p)
+            if turns:
+                turn = Move().run_first(turns, ctx)
+                Home().run(HomeAction(), ctx)
+                log.info("turn before folding: %s %s %s", turn.status, turn.reason.value, turn.message[:300])
+                obs, seg = _observe(ctx)
+            else:
+                log.info("no turn before folding: %s", why)
         inst = load_instruction(instruction)
         reg = register(seg, inst)
         alt_index, alt = choose_alternative(inst, reg)
@@ -267,7 +327,7 @@ class InstructionFolder:
             frames.append(obs.gray)
             if not rep.ok:
                 break
-        return InstructionFoldReport(inst.name, alt_index, reports, areas, ctx.robot.now() - t0, frames)
+        return InstructionFoldReport(inst.name, alt_index, reports, areas, ctx.robot.now() - t0, frames, turn)
 
 
 def fold_instruction(ctx: SkillContext, instruction: str = "tshirt",

@@ -106,10 +106,11 @@ class FakeRegistration:
 
 
 class FakePerception:
-    def __init__(self, too_far=(), lines=2, fold_far=(), left=(), shift=(), **_):
+    def __init__(self, too_far=(), lines=2, fold_far=(), left=(), shift=(), turn=(), **_):
         self.too_far_script, self.lines, self.calls = list(too_far), lines, 0
         self.fold_far_script, self.left_script, self.shifts = list(fold_far), list(left), []
         self.shift_script = list(shift)
+        self.turn_script = list(turn)
         self.fold_plans = 0  # fold_action calls (one per plan of a line)
 
     def segment(self, obs):
@@ -132,6 +133,12 @@ class FakePerception:
 
     def move_for_folding_action(self, mask, obs):
         return Action("move", (0.5, 0.0, 0.0), (0.3, 0.0, 0.0), 1.0, details={"shift_px": (0.0, 10.0)})
+
+    def turn_for_folding_action(self, mask, obs):
+        if not self.turn_script or not self.turn_script.pop(0):
+            raise ValueError("no turn needed")
+        return Action("move", (0.3, 0.0, 0.0), (0.5, 0.0, 0.0), 1.0,
+                      details={"shift_xy": (0.0, 0.0), "turn_rad": -1.5708, "centre_xy": (0.4, 0.0)})
 
     def shift_for_fold_action(self, fold_action, mask, obs):
         if not self.shift_script or not self.shift_script.pop(0):

@@ -18,6 +18,26 @@ root:
     - {type: CaptureObservation, name: CaptureForFold, observation: "{observation}"}
     - {type: SegmentGarment, name: SegmentForFold, observation: "{observation}", mask: "{mask}",
        coverage: "{coverage}"}
+    - type: FailureIsSuccess
+      name: TurnIfTooDeepForFolding
+      doc: >
+        a garment lying deeper in x than the arms' fold reach band (a towel along x) is turned about its centre to
+        lie across the robot, then seen again; a failed turn is seen again too (it may have moved the cloth)
+      child:
+        type: Sequence
+        name: TurnForFolding
+        memory: true
+        children:
+          - {type: PlanTurnForFolding, name: PlanTurnForFolding, observation: "{observation}", mask: "{mask}",
+             action: "{turn_action}"}
+          - type: FailureIsSuccess
+            name: SeeAgainAfterAnyTurn
+            child: {type: RunPrimitive, name: RunTurnForFolding, action: "{turn_action}", primitive: move,
+                    result: "{turn_result}"}
+          - {type: GoHome, name: HomeAfterTurn}
+          - {type: CaptureObservation, name: CaptureAfterTurn, observation: "{observation}"}
+          - {type: SegmentGarment, name: SegmentAfterTurn, observation: "{observation}", mask: "{mask}",
+             coverage: "{coverage}"}
     - {type: RegisterInstruction, name: RegisterInstruction, observation: "{observation}", mask: "{mask}",
        instruction: $instruction, registration: "{registration}", fold_index: "{fold_index}"}
     - type: Repeat

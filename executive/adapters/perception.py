@@ -141,6 +141,18 @@ class PerceptionFacade:
         folder = InstructionFolder()
         return self._x_move(folder, mask, obs, folder.fold_move_target(), "no move plan for folding")
 
+    def turn_for_folding_action(self, mask, obs) -> Action:
+        """The turn before the first fold line that lays the garment's long axis across the robot, when it lies
+        deeper in x than the fold reach band (``skills.instruction_fold.plan_turn``); ValueError saying why not."""
+        from skills.instruction_fold import plan_turn
+
+        turns, why = plan_turn(self._seg_of(mask, obs), obs)
+        if not turns:
+            raise ValueError(f"no turn needed: {why}")
+        m = turns[0]
+        return Action("move", m.pose_1, m.pose_2, 1.0,
+                      details={"shift_xy": m.shift_xy, "turn_rad": m.turn_rad, "centre_xy": m.centre_xy})
+
     def shift_for_fold_action(self, fold_action, mask, obs) -> Action:
         """No fold candidate planned: a 5 cm x-only move of the garment, toward the robot when a pick lies beyond
         x = 0.52 m, away when a place is nearer than 0.24 m (skills.instruction_fold's shift)."""

@@ -114,6 +114,26 @@ class PlanMoveForFolding(_NeedsPerception):
 
 
 @leaf
+class PlanTurnForFolding(_NeedsPerception):
+    """Plan the turn before folding: when the garment lies deeper in x than our arms' fold reach band and turning
+    it about its centre would make it shallower (a towel lying along x), a two-arm move that lays its long axis
+    across the robot. FAILURE (with the reason) when no turn is needed."""
+
+    INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask")}
+    OUTPUT_PORTS = {"action": port(ActionLike, "the planned turning move")}
+
+    def step(self) -> Status:
+        try:
+            action = self.ctx.perception.turn_for_folding_action(self.inp("mask"), self.inp("observation"))
+        except ValueError as e:
+            return self.fail(str(e))
+        self.out("action", action)
+        self.recorder.log_action(action, "move")
+        self.feedback_message = f"turn by {np.degrees(action.details['turn_rad']):.0f} deg planned"
+        return Status.SUCCESS
+
+
+@leaf
 class PlanShiftForFold(_NeedsPerception):
     """No fold candidate planned: plan a 5 cm x-only move of the garment, toward the robot when a pick is too far,
     away when a place is too near (the reference's fold move; FAILURE when neither applies)."""
