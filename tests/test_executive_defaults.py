@@ -323,3 +323,26 @@ def test_a_line_is_not_folded_when_the_garment_left_the_view():
     # without the check, 0 px "still on the fold side" of an empty mask read as a folded line (seen in simulation)
     assert len(skills["fold"].runs) >= 1
     assert root.status == Status.FAILURE and not ctx.metrics.folded
+
+
+@pytest.mark.parametrize("turn,outcome,moves", [((), "ok", 0), ((True,), "ok", 1), ((True,), "unreachable", 1),
+                                                ((True,), "grasp_failed", 1)])
+def test_a_garment_too_deep_for_folding_is_turned_first_and_seen_again(turn, outcome, moves):
+    """The turn comes before the registration; whatever the turn did, the instruction is registered on a fresh
+    image (one more capture than without a turn), and a failed turn does not stop the fold."""
+    from executive_fakes import FakePerception
+
+    perception = FakePerception(lines=1, turn=turn)
+    ctx = make_ctx(skills=fake_skills({"move": [outcome]}, ticks=1), perception=perception)
+    captures, order = [], []
+    capture = ctx.world.camera.capture
+    ctx.world.camera.capture = lambda: captures.append(1) or capture()
+    register = perception.register_instruction
+    perception.register_instruction = lambda m, o, n: order.append(("register", len(captures))) or register(m, o, n)
+    root = run_fold_lines(ctx)
+    assert root.status == Status.SUCCESS and ctx.metrics.folded
+    runs = ctx.skills["move"].runs
+    assert len(runs) == moves
+    if moves:
+        assert runs[0].details["turn_rad"] == pytest.approx(-1.5708)
+    assert order == [("register", 1 + moves)]  # HomeBeforeFold's capture, then the one after the turn

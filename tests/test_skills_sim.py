@@ -132,3 +132,21 @@ def test_pick_and_place_moves_the_corner_to_the_place(make):
     kp = w.ground_truth.keypoints()
     assert np.linalg.norm(kp["corner_top_left"][:2] - act.place.xy) < 0.03
     assert np.linalg.norm(kp["corner_top_right"][:2] - far[:2]) < 0.03  # a corner fold, not a drag of the towel
+
+
+@pytest.mark.slow
+def test_turn_lays_a_towel_lying_along_x_across_the_robot_flat(make):
+    from perception.segmentation import segment_observation
+    from skills.instruction_fold import plan_turn
+
+    w, ctx = make("towel")
+    w.lay_flat(FlatPose(x_m=0.40, y_m=0.0, yaw_rad=np.pi / 2))  # the 0.50 m side along world x
+    obs = w.camera.capture()
+    turns, why = plan_turn(segment_observation(obs), obs)
+    assert turns, why
+    res = Move().run_first(turns, ctx)
+    assert res.ok, res.message
+    Home().run(HomeAction(), ctx)
+    X = w.ground_truth.node_positions()
+    assert np.ptp(X[:, 0]) < 0.34 and np.ptp(X[:, 1]) > 0.46  # now 0.30 deep, 0.50 across
+    assert w.coverage() > 0.88  # measured 0.92-0.99 for the two senses

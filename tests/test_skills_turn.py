@@ -1,0 +1,105 @@
+"""The turn before folding: ``skills.instruction_fold.plan_turn`` on synthetic masks of known rectangles, and the
+turning Move's plan on the robot-free doubles (arc waypoints, wrists, arm pairing)."""
+
+import numpy as np
+import pytest
+
+from perception.camera import pixel_to_table
+from perception.segmentation import segmentation_from_mask
+from skills import Move, MoveAction, PlanarPose, SkillContext
+from skills.instruction_fold import InstructionFoldParams, plan_turn
+from skills.testing import FakeMotion, FakeRobot
+from world.types import NET_H, NET_W, PHOXI_T_WORLD_CAMERA, Observation, network_intrinsics
+
+K = network_intrinsics()
+
+
+def rectangle_obs(cx, cy, length, width, yaw):
+    """An observation whose mask is a length x width rectangle on the mattress centred at (cx, cy), long side at
+    world yaw ``yaw``."""
+    vv, uu = np.mgrid[0:NET_H, 0:NET_W]
+    P = pixel_to_table(np.stack([uu.ravel(), vv.ravel()], 1).astype(float), K, PHOXI_T_WORLD_CAMERA)[:, :2]
+    d = P - (cx, cy)
+    a = np.array([np.cos(yaw), np.sin(yaw)])
+    n = np.array([-a[1], a[0]])
+    mask = ((np.abs(d @ a) <= length / 2) & (np.abs(d @ n) <= width / 2)).reshape(NET_H, NET_W)
+    gray = np.where(mask, 200, 40).astype(np.uint8)
+    obs = Observation(gray, np.ones((NET_H, NET_W), np.float32), K, PHOXI_T_WORLD_CAMERA.copy(), 0.0)
+    return segmentation_from_mask(mask), obs
+
+
+def _long_axis_after(action: MoveAction, seg, obs) -> tuple[float, float]:
+    """(x extent, y extent) of the mask's points carried by the move."""
+    vs, us = np.nonzero(seg.mask)
+    P = pixel_to_table(np.stack([us, vs], 1).astype(float), K, obs.T_world_camera)[:, :2]
+    Q = np.array([action.carry_point(p) for p in P[::7]])
+    return float(np.ptp(Q[:, 0])), float(np.ptp(Q[:, 1]))
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.3, -0.3, np.pi - 0.2])
+def test_a_towel_lying_along_x_is_turned_across_the_robot(yaw):
+    seg, obs = rectangle_obs(0.42, 0.02, 0.50, 0.30, yaw)
+    turns, why = plan_turn(seg, obs)
+    assert len(turns) == 2, why
+    first, other = turns
+    assert abs(first.turn_rad) <= np.pi / 2 + 1e-9  # the short way round first
+    assert abs(abs(first.turn_rad - other.turn_rad) - np.pi) < 1e-9
+    for t in turns:
+        dx, dy = _long_axis_after(t, seg, obs)
+        assert dx == pytest.approx(0.30, abs=0.03) and dy == pytest.approx(0.50, abs=0.03)
+    # picks on the long axis, ~1/3 of the length from the centre, on the cloth; the centre ends at x = 0.40
+    c = np.array(first.centre_xy)
+    for q in (first.pose_1, first.pose_2):
+        assert np.linalg.norm(q.xy - c) == pytest.approx(0.33 * 0.50, abs=0.02)
+    assert first.carry_point(c)[0] == pytest.approx(0.40, abs=1e-9)
+
+
+@pytest.mark.parametrize("length,width,yaw,why", [
+    (0.50, 0.30, np.pi / 2, "inside the fold reach band"),  # already across the robot
+    (0.42, 0.40, 0.0, "only"),                              # nearly square: a turn gains < 5 cm
+    (0.30, 0.20, 0.0, "inside the fold reach band"),        # small enough either way
+])
+def test_no_turn_when_it_would_not_help(length, width, yaw, why):
+    seg, obs = rectangle_obs(0.42, 0.0, length, width, yaw)
+    turns, reason = plan_turn(seg, obs)
+    assert turns == [] and why in reason
+
+
+def test_turn_can_be_switched_off_and_keeps_the_centre():
+    seg, obs = rectangle_obs(0.45, 0.0, 0.50, 0.30, 0.0)
+    [first, _], _ = plan_turn(seg, obs, InstructionFoldParams(turn_centre_x_m=None))
+    c = np.array(first.centre_xy)
+    np.testing.assert_allclose(first.carry_point(c), c, atol=1e-12)
+
+
+def test_carry_point_turns_about_the_centre_then_shifts():
+    a = MoveAction(PlanarPose(0.3, 0.0, np.pi), PlanarPose(0.5, 0.0, np.pi), (0.05, 0.0), np.pi / 2, (0.4, 0.0))
+    np.testing.assert_allclose(a.carry_point((0.5, 0.0)), (0.45, 0.1), atol=1e-12)   # far pick -> +y, shifted
+    np.testing.assert_allclose(a.carry_point((0.5, 0.0), 0.5), (0.4 + 0.1 / np.sqrt(2) + 0.025, 0.1 / np.sqrt(2)),
+                               atol=1e-12)
+    b = MoveAction(PlanarPose(0.3, 0.0, np.pi), PlanarPose(0.5, 0.0, np.pi), (0.05, 0.02))  # no turn: a shift
+    np.testing.assert_allclose(b.carry_point((0.3, 0.1)), (0.35, 0.12), atol=1e-12)
+
+
+@pytest.mark.parametrize("turn,left_pick_x", [(np.pi / 2, 0.5), (-np.pi / 2, 0.3)])
+def test_turning_move_carries_along_the_arc_with_the_wrists_turning(turn, left_pick_x):
+    near, far = PlanarPose(0.3, 0.0, np.pi, 0.045), PlanarPose(0.5, 0.0, np.pi, 0.045)
+    res = Move().run(MoveAction(near, far, (0.0, 0.0), turn, (0.4, 0.0)),
+                     SkillContext(robot=FakeRobot(), motion=FakeMotion()))
+    assert res.ok, res.message
+    plan = res.plan
+    # each arm takes the pick that ends on its side: + turn sends the far pick to +y (the left arm)
+    assert plan.notes["places"]["left"].y > 0 > plan.notes["places"]["right"].y
+    drag = [s for s in plan.trajectories if s.label == "move: drag to target"]
+    assert len(drag) == 1
+    for arm in ("left", "right"):
+        W = drag[0].segment.waypoints[arm]
+        pts = np.array([w[:2, 3] for w in W[:-1]])  # along the arc, then down
+        r = np.linalg.norm(pts - (0.4, 0.0), axis=1)
+        assert len(W) >= 6 and np.ptp(r) < 1e-6  # 90 deg in steps of <= 0.4 rad, every one on the circle
+        assert W[-1][2, 3] < W[-2][2, 3]
+        yaw0 = np.arctan2(W[0][1, 0], W[0][0, 0])
+        yaw1 = np.arctan2(W[-1][1, 0], W[-1][0, 0])
+        assert np.cos(yaw1 - yaw0 - turn) == pytest.approx(1.0, abs=1e-6)  # the wrist turned with the garment
+    left_start = drag[0].segment.waypoints["left"][0][:2, 3]
+    assert abs(left_start[0] - left_pick_x) < 0.03  # the held point is the push-in's end, 18 mm from the pick
