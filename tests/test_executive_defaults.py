@@ -346,3 +346,4 @@ def test_a_garment_too_deep_for_folding_is_turned_first_and_seen_again(turn, out
     if moves:
         assert runs[0].details["turn_rad"] == pytest.approx(-1.5708)
     assert order == [("register", 1 + moves)]  # HomeBeforeFold's capture, then the one after the turn
+    assert all(a.folding for a in ctx.metrics.actions if a.primitive == "move")  # the turn is not smoothing

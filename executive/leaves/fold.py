@@ -127,6 +127,7 @@ class PlanTurnForFolding(_NeedsPerception):
             action = self.ctx.perception.turn_for_folding_action(self.inp("mask"), self.inp("observation"))
         except ValueError as e:
             return self.fail(str(e))
+        self.ctx.metrics.folding = True  # the turn prepares the fold: not a smoothing action
         self.out("action", action)
         self.recorder.log_action(action, "move")
         self.feedback_message = f"turn by {np.degrees(action.details['turn_rad']):.0f} deg planned"
