@@ -192,3 +192,34 @@ def test_oracle_policy_flings_the_unseen_tshirt_at_its_tshirt_keypoints():
         assert a.primitive == "fling" and len(a.details["keypoints"]) == 2  # before: ValueError, no action at all
     finally:
         w.close()
+
+
+def test_skill_adapter_tries_an_actions_fallbacks_when_it_cannot_be_planned():
+    from skills import Move, MoveAction, PlanarPose, SkillContext
+    from skills.testing import FakeMotion, FakeRobot
+
+    ctx = SkillContext(robot=FakeRobot(), motion=FakeMotion())
+    near, far = PlanarPose(0.3, 0.0, np.pi, 0.045), PlanarPose(0.5, 0.0, np.pi, 0.045)
+    ok = MoveAction(near, far, (0.0, 0.0), -np.pi / 2, (0.4, 0.0))
+    # the first turn ends with a hand outside the workspace box (a 0.6 m wide turn about x = 0.4, y = 0.45)
+    bad = Action("move", near, far, 1.0, details={"shift_xy": (0.0, 0.0), "turn_rad": np.pi / 2,
+                                                   "centre_xy": (0.4, 0.45), "fallbacks": [ok]})
+    res = wrap(Move()).run(bad, ctx)
+    assert res.ok and res.details["candidate"] == 1 and "unreachable" in res.details["rejected"][0]
+    alone = Action("move", near, far, 1.0, details={"shift_xy": (0.0, 0.0), "turn_rad": np.pi / 2,
+                                                     "centre_xy": (0.4, 0.45)})
+    assert not wrap(Move()).run(alone, ctx).ok
+
+
+def test_perception_facade_turns_a_towel_lying_along_x_with_the_other_sense_as_fallback():
+    from test_skills_turn import rectangle_obs
+
+    f = PerceptionFacade(None, garment="towel")
+    seg, obs = rectangle_obs(0.42, 0.0, 0.50, 0.30, 0.1)
+    a = f.turn_for_folding_action(seg.mask, obs)
+    assert a.primitive == "move" and abs(a.details["turn_rad"]) == pytest.approx(np.pi / 2 - 0.1, abs=0.02)
+    [other] = a.details["fallbacks"]
+    assert abs(other.turn_rad - a.details["turn_rad"]) == pytest.approx(np.pi)
+    seg, obs = rectangle_obs(0.42, 0.0, 0.50, 0.30, np.pi / 2)
+    with pytest.raises(ValueError, match="no turn needed"):
+        f.turn_for_folding_action(seg.mask, obs)

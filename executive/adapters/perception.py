@@ -149,9 +149,9 @@ class PerceptionFacade:
         turns, why = plan_turn(self._seg_of(mask, obs), obs)
         if not turns:
             raise ValueError(f"no turn needed: {why}")
-        m = turns[0]
-        return Action("move", m.pose_1, m.pose_2, 1.0,
-                      details={"shift_xy": m.shift_xy, "turn_rad": m.turn_rad, "centre_xy": m.centre_xy})
+        m = turns[0]  # the short way round; the other sense when that one cannot be planned
+        return Action("move", m.pose_1, m.pose_2, 1.0, details={
+            "shift_xy": m.shift_xy, "turn_rad": m.turn_rad, "centre_xy": m.centre_xy, "fallbacks": list(turns[1:])})
 
     def shift_for_fold_action(self, fold_action, mask, obs) -> Action:
         """No fold candidate planned: a 5 cm x-only move of the garment, toward the robot when a pick lies beyond

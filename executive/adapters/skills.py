@@ -9,8 +9,10 @@ class SkillAdapter:
     """Builds the primitive's own action type from the executive's generic action, then runs it.
 
     The generic action is used as is when it already has the right type, or via ``details["skill_action"]`` when a
-    policy supplied a typed action, else through ``action_type.from_generic(action)``. The episode context serves as
-    the skill's ``SkillContext`` (it has ``robot``, ``motion``, ``rng``, ``world``, ``garment``).
+    policy supplied a typed action, else through ``action_type.from_generic(action)``. ``details["fallbacks"]``
+    (actions of the same primitive) are the next candidates, planned in order when one cannot be planned (nothing
+    moved; ``Skill.run_first``). The episode context serves as the skill's ``SkillContext`` (it has ``robot``,
+    ``motion``, ``rng``, ``world``, ``garment``).
     """
 
     def __init__(self, skill: Any):
@@ -29,6 +31,9 @@ class SkillAdapter:
     def run(self, action: Any, ctx: Any):
         if getattr(ctx, "motion", None) is None:
             raise RuntimeError(f"skill {self.name!r} needs a motion backend (ctx.motion); none was resolved")
+        fallbacks = (getattr(action, "details", None) or {}).get("fallbacks") or ()
+        if fallbacks:
+            return self.skill.run_first([self.typed_action(a) for a in (action, *fallbacks)], ctx)
         return self.skill.run(self.typed_action(action), ctx)
 
 
