@@ -22,7 +22,7 @@ from skills.arms import assign_to_arm, require_in_workspace
 from skills.base import Skill, SkillContext
 from skills.drag import carry
 from skills.geometry import as_planar, PlanarPose, top_down
-from skills.grasp import DRAG_GRASP, GraspParams, grasp_waypoints
+from skills.grasp import DRAG_GRASP, GraspParams, grasp_waypoints, held_place
 from skills.types import FULL_SPEED, MotionPlan, Speed
 
 
@@ -88,13 +88,8 @@ class Move(Skill):
         grasps, places, goals = {}, {}, {}
         for arm, pick in picks.items():
             require_in_workspace(f"{arm} pick", pick)
-            place_xy = action.carry_point(pick.xy)
-            places[arm] = PlanarPose(float(place_xy[0]), float(place_xy[1]), pick.yaw, pick.z)
             grasps[arm] = grasp_waypoints(pick, p.grasp)
-            # the gripper holds the cloth point at the end of its push-in, not the pick: that point follows the
-            # garment's motion, so the pick itself lands on its place (the reference: 18 mm beyond it)
-            held = action.carry_point(grasps[arm].push[:2, 3]) if p.compensate_push_in else place_xy
-            goals[arm] = PlanarPose(float(held[0]), float(held[1]), pick.yaw, pick.z)
+            places[arm], goals[arm] = self._place_and_goal(action, pick, grasps[arm])
             require_in_workspace(f"{arm} place", goals[arm])
         b.plan.notes.update(shift_xy=shift, turn_rad=float(action.turn_rad), places=places)
         b.grasp(grasps, p.grasp, label="move: grasp")
@@ -114,6 +109,20 @@ class Move(Skill):
             up[arm] = T
         b.move("retreat up", FULL_SPEED, free_space=True, **up)
         return b.plan
+
+    def _place_and_goal(self, action: MoveAction, pick: PlanarPose, g) -> tuple[PlanarPose, PlanarPose]:
+        """(where the pick lands, where the TCP goes). The gripper holds the cloth point at the end of its push-in,
+        not the pick; with ``compensate_push_in`` that point follows the garment's motion, so the pick itself lands
+        on its place (the reference: 18 mm beyond it)."""
+        if action.turn_rad == 0.0:
+            place = pick.moved(*action.shift_xy)
+            return place, held_place(pick, place, g, self.params.compensate_push_in)
+        xy = action.carry_point(pick.xy)
+        place = PlanarPose(float(xy[0]), float(xy[1]), pick.yaw, pick.z)
+        if not self.params.compensate_push_in:
+            return place, place
+        held = action.carry_point(g.push[:2, 3])
+        return place, PlanarPose(float(held[0]), float(held[1]), pick.yaw, pick.z)
 
     def _turn_path(self, action: MoveAction, g, goal: PlanarPose) -> list[np.ndarray]:
         """The carry of a turning move: up, along the arc at the carry height, down onto ``goal``."""
