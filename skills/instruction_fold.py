@@ -51,8 +51,8 @@ class InstructionFoldParams:
     # side of the line from a fresh image, up to this many times, while more than this share of the part is left
     rest_passes: int = 2
     rest_area_ratio: float = 0.25
-    # before the first line: turn the garment about its centre so its long axis lies across the robot (world y)
-    # when it lies deeper in x than our arms' fold reach band (skills.pixels.FOLD_REACH_BOX_M, 0.35 m) and the turn
+    # before the first line: turn the garment about its centre to where it is shallowest in world x, when it lies
+    # deeper in x than our arms' fold reach band (skills.pixels.FOLD_REACH_BOX_M, 0.35 m) and the turn
     # makes it at least ``turn_min_gain_m`` shallower (a smoothed towel lying along x: 0.50 -> 0.30 m); the hands
     # hold the long axis at ``turn_grasp_ratio`` of its length from the centre (measured on the flat towel turned
     # 90 deg: 0.36 of 0.50 m -> coverage 0.99 / 0.92 for the two senses, 0.28 -> 0.98)
@@ -114,9 +114,10 @@ def move_action_from_plan(plan, seg, obs) -> MoveAction:
 
 
 def plan_turn(seg, obs, params: InstructionFoldParams = InstructionFoldParams()) -> tuple[list[MoveAction], str]:
-    """The turns that lay the garment's long axis across the robot before folding: ([preferred, the other sense],
-    '') or ([], why no turn). From the mask alone: its pixels on the mattress plane, their principal axis and
-    extents (a real robot does the same with its camera)."""
+    """The turns that make the garment shallowest in world x before folding: ([the short way round, the other
+    sense], '') or ([], why no turn). From the mask alone (its pixels on the mattress plane; a real robot does the
+    same with its camera): the turn angle is searched in 2 deg steps (a principal axis is ill-defined for a t-shirt,
+    whose sleeves and body span about the same), the hands hold the axis that ends up along y."""
     from perception.camera import pixel_to_table
     from skills.pixels import FOLD_REACH_BOX_M
 
@@ -126,25 +127,26 @@ def plan_turn(seg, obs, params: InstructionFoldParams = InstructionFoldParams())
     P = pixel_to_table(np.stack([us, vs], axis=1).astype(float), obs.intrinsics, obs.T_world_camera)[:, :2]
     c = P.mean(axis=0)
     d = P - c
-    _, V = np.linalg.eigh(d.T @ d)
-    axis = V[:, -1]
     band = FOLD_REACH_BOX_M[0][1] - FOLD_REACH_BOX_M[0][0]
-    depth = float(np.ptp(P[:, 0]))
+    depth = float(np.ptp(d[:, 0]))
     if depth <= band:
         return [], f"the garment lies {depth:.2f} m deep in x, inside the fold reach band ({band:.2f} m)"
-    phi = float(np.arctan2(axis[1], axis[0]))
-    turn = float(np.arctan2(np.sin(np.pi / 2 - phi), np.cos(np.pi / 2 - phi)))
-    turn = turn - np.pi if turn > np.pi / 2 else (turn + np.pi if turn <= -np.pi / 2 else turn)
-    ct, st = np.cos(turn), np.sin(turn)
-    after = float(np.ptp(ct * d[:, 0] - st * d[:, 1]))
+    angles = np.radians(np.arange(-88.0, 92.0, 2.0))  # (-pi/2, pi/2]
+    sub = d[:: max(1, len(d) // 2000)]
+    depths = np.ptp(np.cos(angles)[:, None] * sub[None, :, 0] - np.sin(angles)[:, None] * sub[None, :, 1], axis=1)
+    k = int(np.argmin(depths + 1e-6 * np.abs(angles)))  # the smallest turn among equals
+    turn, after = float(angles[k]), float(depths[k])
     if depth - after < params.turn_min_gain_m:
-        return [], f"a {np.degrees(turn):.0f} deg turn would make the garment only {depth - after:.2f} m shallower"
+        return [], (f"a {np.degrees(turn):.0f} deg turn would make the garment only {depth - after:.2f} m shallower "
+                    f"({depth:.2f} -> {after:.2f} m)")
+    axis = np.array([np.sin(turn), np.cos(turn)])  # the direction the turn lays along world y
     proj = d @ axis
     off = params.turn_grasp_ratio * float(np.ptp(proj))
+    mid = c + axis * 0.5 * (proj.max() + proj.min())
     picks = []
-    for s_ in (-1.0, 1.0):  # the mask point nearest c + s * off * axis (the hands must pinch cloth)
-        k = int(np.argmin(np.linalg.norm(P - (c + s_ * off * axis), axis=1)))
-        picks.append(PlanarPose(float(P[k, 0]), float(P[k, 1]), np.pi))
+    for s_ in (-1.0, 1.0):  # the mask point nearest mid + s * off * axis (the hands must pinch cloth)
+        j = int(np.argmin(np.linalg.norm(P - (mid + s_ * off * axis), axis=1)))
+        picks.append(PlanarPose(float(P[j, 0]), float(P[j, 1]), np.pi))
     shift = (0.0, 0.0)
     if params.turn_centre_x_m is not None:
         shift = (float(np.clip(params.turn_centre_x_m - c[0], -0.1, 0.1)), 0.0)

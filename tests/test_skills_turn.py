@@ -103,3 +103,20 @@ def test_turning_move_carries_along_the_arc_with_the_wrists_turning(turn, left_p
         assert np.cos(yaw1 - yaw0 - turn) == pytest.approx(1.0, abs=1e-6)  # the wrist turned with the garment
     left_start = drag[0].segment.waypoints["left"][0][:2, 3]
     assert abs(left_start[0] - left_pick_x) < 0.03  # the held point is the push-in's end, 18 mm from the pick
+
+
+@pytest.mark.parametrize("yaw,turns", [(0.0, False), (0.5, True), (-0.6, True)])
+def test_a_flat_tshirt_is_turned_only_when_it_lies_askew(yaw, turns):
+    """The t-shirt at its template pose (sleeves across the robot, 0.50 m deep, 0.63 m wide) is already at its
+    shallowest; turned by 0.5 rad it is deeper, and the turn brings it back."""
+    from world.garments import FlatPose, get_garment
+
+    model = get_garment("tshirt")
+    mask = model.template_mask(K, PHOXI_T_WORLD_CAMERA, FlatPose(0.42, 0.0, yaw))
+    obs = Observation(np.where(mask, 200, 40).astype(np.uint8), np.ones((NET_H, NET_W), np.float32), K,
+                      PHOXI_T_WORLD_CAMERA.copy(), 0.0)
+    seg = segmentation_from_mask(mask)
+    found, why = plan_turn(seg, obs)
+    assert bool(found) == turns, why
+    if turns:
+        assert found[0].turn_rad == pytest.approx(-yaw, abs=np.radians(4))
