@@ -29,6 +29,10 @@ class SegmentParams:
     arm_height_m: float = 0.04  # lower, but still raised, regions that enter from the image border are arms too
     #                             (the robot is outside the view; a crumpled garment's raised parts are inside it)
     exclude_bottom_rows: int = 0  # rows cut at the bottom (the reference cut 100 full rows = below the net crop)
+    # the robot's own base on the mattress plane ((x0, x1), (y0, y1) m), never garment: the YuMi's front feet reach
+    # x = 0.135 m at |y| <= 0.20 m (yumi_kinematics.md) and show as bright as cloth in the bottom 6-8 rows of the view;
+    # a garment lying against them merged with them (half of the full run's final masks touched them). None = off.
+    robot_footprint_m: tuple | None = ((-1.0, 0.14), (-0.21, 0.21))
     min_area_px: int = 30  # smaller components are noise, not a garment
 
 
@@ -53,6 +57,33 @@ def _height_factors(K: CameraIntrinsics, T_bytes: bytes) -> tuple[float, np.ndar
     r = T[2, :3]
     factor = r[0] * (u - K.cx) / K.fx + r[1] * (v - K.cy) / K.fy + r[2]
     return float(T[2, 3]), factor.astype(np.float32)
+
+
+@lru_cache(maxsize=8)
+def _footprint(K: CameraIntrinsics, T_bytes: bytes, box: tuple) -> np.ndarray:
+    """bool (H, W): pixels whose ray meets the mattress plane inside ``box`` ((x0, x1), (y0, y1)); cached per
+    camera."""
+    from perception.camera import pixel_to_table
+
+    T = np.frombuffer(T_bytes).reshape(4, 4)
+    v, u = np.mgrid[0:K.height, 0:K.width]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        P = pixel_to_table(np.stack([u.ravel(), v.ravel()], 1).astype(float), K, T)
+    (x0, x1), (y0, y1) = box
+    inside = (P[:, 0] >= x0) & (P[:, 0] <= x1) & (P[:, 1] >= y0) & (P[:, 1] <= y1)
+    return inside.reshape(K.height, K.width)
+
+
+def robot_footprint_edge(obs: Observation, params: SegmentParams = SegmentParams(), width_px: int = 2) -> np.ndarray:
+    """bool (H, W): the ``width_px`` band just outside the robot's footprint (``SegmentParams.robot_footprint_m``)
+    in the view; a mask reaching it runs into the robot's base as it would run out of the image. All False when the
+    footprint is off."""
+    if params.robot_footprint_m is None:
+        return np.zeros(obs.gray.shape[:2], bool)
+    fp = _footprint(obs.intrinsics, np.ascontiguousarray(obs.T_world_camera, dtype=float).tobytes(),
+                    params.robot_footprint_m)
+    grown = cv2.dilate(fp.astype(np.uint8), _kernel(2 * width_px + 1)) > 0
+    return grown & ~fp
 
 
 def height_above_mattress(depth_m: np.ndarray, K: CameraIntrinsics, T_world_camera: np.ndarray) -> np.ndarray:
@@ -111,6 +142,8 @@ def garment_pixels(gray: np.ndarray, depth_m: np.ndarray | None = None, K: Camer
             raised = (h > params.arm_height_m).astype(np.uint8)
         if raised.any():
             m[_touching_border(raised)] = 0
+    if params.robot_footprint_m is not None and K is not None and T_world_camera is not None:
+        m[_footprint(K, np.ascontiguousarray(T_world_camera, dtype=float).tobytes(), params.robot_footprint_m)] = 0
     if params.exclude_bottom_rows > 0:
         m[-params.exclude_bottom_rows:] = 0
     if params.open_px > 1:

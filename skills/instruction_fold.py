@@ -118,6 +118,8 @@ def plan_turn(seg, obs, params: InstructionFoldParams = InstructionFoldParams())
     sense], '') or ([], why no turn). From the mask alone (its pixels on the mattress plane; a real robot does the
     same with its camera): the turn angle is searched in 2 deg steps (a principal axis is ill-defined for a t-shirt,
     whose sleeves and body span about the same), the hands hold the axis that ends up along y."""
+    import cv2
+
     from perception.camera import pixel_to_table
     from skills.pixels import FOLD_REACH_BOX_M
 
@@ -132,8 +134,8 @@ def plan_turn(seg, obs, params: InstructionFoldParams = InstructionFoldParams())
     if depth <= band:
         return [], f"the garment lies {depth:.2f} m deep in x, inside the fold reach band ({band:.2f} m)"
     angles = np.radians(np.arange(-88.0, 92.0, 2.0))  # (-pi/2, pi/2]
-    sub = d[:: max(1, len(d) // 2000)]
-    depths = np.ptp(np.cos(angles)[:, None] * sub[None, :, 0] - np.sin(angles)[:, None] * sub[None, :, 1], axis=1)
+    hull = cv2.convexHull(d.astype(np.float32)).reshape(-1, 2).astype(float)  # the extents are the hull's
+    depths = np.ptp(np.cos(angles)[:, None] * hull[None, :, 0] - np.sin(angles)[:, None] * hull[None, :, 1], axis=1)
     k = int(np.argmin(depths + 1e-6 * np.abs(angles)))  # the smallest turn among equals
     turn, after = float(angles[k]), float(depths[k])
     if depth - after < params.turn_min_gain_m:

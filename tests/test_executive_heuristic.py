@@ -13,6 +13,7 @@ from models.heuristic import HeuristicSmoothingPolicy
 from models.heuristic_corners import CornerFlingPolicy, template_sides_px
 from models.heuristic_template import TemplateSmoothingPolicy, _affine
 from perception.instructions import load_instruction
+from perception.segmentation import segment_observation
 from perception.synthetic import observation_from_mask
 
 
@@ -58,8 +59,10 @@ def test_flat_shirt_is_done_and_sleeve_folded_shirt_is_unfolded():
 
 def test_recentre_moves_a_shirt_cut_by_the_view_away_from_the_edge():
     pol = _policy("tshirt")
-    cut = _shirt(0.0, (0.0, 80.0))  # 80 px lower: the hem leaves the view, coverage 0.67 (done at 0.70)
-    cov = cut.sum() / pol.policy.params.flat_area_px
+    # 75 px lower: the hem leaves the view (and what lies over the robot's feet is not garment): coverage 0.67,
+    # done at 0.70
+    cut = _shirt(0.0, (0.0, 75.0))
+    cov = segment_observation(_obs(cut)).area_px / pol.policy.params.flat_area_px
     assert pol.policy.params.fling_below <= cov < pol.policy.params.done_coverage
     a = pol.act(_obs(cut), None)
     assert a.primitive == "move" and a.details["shift_xy"][0] > 0.05  # away from the robot (world +x), > 5 cm

@@ -145,3 +145,34 @@ def test_real_depth_decoded_and_sim_npz_round_trip(tmp_path, shirt):
     np.savez(tmp_path / "bad.npz", image=sim.gray)
     with pytest.raises(ImageError, match="needs arrays 'gray' and 'depth_m'"):
         load_frame(tmp_path / "bad.npz")
+
+
+def test_the_robots_base_is_never_garment_and_a_garment_against_it_reads_as_cut():
+    """The YuMi's front feet (x <= 0.135 m, |y| <= 0.2 m) show at the bottom of the sim view as bright as cloth; a
+    garment lying against them merged with them. Their footprint is cut out of the mask, and touching it counts as
+    touching an image edge for the heuristic's 'cut by the view'."""
+    from executive.adapters.heuristic import _cut_px
+    from perception.camera import world_to_pixel
+    from perception.segmentation import SegmentParams, _footprint, robot_footprint_edge, segment_observation
+    from perception.synthetic import observation_from_mask
+    from world.types import MATTRESS_TOP_Z_M, PHOXI_T_WORLD_CAMERA, network_intrinsics
+
+    K = network_intrinsics()
+    (u0, v0), (u1, v1) = world_to_pixel(np.array([[0.30, 0.15, MATTRESS_TOP_Z_M], [0.18, -0.10, MATTRESS_TOP_Z_M]]),
+                                        K, PHOXI_T_WORLD_CAMERA)
+    garment = np.zeros((192, 256), bool)
+    garment[int(v0):int(v1), int(u0):int(u1)] = True  # x 0.18-0.30 m, in front of the feet
+    feet = _footprint(K, PHOXI_T_WORLD_CAMERA.tobytes(), SegmentParams().robot_footprint_m)  # what the view sees of it
+    assert feet.any() and not (feet & garment).any()
+    touching = garment.copy()
+    touching[int(v1):, int(u0):int(u1)] = True  # the garment reaches down over the feet
+    touching &= ~feet
+    obs = observation_from_mask(touching | feet)
+    seg = segment_observation(obs)
+    assert not (seg.mask & feet).any() and seg.mask[int(v0):int(v1), int(u0):int(u1)].mean() > 0.98
+    off = segment_observation(obs, SegmentParams(robot_footprint_m=None))
+    assert (off.mask & feet).any()  # without the footprint the feet join the garment
+    assert _cut_px(seg.mask) <= 2 < _cut_px(seg.mask, obs)  # no image edge, but the robot's base
+    assert not robot_footprint_edge(obs, SegmentParams(robot_footprint_m=None)).any()
+    alone = observation_from_mask(garment)
+    assert _cut_px(segment_observation(alone).mask, alone) == 0

@@ -211,7 +211,7 @@ class HeuristicPolicy(ModelPolicy):
         cov = coverage(seg, params.flat_area_px)
         if cov >= params.done_coverage or cov < params.fling_below:  # smoothed, or crumpled: fling first
             return None
-        cut = _cut_px(seg.mask)
+        cut = _cut_px(seg.mask, observation)
         if cut <= CUT_PX:
             return None
         return self._move_to_centre(seg, observation, f"cut by the view ({cut} px)")
@@ -223,7 +223,7 @@ class HeuristicPolicy(ModelPolicy):
         from perception.segmentation import segment_observation
 
         seg = segment_observation(observation)
-        cut = _cut_px(seg.mask)
+        cut = _cut_px(seg.mask, observation)
         if seg.empty or self._centre is None or cut <= CUT_PX:
             return None
         return self._move_to_centre(seg, observation, f"cut by the view ({cut} px) before Sufficiently Smoothed")
@@ -296,10 +296,16 @@ class HeuristicPolicy(ModelPolicy):
         return [a for _, _, a in sorted(out, key=lambda x: (x[0], x[1]))]
 
 
-def _cut_px(m: np.ndarray) -> int:
-    """The longest run of mask pixels along one image edge (a garment cut off by the view)."""
-    return max(int(m[-2:].any(axis=0).sum()), int(m[:2].any(axis=0).sum()), int(m[:, :2].any(axis=1).sum()),
-               int(m[:, -2:].any(axis=1).sum()))
+def _cut_px(m: np.ndarray, observation=None) -> int:
+    """The longest run of mask pixels along one image edge, or along the robot's base in the view (a garment cut
+    off by the view or lying against the robot: ``perception.segmentation.robot_footprint_edge``)."""
+    runs = [int(m[-2:].any(axis=0).sum()), int(m[:2].any(axis=0).sum()), int(m[:, :2].any(axis=1).sum()),
+            int(m[:, -2:].any(axis=1).sum())]
+    if observation is not None:
+        from perception.segmentation import robot_footprint_edge
+
+        runs.append(int((m & robot_footprint_edge(observation)).any(axis=0).sum()))
+    return max(runs)
 
 
 def _flat_area_px(garment: str, ctx: Any = None) -> float:
