@@ -54,8 +54,9 @@ class InstructionFoldParams:
     # before the first line: turn the garment about its centre to where it is shallowest in world x, when it lies
     # deeper in x than our arms' fold reach band (skills.pixels.FOLD_REACH_BOX_M, 0.35 m) and the turn
     # makes it at least ``turn_min_gain_m`` shallower (a smoothed towel lying along x: 0.50 -> 0.30 m); the hands
-    # hold the long axis at ``turn_grasp_ratio`` of its length from the centre (measured on the flat towel turned
-    # 90 deg: 0.36 of 0.50 m -> coverage 0.99 / 0.92 for the two senses, 0.28 -> 0.98)
+    # hold the axis the turn lays along y, ``turn_grasp_ratio`` of the garment's length along it from its middle
+    # (measured on the flat towel turned 90 deg: 0.36 of 0.50 m -> coverage 0.99 / 0.92 for the two senses, 0.28 ->
+    # 0.98; benchmarks/turn.py)
     turn_before_fold: bool = True
     turn_min_gain_m: float = 0.05
     turn_grasp_ratio: float = 0.33

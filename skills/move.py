@@ -117,12 +117,13 @@ class Move(Skill):
         if action.turn_rad == 0.0:
             place = pick.moved(*action.shift_xy)
             return place, held_place(pick, place, g, self.params.compensate_push_in)
+        yaw = pick.yaw + (action.turn_rad if self.params.turn_wrists else 0.0)
         xy = action.carry_point(pick.xy)
-        place = PlanarPose(float(xy[0]), float(xy[1]), pick.yaw, pick.z)
+        place = PlanarPose(float(xy[0]), float(xy[1]), yaw, pick.z)
         if not self.params.compensate_push_in:
             return place, place
         held = action.carry_point(g.push[:2, 3])
-        return place, PlanarPose(float(held[0]), float(held[1]), pick.yaw, pick.z)
+        return place, PlanarPose(float(held[0]), float(held[1]), yaw, pick.z)
 
     def _turn_path(self, action: MoveAction, g, goal: PlanarPose) -> list[np.ndarray]:
         """The carry of a turning move: up, along the arc at the carry height, down onto ``goal``."""
