@@ -153,7 +153,7 @@ def plan_turn(seg, obs, params: InstructionFoldParams = InstructionFoldParams())
     shift = (0.0, 0.0)
     if params.turn_centre_x_m is not None:
         shift = (float(np.clip(params.turn_centre_x_m - c[0], -0.1, 0.1)), 0.0)
-    other = turn - np.sign(turn) * np.pi if turn != 0.0 else np.pi
+    other = turn - np.sign(turn) * np.pi  # turn != 0 here: a zero turn gains nothing
     return [MoveAction(picks[0], picks[1], shift, t, (float(c[0]), float(c[1]))) for t in (turn, other)], ""
 
 
