@@ -20,6 +20,7 @@ class ActionRecord:
     robot_time_s: float
     phase_times_s: dict
     folding: bool = False  # taken after the fold instruction was registered (a move before a fold line)
+    label: str = ""  # what the tree calls this use of the primitive (RunPrimitive's 'label' port), e.g. "turn"
 
     @property
     def executed(self) -> bool:

@@ -95,7 +95,8 @@ def run_episode(tree_spec: TreeSpec, ctx: EpisodeContext, cfg: RunConfig) -> Epi
             m.ticks = tick + 1
             if cfg.events is not None and len(m.actions) > n_seen:
                 for a in m.actions[n_seen:]:
-                    cfg.events(f"  t={a.start_s - m.start_s:7.1f} s  {a.primitive:<15} {a.status:<12} "
+                    name = f"{a.primitive} ({a.label})" if a.label else a.primitive
+                    cfg.events(f"  t={a.start_s - m.start_s:7.1f} s  {name:<15} {a.status:<12} "
                                f"{a.robot_time_s:5.1f} s  coverage before {m.coverage[-1] if m.coverage else float('nan'):.2f}"
                                + (f"  {a.reason[:110]}" if a.reason else ""))
                 n_seen = len(m.actions)

@@ -78,11 +78,11 @@ def test_go_home_recovers_only_when_needed(away, tmp_path):
 
 
 
-def run_tree_file(name: str, ctx, max_ticks: int = 400):
-    """Tick trees/<name>.yaml on ``ctx`` until it stops; returns its root."""
+def run_tree_file(name: str, ctx, max_ticks: int = 400, params: dict | None = None):
+    """Tick trees/<name>.yaml (with tree ``params``) on ``ctx`` until it stops; returns its root."""
     from executive.loader import load_tree
 
-    root = build_tree(load_tree(ROOT / f"trees/{name}.yaml"))
+    root = build_tree(load_tree(ROOT / f"trees/{name}.yaml", params))
     tree = py_trees.trees.BehaviourTree(root)
     tree.setup(context=ctx)
     for _ in range(max_ticks):
@@ -92,8 +92,8 @@ def run_tree_file(name: str, ctx, max_ticks: int = 400):
     return root
 
 
-def run_fold_lines(ctx, max_ticks: int = 300):
-    return run_tree_file("fold_lines", ctx, max_ticks)
+def run_fold_lines(ctx, max_ticks: int = 300, params: dict | None = None):
+    return run_tree_file("fold_lines", ctx, max_ticks, params)
 
 @pytest.mark.parametrize("outcomes,runs,folded", [
     (["unreachable", "ok", "ok"], [None, 0, None], True),  # line 1: bimanual refused, one arm (middle) ok
@@ -347,3 +347,21 @@ def test_a_garment_too_deep_for_folding_is_turned_first_and_seen_again(turn, out
         assert runs[0].details["turn_rad"] == pytest.approx(-1.5708)
     assert order == [("register", 1 + moves)]  # HomeBeforeFold's capture, then the one after the turn
     assert all(a.folding for a in ctx.metrics.actions if a.primitive == "move")  # the turn is not smoothing
+    # ... and the record names it, so `executive run` prints "move (turn)" and the bench's episodes keep the label
+    assert [a.label for a in ctx.metrics.actions if a.primitive == "move"] == ["turn"] * moves
+
+
+@pytest.mark.parametrize("tree", ["fold_lines", "instruction_fold", "fling_to_fold"])
+def test_the_turn_before_folding_can_be_switched_off_by_a_tree_param(tree):
+    from executive.loader import load_tree
+
+    assert load_tree(ROOT / f"trees/{tree}.yaml").params["turn_before_fold"] is True
+    if tree != "fold_lines":
+        return
+    from executive_fakes import FakePerception
+
+    perception = FakePerception(lines=1, turn=(True,))
+    ctx = make_ctx(skills=fake_skills({"move": ["ok"]}, ticks=1), perception=perception)
+    root = run_fold_lines(ctx, params={"turn_before_fold": False})
+    assert root.status == Status.SUCCESS and ctx.metrics.folded
+    assert ctx.skills["move"].runs == []  # a turn was there to plan, but the tree folded the garment as it lay

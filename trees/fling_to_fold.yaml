@@ -5,6 +5,7 @@ doc: >
 params:
   horizon: {default: 10, doc: "H"}
   instruction: {default: "", doc: "instruction for the lines after the F2F ('' = the episode's garment)"}
+  turn_before_fold: {default: true, doc: "turn the garment across the robot before folding when it lies deeper in x than the fold reach (false: fold as it lies)"}
 root:
   type: Sequence
   name: FlingToFold
@@ -19,4 +20,4 @@ root:
       file: fold_lines.yaml
       name: Fold
       remap: {observation: observation, mask: mask, coverage: coverage}
-      params: {instruction: $instruction}
+      params: {instruction: $instruction, turn_before_fold: $turn_before_fold}

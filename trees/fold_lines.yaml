@@ -9,6 +9,7 @@ params:
   max_fold_lines: {default: 6, doc: "upper bound on lines in one instruction"}
   fold_retries: {default: 2, doc: "retries of a fold line after a grasp failure"}
   fold_passes: {default: 3, doc: "folds of one line at most (a one-arm fold may leave part of it behind)"}
+  turn_before_fold: {default: true, doc: "turn the garment across the robot before folding when it lies deeper in x than the fold reach (false: fold as it lies)"}
 root:
   type: Sequence
   name: FoldLines
@@ -29,11 +30,11 @@ root:
         memory: true
         children:
           - {type: PlanTurnForFolding, name: PlanTurnForFolding, observation: "{observation}", mask: "{mask}",
-             action: "{turn_action}"}
+             enabled: $turn_before_fold, action: "{turn_action}"}
           - type: FailureIsSuccess
             name: SeeAgainAfterAnyTurn
             child: {type: RunPrimitive, name: RunTurnForFolding, action: "{turn_action}", primitive: move,
-                    result: "{turn_result}"}
+                    label: turn, result: "{turn_result}"}
           - {type: GoHome, name: HomeAfterTurn}
           - {type: CaptureObservation, name: CaptureAfterTurn, observation: "{observation}"}
           - {type: SegmentGarment, name: SegmentAfterTurn, observation: "{observation}", mask: "{mask}",

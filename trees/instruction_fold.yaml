@@ -3,6 +3,7 @@ doc: The paper's instruction fold. Smooth until Sufficiently Smoothed (or fail a
 params:
   horizon: {default: 10, doc: "H"}
   instruction: {default: "", doc: "fold instruction ('' = the episode's garment)"}
+  turn_before_fold: {default: true, doc: "turn the garment across the robot before folding when it lies deeper in x than the fold reach (false: fold as it lies)"}
 root:
   type: Sequence
   name: InstructionFold
@@ -17,4 +18,4 @@ root:
       file: fold_lines.yaml
       name: Fold
       remap: {observation: observation, mask: mask, coverage: coverage}
-      params: {instruction: $instruction}
+      params: {instruction: $instruction, turn_before_fold: $turn_before_fold}

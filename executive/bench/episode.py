@@ -163,7 +163,8 @@ def run_trial(trial: Trial) -> dict:
         rec["success"] = bool(m.folded and within_h and (rule_ok if "error" not in rec["fold_rule"] else
                                                           rec["fold_rule"]["error"].startswith("no ground truth")))
         rec["actions"] = [{"primitive": a["primitive"], "status": a["status"], "robot_time_s": a["robot_time_s"],
-                           "reason": a["reason"], "folding": bool(a.get("folding", False))} for a in rec["actions"]]
+                           "reason": a["reason"], "folding": bool(a.get("folding", False)),
+                           **({"label": a["label"]} if a.get("label") else {})} for a in rec["actions"]]
         rec["smoothing_actions_executed"] = executed_smoothing_actions(rec["actions"])
     except Exception as e:  # recorded, reported, left out of the statistics
         rec.update(status="ERROR", success=False, failure=f"{type(e).__name__}: {e}",

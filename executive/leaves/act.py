@@ -92,7 +92,9 @@ class RunPrimitive(WorldJob):
 
     PORT_CHOICES = {"primitive": PRIMITIVES + ("",)}
     INPUT_PORTS = {"action": port(ActionLike, "the action to execute", required=False),
-                   "primitive": port(str, "skill to run; '' = the action's own primitive", default="")}
+                   "primitive": port(str, "skill to run; '' = the action's own primitive", default=""),
+                   "label": port(str, "what this use of the primitive is called in logs, e.g. 'turn' for a move",
+                                 default="")}
     OUTPUT_PORTS = {"result": port(SkillResult, "what the skill reported")}
 
     def connect(self) -> None:
@@ -118,13 +120,15 @@ class RunPrimitive(WorldJob):
         res = dataclasses.replace(res, primitive=self.primitive)
         self.out("result", res)
         m = self.ctx.metrics
+        label = self.inp("label")
         m.add_action(ActionRecord(self.primitive, res.status, res.reason, self._t0,
-                                  res.robot_time_s or self.ctx.now() - self._t0, dict(res.phase_times_s)))
+                                  res.robot_time_s or self.ctx.now() - self._t0, dict(res.phase_times_s), label=label))
         self.recorder.log_skill(self.primitive, res)
+        name = f"{self.primitive} ({label})" if label else self.primitive
         if res.ok:
-            self.feedback_message = f"{self.primitive} ok in {res.robot_time_s:.1f} s robot time"
+            self.feedback_message = f"{name} ok in {res.robot_time_s:.1f} s robot time"
             return Status.SUCCESS
-        return self.fail(f"{self.primitive} {res.status}" + (f": {res.reason}" if res.reason else ""))
+        return self.fail(f"{name} {res.status}" + (f": {res.reason}" if res.reason else ""))
 
 
 @leaf

@@ -119,10 +119,13 @@ class PlanTurnForFolding(_NeedsPerception):
     it about its centre would make it shallower (a towel lying along x), a two-arm move that lays its long axis
     across the robot. FAILURE (with the reason) when no turn is needed."""
 
-    INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask")}
+    INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask"),
+                   "enabled": port(bool, "false: never turn (FAILURE, the garment is folded as it lies)", default=True)}
     OUTPUT_PORTS = {"action": port(ActionLike, "the planned turning move")}
 
     def step(self) -> Status:
+        if not self.inp("enabled"):
+            return self.fail("no turn: turning before folding is off (turn_before_fold: false)")
         try:
             action = self.ctx.perception.turn_for_folding_action(self.inp("mask"), self.inp("observation"))
         except ValueError as e:
