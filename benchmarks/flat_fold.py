@@ -1,0 +1,120 @@
+"""Folding a garment that already lies flat, judged by the bench's fold-success rule: the ceiling of the fold alone.
+
+    python benchmarks/flat_fold.py [--garment towel] [--poses 12] [--seed 7] [--fold-param NAME=VALUE ...]
+
+The garment is laid flat at ``--poses`` poses drawn from ``--seed`` (x 0.40-0.48 m, y -0.05-0.05 m, yaw -0.08-0.08
+rad: what a smoothing policy hands over at its best), then ``skills.instruction_fold.fold_instruction`` folds its own
+instruction (the turn, the move before a line and the single-arm fallbacks included, as in the trees) and
+``executive.bench.episode.judge`` applies the rule (IoU >= 0.70 with the ideal fold, every keypoint within 6 cm, no
+node above 6 cm). ``--fold-param`` overrides a ``skills.fold.FoldParams`` field for a comparison. Prints a row per
+pose, and as the LAST line one JSON object: pass count, the medians of IoU, worst keypoint and highest node, how
+many poses fail each criterion, robot and wall time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+RANGES = {"x": (0.40, 0.48), "y": (-0.05, 0.05), "yaw": (-0.08, 0.08)}
+
+
+def poses(n: int, seed: int) -> list[tuple[float, float, float]]:
+    rng = np.random.default_rng(seed)
+    return [tuple(float(rng.uniform(*RANGES[k])) for k in ("x", "y", "yaw")) for _ in range(n)]
+
+
+def fold_params(pairs: list[str]):
+    from skills.fold import FoldParams
+
+    names = {f.name for f in dataclasses.fields(FoldParams)}
+    kw = {}
+    for p in pairs:
+        k, sep, v = p.partition("=")
+        if not sep or k not in names:
+            raise SystemExit(f"error: --fold-param {p!r}: expected NAME=VALUE with NAME one of {', '.join(sorted(names))}")
+        kw[k] = yaml.safe_load(v)
+    return dataclasses.replace(FoldParams(), **kw)
+
+
+def run_one(garment: str, pose, params, motion) -> dict:
+    from executive.adapters.perception import PerceptionFacade
+    from executive.bench.episode import judge
+    from skills import SkillContext
+    from skills.instruction_fold import fold_instruction
+    from world.garments import FlatPose
+    from world.sim import make_sim_world
+
+    world = make_sim_world(garment, seed=0)
+    try:
+        world.lay_flat(FlatPose(*pose))
+        ctx = SkillContext(robot=world.robot, motion=motion, world=world, garment=garment)
+        w0 = time.perf_counter()
+        rep = fold_instruction(ctx, garment, params)
+        verdict, _ = judge(world, PerceptionFacade(world, garment=garment), garment, garment, motion)
+        single = sum(1 for r in rep.lines if r.result is not None and r.result.plan is not None
+                     and len(r.result.plan.notes.get("arms", ())) == 1)
+        return {"pose": pose, "lines_ok": sum(r.ok for r in rep.lines), "lines": len(rep.lines),
+                "single_arm_lines": single, "turned": rep.turn is not None, "robot_s": rep.robot_time_s,
+                "wall_s": time.perf_counter() - w0, **{k: verdict.get(k) for k in ("success", "iou",
+                                                                                   "keypoint_err_max_m",
+                                                                                   "height_max_m", "error")},
+                "reasons": verdict.get("reasons", [])}
+    finally:
+        world.close()
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--garment", default="towel")
+    ap.add_argument("--poses", type=int, default=12)
+    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--fold-param", action="append", default=[], metavar="NAME=VALUE")
+    args = ap.parse_args()
+    import torch
+
+    torch.set_num_threads(1)
+    from skills.instruction_fold import InstructionFoldParams
+    from skills.planning import make_motion_backend
+
+    params = InstructionFoldParams(fold=fold_params(args.fold_param))
+    motion = make_motion_backend()
+    print(f"{'x':>5} {'y':>6} {'yaw':>6} {'lines':>6} {'1-arm':>5} {'IoU':>5} {'kp cm':>6} {'high cm':>7} "
+          f"{'robot s':>7} {'wall s':>6}  verdict")
+    rows = []
+    for pose in poses(args.poses, args.seed):
+        r = run_one(args.garment, pose, params, motion)
+        rows.append(r)
+        if r.get("error"):
+            print(f"{pose[0]:5.2f} {pose[1]:6.3f} {pose[2]:6.3f}  not judged: {r['error']}", flush=True)
+            continue
+        print(f"{pose[0]:5.2f} {pose[1]:6.3f} {pose[2]:6.3f} {r['lines_ok']:>3}/{r['lines']:<2} "
+              f"{r['single_arm_lines']:5d} {r['iou']:5.2f} {100 * r['keypoint_err_max_m']:6.1f} "
+              f"{100 * r['height_max_m']:7.1f} {r['robot_s']:7.1f} {r['wall_s']:6.1f}  "
+              + ("PASS" if r["success"] else "fail: " + "; ".join(r["reasons"])), flush=True)
+    judged = [r for r in rows if not r.get("error")]
+    med = (lambda k: round(statistics.median(r[k] for r in judged), 3)) if judged else (lambda k: None)
+    fails = lambda word: sum(any(word in s for s in r["reasons"]) for r in judged)  # noqa: E731
+    print(json.dumps({"garment": args.garment, "poses": len(rows), "judged": len(judged),
+                      "passed": sum(bool(r["success"]) for r in judged),
+                      "all_lines_folded": sum(r["lines_ok"] == r["lines"] for r in judged),
+                      "iou_median": med("iou"), "keypoint_err_m_median": med("keypoint_err_max_m"),
+                      "height_m_median": med("height_max_m"), "fail_iou": fails("IoU"),
+                      "fail_keypoint": fails("keypoint"), "fail_height": fails("resting"),
+                      "robot_s_median": med("robot_s"), "wall_s_median": med("wall_s"),
+                      "fold_params": dict(kv.split("=", 1) for kv in args.fold_param)}))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
