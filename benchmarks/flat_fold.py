@@ -1,12 +1,13 @@
 """Folding a garment that already lies flat, judged by the bench's fold-success rule: the ceiling of the fold alone.
 
-    python benchmarks/flat_fold.py [--garment towel] [--poses 12] [--seed 7] [--fold-param NAME=VALUE ...]
+    python benchmarks/flat_fold.py [--garment towel] [--poses 12] [--seed 7] [--fold-param NAME=VALUE ...] [--param NAME=VALUE ...]
 
 The garment is laid flat at ``--poses`` poses drawn from ``--seed`` (x 0.40-0.48 m, y -0.05-0.05 m, yaw -0.08-0.08
 rad: what a smoothing policy hands over at its best), then ``skills.instruction_fold.fold_instruction`` folds its own
 instruction (the turn, the move before a line and the single-arm fallbacks included, as in the trees) and
 ``executive.bench.episode.judge`` applies the rule (IoU >= 0.70 with the ideal fold, every keypoint within 6 cm, no
-node above 6 cm). ``--fold-param`` overrides a ``skills.fold.FoldParams`` field for a comparison. Prints a row per
+node above 6 cm). ``--fold-param`` / ``--param`` override a ``skills.fold.FoldParams`` / ``InstructionFoldParams`` field for a
+comparison. Prints a row per
 pose, and as the LAST line one JSON object: pass count, the medians of IoU, worst keypoint and highest node, how
 many poses fail each criterion, robot and wall time.
 """
@@ -34,17 +35,16 @@ def poses(n: int, seed: int) -> list[tuple[float, float, float]]:
     return [tuple(float(rng.uniform(*RANGES[k])) for k in ("x", "y", "yaw")) for _ in range(n)]
 
 
-def fold_params(pairs: list[str]):
-    from skills.fold import FoldParams
-
-    names = {f.name for f in dataclasses.fields(FoldParams)}
+def overrides(cls, pairs: list[str], flag: str):
+    """``cls()`` with NAME=VALUE fields replaced (values read as YAML)."""
+    names = {f.name for f in dataclasses.fields(cls)}
     kw = {}
     for p in pairs:
         k, sep, v = p.partition("=")
         if not sep or k not in names:
-            raise SystemExit(f"error: --fold-param {p!r}: expected NAME=VALUE with NAME one of {', '.join(sorted(names))}")
+            raise SystemExit(f"error: {flag} {p!r}: expected NAME=VALUE with NAME one of {', '.join(sorted(names))}")
         kw[k] = yaml.safe_load(v)
-    return dataclasses.replace(FoldParams(), **kw)
+    return dataclasses.replace(cls(), **kw)
 
 
 def run_one(garment: str, pose, params, motion) -> dict:
@@ -65,7 +65,7 @@ def run_one(garment: str, pose, params, motion) -> dict:
         single = sum(1 for r in rep.lines if r.result is not None and r.result.plan is not None
                      and len(r.result.plan.notes.get("arms", ())) == 1)
         return {"pose": pose, "lines_ok": sum(r.ok for r in rep.lines), "lines": len(rep.lines),
-                "single_arm_lines": single, "turned": rep.turn is not None, "robot_s": rep.robot_time_s,
+                "single_arm_lines": single, "moves": sum(len(r.moves) for r in rep.lines), "turned": rep.turn is not None, "robot_s": rep.robot_time_s,
                 "wall_s": time.perf_counter() - w0, **{k: verdict.get(k) for k in ("success", "iou",
                                                                                    "keypoint_err_max_m",
                                                                                    "height_max_m", "error")},
@@ -79,15 +79,20 @@ def main() -> int:
     ap.add_argument("--garment", default="towel")
     ap.add_argument("--poses", type=int, default=12)
     ap.add_argument("--seed", type=int, default=7)
-    ap.add_argument("--fold-param", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--fold-param", action="append", default=[], metavar="NAME=VALUE",
+                    help="a skills.fold.FoldParams field")
+    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                    help="a skills.instruction_fold.InstructionFoldParams field")
     args = ap.parse_args()
     import torch
 
     torch.set_num_threads(1)
+    from skills.fold import FoldParams
     from skills.instruction_fold import InstructionFoldParams
     from skills.planning import make_motion_backend
 
-    params = InstructionFoldParams(fold=fold_params(args.fold_param))
+    params = dataclasses.replace(overrides(InstructionFoldParams, args.param, "--param"),
+                                 fold=overrides(FoldParams, args.fold_param, "--fold-param"))
     motion = make_motion_backend()
     print(f"{'x':>5} {'y':>6} {'yaw':>6} {'lines':>6} {'1-arm':>5} {'IoU':>5} {'kp cm':>6} {'high cm':>7} "
           f"{'robot s':>7} {'wall s':>6}  verdict")
@@ -112,7 +117,8 @@ def main() -> int:
                       "height_m_median": med("height_max_m"), "fail_iou": fails("IoU"),
                       "fail_keypoint": fails("keypoint"), "fail_height": fails("resting"),
                       "robot_s_median": med("robot_s"), "wall_s_median": med("wall_s"),
-                      "fold_params": dict(kv.split("=", 1) for kv in args.fold_param)}))
+                      "moves_median": med("moves"),
+                      "params": dict(kv.split("=", 1) for kv in args.param + args.fold_param)}))
     return 0
 
 

@@ -97,6 +97,9 @@ class Perception:
     def turn_for_folding_action(self, mask, obs):
         raise ValueError("no turn needed")
 
+    def side_move_for_fold_action(self, reg, i, mask, obs):
+        raise ValueError("no side move")
+
     def fold_part_area(self, reg, i, mask, obs):
         return 0
 

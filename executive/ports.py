@@ -173,6 +173,10 @@ class Perception(Protocol):
     def turn_for_folding_action(self, mask: np.ndarray, observation: Observation) -> ActionLike:
         ...  # primitive "move" (details["turn_rad"], ["centre_xy"]) laying the garment across the robot; ValueError if none
 
+    def side_move_for_fold_action(self, registration: Registration, index: int, mask: np.ndarray,
+                                  observation: Observation) -> ActionLike:
+        ...  # primitive "move" (details["shift_px"]) bringing a side fold toward the middle; ValueError if none needed
+
     def shift_for_fold_action(self, fold_action: ActionLike, mask: np.ndarray, observation: Observation) -> ActionLike:
         ...  # primitive "move" (details["shift_px"]) that brings an unplannable fold within reach; ValueError if none
 

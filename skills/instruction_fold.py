@@ -61,6 +61,14 @@ class InstructionFoldParams:
     turn_min_gain_m: float = 0.05
     turn_grasp_ratio: float = 0.33
     turn_centre_x_m: float | None = 0.40  # the turn also brings the centre to this x (None: stays), by <= 0.1 m
+    # a side fold (both picks on one side of the body: the towel's gate folds, picks at |y| ~ 0.2-0.27 m) is first
+    # moved sideways (y only, by at most side_fold_max_shift_m) until its nearer pick lies at this |y|; None: fold
+    # it as it lies. Measured from flat (benchmarks/flat_fold.py, towel, 12 poses): the fold rule passes 4/12 with
+    # 0.15 vs 0/12 without (highest node median 5.6 vs 6.4 cm, fails on height 3 vs 9; IoU median 0.69 vs 0.74),
+    # +13.7 s robot time per towel (two moves). The gates still fold one-armed (after the move the near pick lies
+    # at x ~ 0.28 m, beyond the far arm), but the one arm then carries its quarter near the body's middle.
+    side_fold_cross_y_m: float | None = 0.15
+    side_fold_max_shift_m: float = 0.12
     fold: FoldParams = FoldParams()
 
 
@@ -165,6 +173,16 @@ def fold_plan_params(obs):
     return PlanParams(reachable_quad=fold_reach_quad(obs))
 
 
+def side_fold_shift_m(y1: float, y2: float, params: InstructionFoldParams = InstructionFoldParams()) -> float:
+    """World-y shift (m) of the garment before a fold whose two picks lie at world y ``y1``, ``y2``: a side fold
+    (both on one side of the body) whose nearer pick lies beyond ``params.side_fold_cross_y_m`` is brought to it,
+    by at most ``side_fold_max_shift_m``; 0.0 for any other fold or when the rule is off."""
+    lim = params.side_fold_cross_y_m
+    if lim is None or y1 * y2 <= 0 or min(abs(y1), abs(y2)) <= lim:
+        return 0.0
+    return -float(np.sign(y1)) * min(min(abs(y1), abs(y2)) - lim, params.side_fold_max_shift_m)
+
+
 def fold_candidates(plan, index: int, obs) -> list[FoldAction]:
     """[bimanual, one arm at each pick] for perception's FoldPlan of line ``index``."""
     poses = [pose_from_pixel(u, v, None, obs, theta=a) for (u, v), a in zip(plan.picks, plan.angles)]
@@ -249,6 +267,32 @@ class InstructionFolder:
                 break
         return out
 
+    def side_shift_for(self, action: FoldAction) -> float:
+        """World-y shift (m) that brings a side fold's picks within ``side_fold_cross_y_m`` (0: none needed)."""
+        if action.pick_2 is None:
+            return 0.0
+        return side_fold_shift_m(action.pick_1.y, action.pick_2.y, self.params)
+
+    def plan_y_move(self, seg, obs, dy_m: float, inset_px: float = 4.0, side_px: float = 20.0) -> MoveAction | None:
+        """The move that drags the garment ``dy_m`` along world y: the hands hold its near and far edges on the
+        image column through the centroid (both near the body's middle, where each arm reaches; grasps on the side
+        facing the target would need the same cross reach the side fold lacks), pushing in toward the centroid."""
+        from perception.camera import direction_to_image_angle
+
+        c = np.asarray(seg.centroid, float)
+        poses = []
+        # far edge image-left of the centroid (the left arm), near edge image-right (the right arm): apart in y, so
+        # the two arms do not meet (both on the centroid's column collide)
+        for du, far in ((-side_px, True), (side_px, False)):
+            u = int(round(c[0] + du))
+            rows = np.nonzero(seg.mask[:, u])[0] if 0 <= u < seg.mask.shape[1] else np.zeros(0, int)
+            if len(rows) < 2 * inset_px + 2:
+                return None
+            v = float(rows[0]) + inset_px if far else float(rows[-1]) - inset_px
+            theta = float(direction_to_image_angle(c - np.array([u, v])))
+            poses.append(pose_from_pixel(u, v, None, obs, theta=theta))
+        return MoveAction(poses[0], poses[1], (0.0, float(dy_m)))
+
     def shift_for(self, action: FoldAction) -> float:
         """World-x shift (m) after no candidate planned: toward the robot if a pick is far, away if a place is near."""
         p = self.params
@@ -309,6 +353,22 @@ class InstructionFolder:
                     rep.message = f"no fold plan for line {i}: {plan.reason}"
                     break
                 cands = [self.clamp_places(c) for c in fold_candidates(plan, i, obs)]
+                dy = self.side_shift_for(cands[0]) if attempt == 0 else 0.0
+                action = self.plan_y_move(seg, obs, dy) if dy else None
+                if action is not None:  # a side fold beyond the far arm's reach: move the garment sideways first
+                    c0 = np.asarray(seg.centroid, float)
+                    res = Move().run(action, ctx)
+                    Home().run(HomeAction(), ctx)
+                    log.info("side fold, move by %.3f m in y: %s %s", dy, res.status, res.message[:200])
+                    rep.moves.append(res)
+                    obs, seg = _observe(ctx)
+                    du, dv = np.asarray(seg.centroid, float) - c0  # the lines follow the garment as it moved
+                    lines[i:] = [_shift_line(ln, float(du), float(dv)) for ln in lines[i:]]
+                    plan = plan_fold(seg, lines[i], fold_plan_params(obs))
+                    if not plan.ok:
+                        rep.message = f"no fold plan for line {i} after the side move: {plan.reason}"
+                        break
+                    cands = [self.clamp_places(c) for c in fold_candidates(plan, i, obs)]
                 rep.result = fold.run_first(cands, ctx)
                 if rep.result.ok and rep.result.details.get("candidate", 0) >= 1:
                     # one arm folded one pick: re-image and fold what is still on the fold side of the line

@@ -106,11 +106,12 @@ class FakeRegistration:
 
 
 class FakePerception:
-    def __init__(self, too_far=(), lines=2, fold_far=(), left=(), shift=(), turn=(), **_):
+    def __init__(self, too_far=(), lines=2, fold_far=(), left=(), shift=(), turn=(), side=(), **_):
         self.too_far_script, self.lines, self.calls = list(too_far), lines, 0
         self.fold_far_script, self.left_script, self.shifts = list(fold_far), list(left), []
         self.shift_script = list(shift)
         self.turn_script = list(turn)
+        self.side_script = list(side)  # per line: a side move before it (truthy) or none
         self.fold_plans = 0  # fold_action calls (one per plan of a line)
 
     def segment(self, obs):
@@ -139,6 +140,11 @@ class FakePerception:
             raise ValueError("no turn needed")
         return Action("move", (0.3, 0.0, 0.0), (0.5, 0.0, 0.0), 1.0,
                       details={"shift_xy": (0.0, 0.0), "turn_rad": -1.5708, "centre_xy": (0.4, 0.0)})
+
+    def side_move_for_fold_action(self, reg, index, mask, obs):
+        if not self.side_script or not self.side_script.pop(0):
+            raise ValueError("no side move")
+        return Action("move", (0.5, 0.1, 0.0), (0.3, -0.1, 0.0), 1.0, details={"shift_px": (25.0, 0.0)})
 
     def shift_for_fold_action(self, fold_action, mask, obs):
         if not self.shift_script or not self.shift_script.pop(0):

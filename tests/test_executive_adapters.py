@@ -223,3 +223,32 @@ def test_perception_facade_turns_a_towel_lying_along_x_with_the_other_sense_as_f
     seg, obs = rectangle_obs(0.42, 0.0, 0.50, 0.30, np.pi / 2)
     with pytest.raises(ValueError, match="no turn needed"):
         f.turn_for_folding_action(seg.mask, obs)
+
+
+def test_perception_facade_moves_a_side_fold_toward_the_middle_and_not_a_fold_across_the_body():
+    """The towel after its half fold (0.50 m along y, 0.15 m deep): the gate fold of its right quarter has both
+    picks at y ~ -0.24 m, so the garment is first moved left (+y) by at most 0.12 m; the fold along the strip's
+    long axis, picks on both sides of the body, needs no move."""
+    from types import SimpleNamespace
+
+    from perception.camera import world_to_pixel
+    from perception.types import FoldLine
+    from test_skills_turn import rectangle_obs
+
+    from executive.adapters.perception import FacadeRegistration
+
+    f = PerceptionFacade(None, garment="towel")
+    seg, obs = rectangle_obs(0.45, 0.0, 0.50, 0.15, np.pi / 2)
+    px = lambda x, y: tuple(map(float, world_to_pixel(np.array([[x, y, 0.0]]), obs.intrinsics,  # noqa: E731
+                                                      obs.T_world_camera)[0]))
+    gates = [FoldLine(px(0.30, -0.125), px(0.60, -0.125)), FoldLine(px(0.60, -0.125), px(0.30, -0.125))]
+    reg = FacadeRegistration(SimpleNamespace(name="towel"), None, 0, gates + [FoldLine(px(0.45, 0.3), px(0.45, -0.3))])
+    right = [i for i in (0, 1) if f.fold_action(reg, i, seg.mask, obs).pose_1.y < -0.15]
+    assert len(right) == 1  # the line whose fold part is the right quarter (the other folds the rest over it)
+    a = f.side_move_for_fold_action(reg, right[0], seg.mask, obs)
+    assert a.primitive == "move" and a.details["shift_xy"][0] == 0.0
+    assert 0.07 <= a.details["shift_xy"][1] <= 0.12
+    du, dv = a.details["shift_px"]
+    assert abs(dv) < 0.5 and du < -10  # +y is image-left
+    with pytest.raises(ValueError, match="no side move"):
+        f.side_move_for_fold_action(reg, 2, seg.mask, obs)

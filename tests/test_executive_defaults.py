@@ -351,6 +351,22 @@ def test_a_garment_too_deep_for_folding_is_turned_first_and_seen_again(turn, out
     assert [a.label for a in ctx.metrics.actions if a.primitive == "move"] == ["turn"] * moves
 
 
+@pytest.mark.parametrize("enabled", [True, False])
+def test_a_side_fold_is_moved_toward_the_middle_first_and_its_lines_follow(enabled):
+    """Line 0 needs no side move, line 1 does: one labelled move before line 1, the lines from 1 on shifted by its
+    image shift; with side_move_before_fold: false neither."""
+    from executive_fakes import FakePerception
+
+    perception = FakePerception(lines=2, side=(False, True))
+    ctx = make_ctx(skills=fake_skills({"move": ["ok"]}, ticks=1), perception=perception)
+    root = run_fold_lines(ctx, params={"side_move_before_fold": enabled})
+    assert root.status == Status.SUCCESS and ctx.metrics.folded
+    moves = [a for a in ctx.metrics.actions if a.primitive == "move"]
+    assert [a.label for a in moves] == (["side_move"] if enabled else [])
+    assert perception.shifts == ([(1, (25.0, 0.0))] if enabled else [])
+    assert all(a.folding for a in moves)
+
+
 @pytest.mark.parametrize("tree", ["fold_lines", "instruction_fold", "fling_to_fold"])
 def test_the_turn_before_folding_can_be_switched_off_by_a_tree_param(tree):
     from executive.loader import load_tree

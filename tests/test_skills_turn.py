@@ -120,3 +120,42 @@ def test_a_flat_tshirt_is_turned_only_when_it_lies_askew(yaw, turns):
     assert bool(found) == turns, why
     if turns:
         assert found[0].turn_rad == pytest.approx(-yaw, abs=np.radians(4))
+
+
+# --- the sideways move before a side fold (InstructionFoldParams.side_fold_cross_y_m) -----------------------------
+
+def _fold(y1, y2, x1=0.40, x2=0.52):
+    from skills.fold import FoldAction
+
+    return FoldAction(PlanarPose(x1, y1, 0.0, 0.0), PlanarPose(x1, 0.0, 0.0, 0.0), PlanarPose(x2, y2, 0.0, 0.0),
+                      PlanarPose(x2, 0.0, 0.0, 0.0), 1)
+
+
+@pytest.mark.parametrize("y1,y2,lim,expected", [
+    (0.25, 0.26, 0.15, -0.10),   # both picks left of the body: move the garment right until the nearer is at 0.15
+    (-0.22, -0.25, 0.15, 0.07),  # both right: move left
+    (0.25, -0.25, 0.15, 0.0),    # a fold across the body: each arm on its side, nothing to do
+    (0.12, 0.30, 0.15, 0.0),     # the nearer pick is already within the far arm's reach
+    (0.40, 0.45, 0.15, -0.12),   # capped at side_fold_max_shift_m
+    (0.25, 0.26, None, 0.0),     # off
+])
+def test_a_side_fold_beyond_the_far_arms_reach_asks_for_a_sideways_move(y1, y2, lim, expected):
+    from skills.instruction_fold import InstructionFolder
+
+    folder = InstructionFolder(InstructionFoldParams(side_fold_cross_y_m=lim))
+    assert folder.side_shift_for(_fold(y1, y2)) == pytest.approx(expected, abs=1e-9)
+
+
+def test_the_sideways_move_holds_the_near_and_far_edges_apart_in_y():
+    """Both hands near the body's middle (the arms reach there), the left hand image-left on the far edge, the right
+    image-right on the near edge; the garment is carried by the asked shift along y only."""
+    from skills.instruction_fold import InstructionFolder
+
+    seg, obs = rectangle_obs(0.45, 0.0, 0.50, 0.15, np.pi / 2)  # the towel after its half fold
+    m = InstructionFolder().plan_y_move(seg, obs, -0.10)
+    assert m is not None and m.shift_xy == (0.0, -0.10) and m.turn_rad == 0.0
+    far, near = m.pose_1, m.pose_2
+    assert far.x == pytest.approx(0.45 + 0.075, abs=0.02) and near.x == pytest.approx(0.45 - 0.075, abs=0.02)
+    assert far.y > 0.03 and near.y < -0.03 and max(abs(far.y), abs(near.y)) < 0.1
+    # pushing in toward the centre: a far-edge grasp's tool points toward the robot and vice versa
+    assert np.cos(far.yaw - near.yaw) < -0.9

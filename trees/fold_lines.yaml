@@ -9,6 +9,7 @@ params:
   max_fold_lines: {default: 6, doc: "upper bound on lines in one instruction"}
   fold_retries: {default: 2, doc: "retries of a fold line after a grasp failure"}
   fold_passes: {default: 3, doc: "folds of one line at most (a one-arm fold may leave part of it behind)"}
+  side_move_before_fold: {default: true, doc: "move a side fold (both picks on one side of the body) toward the middle first (false: fold it where it lies)"}
   turn_before_fold: {default: true, doc: "turn the garment across the robot before folding when it lies deeper in x than the fold reach (false: fold as it lies)"}
 root:
   type: Sequence
@@ -74,6 +75,23 @@ root:
                        result: "{move_result}"}
                     - {type: ShiftFoldLines, name: LinesFollowTheGarment, registration: "{registration}",
                        fold_index: "{fold_index}", action: "{move_action}", shifted: "{registration}"}
+              - type: FailureIsSuccess
+                name: MoveSidewaysBeforeSideFold
+                doc: >
+                  a side fold (both picks on one side of the body, the towel's gate folds) first moves the garment
+                  toward the middle, y only; the lines follow it
+                child:
+                  type: Sequence
+                  name: SideMove
+                  memory: true
+                  children:
+                    - {type: PlanSideMoveForFold, name: PlanSideMoveForFold, observation: "{observation}",
+                       mask: "{mask}", registration: "{registration}", fold_index: "{fold_index}",
+                       enabled: $side_move_before_fold, action: "{side_action}"}
+                    - {type: RunPrimitive, name: RunSideMove, action: "{side_action}", primitive: move,
+                       label: side_move, result: "{move_result}"}
+                    - {type: ShiftFoldLines, name: LinesFollowTheSideMove, registration: "{registration}",
+                       fold_index: "{fold_index}", action: "{side_action}", shifted: "{registration}"}
               - type: Retry
                 name: FoldPasses
                 doc: >

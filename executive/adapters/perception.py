@@ -153,6 +153,32 @@ class PerceptionFacade:
         return Action("move", m.pose_1, m.pose_2, 1.0, details={
             "shift_xy": m.shift_xy, "turn_rad": m.turn_rad, "centre_xy": m.centre_xy, "fallbacks": list(turns[1:])})
 
+    def side_move_for_fold_action(self, registration: FacadeRegistration, index: int, mask, obs) -> Action:
+        """Before a side fold (both picks of line ``index`` on one side of the body, beyond
+        ``InstructionFoldParams.side_fold_cross_y_m``): the y-only move that brings them toward the middle; its
+        details carry the planned image shift the lines follow. ValueError saying why none is needed."""
+        from perception.camera import world_to_pixel
+        from skills.instruction_fold import InstructionFolder, side_fold_shift_m
+        from skills.pixels import xy_from_pixel
+
+        fold = self.fold_action(registration, index, mask, obs)
+        if fold.primitive != "fold" or fold.pose_2 is None:
+            raise ValueError("no side move: not a two-pick fold")
+        folder = InstructionFolder()
+        y1, y2 = float(fold.pose_1.y), float(fold.pose_2.y)
+        dy = side_fold_shift_m(y1, y2, folder.params)
+        if dy == 0.0:
+            raise ValueError(f"no side move: picks at y = {y1:.2f}, {y2:.2f} m (not both beyond "
+                             f"{folder.params.side_fold_cross_y_m} m on one side)")
+        seg = self._seg_of(mask, obs)
+        m = folder.plan_y_move(seg, obs, dy)
+        if m is None:
+            raise ValueError("no side move plan: the mask's column through its centroid is too short")
+        c = np.array(xy_from_pixel(*seg.centroid, obs))
+        P = world_to_pixel(np.array([[c[0], c[1], 0.04], [c[0], c[1] + dy, 0.04]]), obs.intrinsics, obs.T_world_camera)
+        return Action("move", m.pose_1, m.pose_2, 1.0, details={"shift_xy": m.shift_xy,
+                                                                 "shift_px": tuple(map(float, P[1] - P[0]))})
+
     def shift_for_fold_action(self, fold_action, mask, obs) -> Action:
         """No fold candidate planned: a 5 cm x-only move of the garment, toward the robot when a pick lies beyond
         x = 0.52 m, away when a place is nearer than 0.24 m (skills.instruction_fold's shift)."""

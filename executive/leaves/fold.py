@@ -138,6 +138,24 @@ class PlanTurnForFolding(_NeedsPerception):
 
 
 @leaf
+class PlanSideMoveForFold(_NeedsPerception):
+    """Before a side fold (both picks of the line on one side of the body, the towel's gate folds): plan the y-only
+    move that brings the garment toward the middle (skills.instruction_fold.side_fold_shift_m); FAILURE saying why
+    when none is needed. The action's details carry the image shift the fold lines must follow."""
+
+    INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask"),
+                   "registration": port(object, "registered instruction"), "fold_index": port(int, "next line"),
+                   "enabled": port(bool, "false: never move before a side fold", default=True)}
+    OUTPUT_PORTS = {"action": port(ActionLike, "the planned sideways move")}
+
+    def step(self) -> Status:
+        if not self.inp("enabled"):
+            return self.fail("no side move: off (side_move_before_fold: false)")
+        return _planned_move(self, "side move before the fold", lambda p: p.side_move_for_fold_action(
+            self.inp("registration"), self.inp("fold_index"), self.inp("mask"), self.inp("observation")))
+
+
+@leaf
 class PlanShiftForFold(_NeedsPerception):
     """No fold candidate planned: plan a 5 cm x-only move of the garment, toward the robot when a pick is too far,
     away when a place is too near (the reference's fold move; FAILURE when neither applies)."""
