@@ -274,9 +274,11 @@ class InstructionFolder:
         return side_fold_shift_m(action.pick_1.y, action.pick_2.y, self.params)
 
     def plan_y_move(self, seg, obs, dy_m: float, inset_px: float = 4.0, side_px: float = 20.0) -> MoveAction | None:
-        """The move that drags the garment ``dy_m`` along world y: the hands hold its near and far edges on the
-        image column through the centroid (both near the body's middle, where each arm reaches; grasps on the side
-        facing the target would need the same cross reach the side fold lacks), pushing in toward the centroid."""
+        """The move that drags the garment ``dy_m`` along world y (None when the mask is too thin to hold): the
+        hands hold its far and near edges ``side_px`` either side of the centroid's image column (near the body's
+        middle, where each arm reaches; grasps on the side facing the target would need the cross reach the side
+        fold lacks), pushing in toward the centroid. The skills loop then shifts the lines by the centroid's
+        measured image shift; the tree (``PlanSideMoveForFold``) by the planned one, as after its other moves."""
         from perception.camera import direction_to_image_angle
 
         c = np.asarray(seg.centroid, float)
