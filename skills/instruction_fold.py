@@ -61,12 +61,14 @@ class InstructionFoldParams:
     turn_min_gain_m: float = 0.05
     turn_grasp_ratio: float = 0.33
     turn_centre_x_m: float | None = 0.40  # the turn also brings the centre to this x (None: stays), by <= 0.1 m
-    # a side fold (both picks on one side of the body: the towel's gate folds, picks at |y| ~ 0.2-0.27 m) is first
-    # moved sideways (y only, by at most side_fold_max_shift_m) until its nearer pick lies at this |y|; None: fold
-    # it as it lies. Measured from flat (benchmarks/flat_fold.py, towel, 12 poses): the fold rule passes 4/12 with
-    # 0.15 vs 0/12 without (highest node median 5.6 vs 6.4 cm, fails on height 3 vs 9; IoU median 0.69 vs 0.74),
-    # +13.7 s robot time per towel (two moves). The gates still fold one-armed (after the move the near pick lies
-    # at x ~ 0.28 m, beyond the far arm), but the one arm then carries its quarter near the body's middle.
+    # side_move_before_fold: a side fold (both picks on one side of the body: the towel's gate folds, picks at
+    # |y| ~ 0.2-0.27 m) is first moved sideways (y only, by at most side_fold_max_shift_m) until its nearer pick lies
+    # at side_fold_cross_y_m. Measured from flat (benchmarks/flat_fold.py, towel, 12 poses): the fold rule passes
+    # 4/12 with it vs 0/12 without (highest node median 5.6 vs 6.4 cm; IoU median 0.69 vs 0.74), +13.7 s robot time
+    # per towel; but in towel episodes (bench, 15 seeds) 0/15 vs 1/15 without, +9.4 s: off by default until a
+    # larger comparison shows it helps (docs/evaluation.md, seventh session). The tree's switch is its param
+    # side_move_before_fold; side_fold_cross_y_m = None turns the rule off everywhere.
+    side_move_before_fold: bool = False
     side_fold_cross_y_m: float | None = 0.15
     side_fold_max_shift_m: float = 0.12
     fold: FoldParams = FoldParams()
@@ -355,7 +357,7 @@ class InstructionFolder:
                     rep.message = f"no fold plan for line {i}: {plan.reason}"
                     break
                 cands = [self.clamp_places(c) for c in fold_candidates(plan, i, obs)]
-                dy = self.side_shift_for(cands[0]) if attempt == 0 else 0.0
+                dy = self.side_shift_for(cands[0]) if attempt == 0 and p.side_move_before_fold else 0.0
                 action = self.plan_y_move(seg, obs, dy) if dy else None
                 if action is not None:  # a side fold beyond the far arm's reach: move the garment sideways first
                     c0 = np.asarray(seg.centroid, float)

@@ -371,7 +371,9 @@ def test_a_side_fold_is_moved_toward_the_middle_first_and_its_lines_follow(enabl
 def test_the_turn_before_folding_can_be_switched_off_by_a_tree_param(tree):
     from executive.loader import load_tree
 
-    assert load_tree(ROOT / f"trees/{tree}.yaml").params["turn_before_fold"] is True
+    params = load_tree(ROOT / f"trees/{tree}.yaml").params
+    assert params["turn_before_fold"] is True
+    assert params["side_move_before_fold"] is False  # measured: no gain in towel episodes yet (docs/evaluation.md)
     if tree != "fold_lines":
         return
     from executive_fakes import FakePerception

@@ -145,7 +145,7 @@ class PlanSideMoveForFold(_NeedsPerception):
 
     INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask"),
                    "registration": port(object, "registered instruction"), "fold_index": port(int, "next line"),
-                   "enabled": port(bool, "false: never move before a side fold", default=True)}
+                   "enabled": port(bool, "false: never move before a side fold (the trees' default)", default=True)}
     OUTPUT_PORTS = {"action": port(ActionLike, "the planned sideways move")}
 
     def step(self) -> Status:
