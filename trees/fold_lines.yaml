@@ -79,7 +79,8 @@ root:
                 name: MoveSidewaysBeforeSideFold
                 doc: >
                   a side fold (both picks on one side of the body, the towel's gate folds) first moves the garment
-                  toward the middle, y only; the lines follow it
+                  toward the middle, y only; the lines follow it. Planned on this line's image: after a move for
+                  folding above, that image is from before the move (off by default; docs/evaluation.md)
                 child:
                   type: Sequence
                   name: SideMove
