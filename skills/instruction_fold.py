@@ -65,8 +65,8 @@ class InstructionFoldParams:
     # |y| ~ 0.2-0.27 m) is first moved sideways (y only, by at most side_fold_max_shift_m) until its nearer pick lies
     # at side_fold_cross_y_m. Measured from flat (benchmarks/flat_fold.py, towel, 12 poses): the fold rule passes
     # 4/12 with it vs 0/12 without (highest node median 5.6 vs 6.4 cm; IoU median 0.69 vs 0.74), +13.7 s robot time
-    # per towel; but in towel episodes (bench, 15 seeds) 0/15 vs 1/15 without, +9.4 s: off by default until a
-    # larger comparison shows it helps (docs/evaluation.md, seventh session). The tree's switch is its param
+    # per towel; but in towel episodes (experiments/side_move.yaml and the bench, seeds 0-29) 2/30 with it and 2/30
+    # without, +9-17 s: off by default (docs/evaluation.md, seventh session). The tree's switch is its param
     # side_move_before_fold; side_fold_cross_y_m = None turns the rule off everywhere.
     side_move_before_fold: bool = False
     side_fold_cross_y_m: float | None = 0.15

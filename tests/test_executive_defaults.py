@@ -373,7 +373,7 @@ def test_the_turn_before_folding_can_be_switched_off_by_a_tree_param(tree):
 
     params = load_tree(ROOT / f"trees/{tree}.yaml").params
     assert params["turn_before_fold"] is True
-    assert params["side_move_before_fold"] is False  # measured: no gain in towel episodes yet (docs/evaluation.md)
+    assert params["side_move_before_fold"] is False  # measured: no gain in towel episodes (docs/evaluation.md)
     if tree != "fold_lines":
         return
     from executive_fakes import FakePerception

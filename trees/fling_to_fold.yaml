@@ -5,7 +5,7 @@ doc: >
 params:
   horizon: {default: 10, doc: "H"}
   instruction: {default: "", doc: "instruction for the lines after the F2F ('' = the episode's garment)"}
-  side_move_before_fold: {default: false, doc: "move a side fold (both picks on one side of the body) toward the middle first (measured: helps from flat, not yet in episodes; docs/evaluation.md)"}
+  side_move_before_fold: {default: false, doc: "move a side fold (both picks on one side of the body) toward the middle first (measured: helps from flat, not in towel episodes; docs/evaluation.md)"}
   turn_before_fold: {default: true, doc: "turn the garment across the robot before folding when it lies deeper in x than the fold reach (false: fold as it lies)"}
 root:
   type: Sequence

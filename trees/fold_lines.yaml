@@ -9,7 +9,7 @@ params:
   max_fold_lines: {default: 6, doc: "upper bound on lines in one instruction"}
   fold_retries: {default: 2, doc: "retries of a fold line after a grasp failure"}
   fold_passes: {default: 3, doc: "folds of one line at most (a one-arm fold may leave part of it behind)"}
-  side_move_before_fold: {default: false, doc: "move a side fold (both picks on one side of the body) toward the middle first (measured: helps from flat, not yet in episodes; docs/evaluation.md)"}
+  side_move_before_fold: {default: false, doc: "move a side fold (both picks on one side of the body) toward the middle first (measured: helps from flat, not in towel episodes; docs/evaluation.md)"}
   turn_before_fold: {default: true, doc: "turn the garment across the robot before folding when it lies deeper in x than the fold reach (false: fold as it lies)"}
 root:
   type: Sequence
