@@ -173,7 +173,7 @@ class PerceptionFacade:
         seg = self._seg_of(mask, obs)
         m = folder.plan_y_move(seg, obs, dy)
         if m is None:
-            raise ValueError("no side move plan: the mask's column through its centroid is too short")
+            raise ValueError("no side move plan: the mask is too thin to hold beside its centroid's column")
         c = np.array(xy_from_pixel(*seg.centroid, obs))
         P = world_to_pixel(np.array([[c[0], c[1], 0.04], [c[0], c[1] + dy, 0.04]]), obs.intrinsics, obs.T_world_camera)
         return Action("move", m.pose_1, m.pose_2, 1.0, details={"shift_xy": m.shift_xy,
