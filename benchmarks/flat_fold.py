@@ -1,15 +1,17 @@
 """Folding a garment that already lies flat, judged by the bench's fold-success rule: the ceiling of the fold alone.
 
-    python benchmarks/flat_fold.py [--garment towel] [--poses 12] [--seed 7] [--fold-param NAME=VALUE ...] [--param NAME=VALUE ...]
+    python benchmarks/flat_fold.py [--garment towel] [--poses 12] [--seed 7] [--yaw-offset RAD]
+        [--fold-param NAME=VALUE ...] [--param NAME=VALUE ...] [--sim NAME=VALUE ...]
 
 The garment is laid flat at ``--poses`` poses drawn from ``--seed`` (x 0.40-0.48 m, y -0.05-0.05 m, yaw -0.08-0.08
-rad: what a smoothing policy hands over at its best), then ``skills.instruction_fold.fold_instruction`` folds its own
-instruction (the turn, the move before a line and the single-arm fallbacks included, as in the trees) and
-``executive.bench.episode.judge`` applies the rule (IoU >= 0.70 with the ideal fold, every keypoint within 6 cm, no
-node above 6 cm). ``--fold-param`` / ``--param`` override a ``skills.fold.FoldParams`` / ``InstructionFoldParams`` field for a
-comparison. Prints a row per
-pose, and as the LAST line one JSON object: pass count, the medians of IoU, worst keypoint and highest node, how
-many poses fail each criterion, robot and wall time.
+rad: what a smoothing policy hands over at its best; ``--yaw-offset`` turns every pose, e.g. by pi/2 so that the
+fold's turn runs first), then ``skills.instruction_fold.fold_instruction`` folds its own instruction (the turn, the
+move before a line and the single-arm fallbacks included, as in the trees) and ``executive.bench.episode.judge``
+applies the rule (IoU >= 0.70 with the ideal fold, every keypoint within 6 cm, no node above 6 cm). ``--fold-param``
+/ ``--param`` / ``--sim`` override a ``skills.fold.FoldParams`` / ``InstructionFoldParams`` /
+``world.sim.params.SimParams`` field for a comparison (``--sim self_collision=true``: folded layers rest on each
+other). Prints a row per pose, and as the LAST line one JSON object: pass count, the medians of IoU, worst keypoint
+and highest node, how many poses fail each criterion, robot and wall time.
 """
 
 from __future__ import annotations
@@ -30,9 +32,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 RANGES = {"x": (0.40, 0.48), "y": (-0.05, 0.05), "yaw": (-0.08, 0.08)}
 
 
-def poses(n: int, seed: int) -> list[tuple[float, float, float]]:
+def poses(n: int, seed: int, yaw_offset: float = 0.0) -> list[tuple[float, float, float]]:
     rng = np.random.default_rng(seed)
-    return [tuple(float(rng.uniform(*RANGES[k])) for k in ("x", "y", "yaw")) for _ in range(n)]
+    out = [tuple(float(rng.uniform(*RANGES[k])) for k in ("x", "y", "yaw")) for _ in range(n)]
+    return [(x, y, yaw + yaw_offset) for x, y, yaw in out]
 
 
 def overrides(cls, pairs: list[str], flag: str):
@@ -47,7 +50,7 @@ def overrides(cls, pairs: list[str], flag: str):
     return dataclasses.replace(cls(), **kw)
 
 
-def run_one(garment: str, pose, params, motion) -> dict:
+def run_one(garment: str, pose, params, motion, sim: dict | None = None) -> dict:
     from executive.adapters.perception import PerceptionFacade
     from executive.bench.episode import judge
     from skills import SkillContext
@@ -55,7 +58,7 @@ def run_one(garment: str, pose, params, motion) -> dict:
     from world.garments import FlatPose
     from world.sim import make_sim_world
 
-    world = make_sim_world(garment, seed=0)
+    world = make_sim_world(garment, seed=0, **(sim or {}))
     try:
         world.lay_flat(FlatPose(*pose))
         ctx = SkillContext(robot=world.robot, motion=motion, world=world, garment=garment)
@@ -79,10 +82,14 @@ def main() -> int:
     ap.add_argument("--garment", default="towel")
     ap.add_argument("--poses", type=int, default=12)
     ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--yaw-offset", type=float, default=0.0, metavar="RAD",
+                    help="added to every pose's yaw (1.5708: the garment lies along x and the fold turns it first)")
     ap.add_argument("--fold-param", action="append", default=[], metavar="NAME=VALUE",
                     help="a skills.fold.FoldParams field")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                     help="a skills.instruction_fold.InstructionFoldParams field")
+    ap.add_argument("--sim", action="append", default=[], metavar="NAME=VALUE",
+                    help="a world.sim.params.SimParams field (e.g. self_collision=true)")
     args = ap.parse_args()
     import torch
 
@@ -93,12 +100,16 @@ def main() -> int:
 
     params = dataclasses.replace(overrides(InstructionFoldParams, args.param, "--param"),
                                  fold=overrides(FoldParams, args.fold_param, "--fold-param"))
+    from world.sim.params import SimParams
+
+    sim = dataclasses.asdict(overrides(SimParams, args.sim, "--sim"))
+    sim = {k: v for k, v in sim.items() if v != getattr(SimParams(), k)}
     motion = make_motion_backend()
     print(f"{'x':>5} {'y':>6} {'yaw':>6} {'lines':>6} {'1-arm':>5} {'IoU':>5} {'kp cm':>6} {'high cm':>7} "
           f"{'robot s':>7} {'wall s':>6}  verdict")
     rows = []
-    for pose in poses(args.poses, args.seed):
-        r = run_one(args.garment, pose, params, motion)
+    for pose in poses(args.poses, args.seed, args.yaw_offset):
+        r = run_one(args.garment, pose, params, motion, sim)
         rows.append(r)
         if r.get("error"):
             print(f"{pose[0]:5.2f} {pose[1]:6.3f} {pose[2]:6.3f}  not judged: {r['error']}", flush=True)
@@ -118,7 +129,7 @@ def main() -> int:
                       "fail_keypoint": fails("keypoint"), "fail_height": fails("resting"),
                       "robot_s_median": med("robot_s"), "wall_s_median": med("wall_s"),
                       "moves_median": med("moves"),
-                      "params": dict(kv.split("=", 1) for kv in args.param + args.fold_param)}))
+                      "yaw_offset": args.yaw_offset, "params": dict(kv.split("=", 1) for kv in args.param + args.fold_param + args.sim)}))
     return 0
 
 

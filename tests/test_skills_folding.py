@@ -131,6 +131,40 @@ def test_tshirt_instruction_folds_all_three_lines():
 
 
 @pytest.mark.slow
+def test_the_side_move_drags_the_flat_towel_along_y_and_keeps_it_flat():
+    """The side move before a gate fold (``plan_y_move``, off by default) on the simulator: the towel's nodes move
+    by the asked shift along y, not along x, and it still lies flat."""
+    pytest.importorskip("placo")
+    pytest.importorskip("pybullet")
+    import torch
+
+    torch.set_num_threads(1)
+    from skills import Home, HomeAction, Move
+    from skills.instruction_fold import _observe
+    from skills.planning import make_motion_backend
+    from world.garments import FlatPose
+    from world.sim import make_sim_world
+
+    w = make_sim_world("towel", seed=0)
+    try:
+        w.lay_flat(FlatPose(0.40, 0.05, 0.0))  # 0.30 m deep in x, 0.50 m across
+        c = SkillContext(robot=w.robot, motion=make_motion_backend(), rng=np.random.default_rng(0), world=w)
+        obs, seg = _observe(c)
+        X0 = w.ground_truth.node_positions()
+        action = InstructionFolder().plan_y_move(seg, obs, -0.10)
+        assert action is not None
+        res = Move().run(action, c)
+        assert res.ok, res.message
+        Home().run(HomeAction(), c)
+        d = w.ground_truth.node_positions() - X0
+        assert np.median(d[:, 1]) == pytest.approx(-0.10, abs=0.03), np.median(d, axis=0)
+        assert abs(np.median(d[:, 0])) < 0.03
+        assert w.coverage() > 0.9
+    finally:
+        w.close()
+
+
+@pytest.mark.slow
 def test_two_second_fold_folds_the_flat_tshirt_on_the_mattress():
     pytest.importorskip("placo")
     pytest.importorskip("pybullet")
