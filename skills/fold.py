@@ -12,8 +12,8 @@ import numpy as np
 
 from skills.arms import assign_to_arm, require_in_workspace
 from skills.base import RETRYABLE, Skill, SkillContext
-from skills.geometry import arc, as_planar, PlanarPose, top_down
-from skills.grasp import PLACE_GRASP, GraspParams, grasp_waypoints, mirrored_held_place
+from skills.geometry import arc, as_planar, PlanarPose, tool, top_down
+from skills.grasp import PLACE_GRASP, GraspParams, GraspWaypoints, grasp_waypoints, mirrored_held_place
 from skills.errors import SkillFailure
 from skills.types import FULL_SPEED, MotionPlan, Speed
 
@@ -77,6 +77,12 @@ class FoldParams:
     # these offsets from the inward normal (rad, both arms turned alike, in this order). The push only has to pass
     # under the edge; measured: the t-shirt's right side fold (seed 0) plans at none of the exact normals.
     grasp_yaw_offsets_rad: tuple[float, ...] = (0.0, 0.35, -0.35, 0.7, -0.7)
+    # If still no bimanual pairing plans, roll the tool of the arm that reaches across the body (its pick on the
+    # other arm's side) about tool x by these angles (rad, in this order), for its grasp, carry and retreat: the
+    # reference's "reaching under the other arm" roll (optimize_angle_a_for_reachability: 0.45). Measured: the
+    # towel's gate folds (both picks at y ~ 0.27 m, the near one at x ~ 0.27 m) plan with the crossing arm rolled
+    # 0.25 rad, where every unrolled pairing only reaches self-colliding poses.
+    cross_roll_rad: tuple[float, ...] = ()
     # If no pairing plans, fold the two picks one after the other, each with the arm on its side of the body (both
     # with the same arm for a side fold). Off by default, measured: the first pick's fold drags the cloth from under
     # the second pick (its grasp closes on nothing), and the flat towel's three lines, which fold with the tree's
@@ -112,15 +118,29 @@ class Fold(Skill):
             pairings = [{arm: pairs[0]}]
         # every pairing at the inward normal first (the swapped pairing grasps as intended), then turned push-ins
         offsets = p.grasp_yaw_offsets_rad or (0.0,)
-        variants = [(by_arm, off) for off in offsets for by_arm in pairings]
+        variants = [(by_arm, off, 0.0) for off in offsets for by_arm in pairings]
+        # then the crossing arm rolled (at the inward normal): its carry is rolled too, so a rolled variant whose
+        # carry fails does not end the search the way an unrolled one does
+        rolls = [(by_arm, 0.0, roll) for roll in p.cross_roll_rad for by_arm in pairings
+                 if crossing_arms(by_arm)] if len(pairs) == 2 else []
+        attempt = lambda vs: [partial(self._plan_pairing, b, action, *v) for v in vs]  # noqa: E731
         try:
-            k, plan, first = b.first_that_plans(
-                [partial(self._plan_pairing, b, action, by_arm, off) for by_arm, off in variants], "fold pairing",
-                stop=lambda f: f.data.get("phase") != "grasp")  # the carry failed: other grasps would not help it
+            try:
+                k, plan, first = b.first_that_plans(
+                    attempt(variants), "fold pairing",
+                    stop=lambda f: f.data.get("phase") != "grasp")  # the carry failed: other grasps would not help
+            except SkillFailure as f:
+                if not rolls or f.reason not in RETRYABLE:
+                    raise
+                try:
+                    k, plan, _ = b.first_that_plans(attempt(rolls), "fold pairing, crossing arm rolled")
+                except SkillFailure:
+                    raise f from None
+                k, first, variants = len(variants) + k, f, variants + rolls
             if k:
-                by_arm, off = variants[k]
+                by_arm, off, roll = variants[k]
                 plan.notes.update(pairing_rejected=str(first)[:200], arms_swapped=by_arm is not pairings[0],
-                                  grasp_yaw_offset_rad=off)
+                                  grasp_yaw_offset_rad=off, cross_roll_rad=roll)
             return plan
         except SkillFailure as f:
             if len(pairs) < 2 or not p.one_arm_in_turn or f.reason not in RETRYABLE:
@@ -146,10 +166,12 @@ class Fold(Skill):
         b.plan.notes.update(arms=tuple(used))
         return b.plan
 
-    def _plan_pairing(self, b, action: FoldAction, by_arm: dict, yaw_offset: float = 0.0) -> MotionPlan:
+    def _plan_pairing(self, b, action: FoldAction, by_arm: dict, yaw_offset: float = 0.0,
+                      cross_roll: float = 0.0) -> MotionPlan:
         p = self.params
         h = self.approach_height(action.fold_index)
-        grasps = {arm: grasp_waypoints(replace(pick, yaw=pick.yaw + yaw_offset), p.grasp)
+        rolls = {arm: (cross_roll if arm in crossing_arms(by_arm) else 0.0) for arm in by_arm}
+        grasps = {arm: rolled(grasp_waypoints(replace(pick, yaw=pick.yaw + yaw_offset), p.grasp), rolls[arm])
                   for arm, (pick, _) in by_arm.items()}
         try:
             b.grasp(grasps, p.grasp, label="fold: grasp")
@@ -164,35 +186,55 @@ class Fold(Skill):
         turns = (False, True) if p.turn_wrist_fallback else (False,)
         variants = [(r, t, hk) for r in (p.arc_apex_ratio, *p.fallback_apex_ratios) for hk in heights for t in turns]
         k, _, first = b.first_that_plans(
-            [partial(self._carry_and_release, b, by_arm, grasps, hk, ratio, turn) for ratio, turn, hk in variants],
-            "fold carry variant")
+            [partial(self._carry_and_release, b, by_arm, grasps, hk, ratio, turn, rolls)
+             for ratio, turn, hk in variants], "fold carry variant")
         if k:
             ratio, turn, hk = variants[k]
             b.plan.notes.update(carry_variant=dict(arc_apex_ratio=ratio, turn_wrist=turn, approach_height_m=hk),
                                 carry_rejected=str(first)[:200])
         return b.plan
 
-    def _carry_and_release(self, b, by_arm: dict, grasps: dict, h: float, ratio: float, turn_wrist: bool) -> None:
+    def _carry_and_release(self, b, by_arm: dict, grasps: dict, h: float, ratio: float, turn_wrist: bool,
+                           rolls: dict | None = None) -> None:
         p = self.params
+        rolls = rolls or {}
         carry, goals, end_yaw = {}, {}, {}
         for arm, (pick, place) in by_arm.items():
             g = grasps[arm]
+            down = partial(_rolled_top_down, roll=rolls.get(arm, 0.0))
             yaw = float(np.arctan2(g.approach[1, 0], g.approach[0, 0]))  # the wrist keeps its pick yaw (reference)
             goal = goals[arm] = mirrored_held_place(pick, place, g) if p.compensate_push_in else place
             x, y, z = g.push[:3, 3]
             yaw_end = end_yaw[arm] = (np.pi if yaw >= 0 else -np.pi) if turn_wrist else yaw
-            start, over = top_down(x, y, z + h / 2, yaw), top_down(goal.x, goal.y, goal.z + h, yaw_end)
+            start, over = down(x, y, z + h / 2, yaw), down(goal.x, goal.y, goal.z + h, yaw_end)
             apex = ratio * float(np.linalg.norm(over[:2, 3] - start[:2, 3]))
             mid = arc(start, over, apex, n=p.arc_points) if apex > 0.005 else []
             if p.near_body_ceiling is not None:
                 x0, c0, slope = p.near_body_ceiling
                 for T in mid:
                     T[2, 3] = max(min(T[2, 3], c0 + slope * (T[0, 3] - x0)), over[2, 3])
-            carry[arm] = [start, *mid, over,
-                          top_down(goal.x, goal.y, goal.z + h / 2, yaw_end)]
+            carry[arm] = [start, *mid, over, down(goal.x, goal.y, goal.z + h / 2, yaw_end)]
         b.move("fold: carry over the line", p.carry_speed, **carry)
         for arm in by_arm:
             b.gripper(arm, False, label="release")
         b.wait(p.settle_after_release_s, "cloth settles")
-        up = {arm: top_down(max(g.x, p.retreat_min_x_m), g.y, g.z + h / 2 + p.retreat_up_m, end_yaw[arm]) for arm, g in goals.items()}
+        up = {arm: _rolled_top_down(max(g.x, p.retreat_min_x_m), g.y, g.z + h / 2 + p.retreat_up_m, end_yaw[arm],
+                                    rolls.get(arm, 0.0)) for arm, g in goals.items()}
         b.move("retreat up", FULL_SPEED, free_space=True, **up)
+
+
+def crossing_arms(by_arm: dict) -> tuple[str, ...]:
+    """The arms of a pairing ({arm: (pick, place)}) whose pick lies on the other arm's side of the body."""
+    return tuple(a for a, (pick, _) in by_arm.items() if (pick.y < 0) == (a == "left") and pick.y != 0)
+
+
+def rolled(g: GraspWaypoints, roll: float) -> GraspWaypoints:
+    """``g`` with every pose rolled about its tool x (the push-in direction: the TCP and the push stay)."""
+    if roll == 0.0:
+        return g
+    return GraspWaypoints(*(tool(T, a=roll) for T in (g.approach, g.tilt, g.push)), g.sign)
+
+
+def _rolled_top_down(x: float, y: float, z: float, yaw: float, roll: float = 0.0) -> np.ndarray:
+    T = top_down(x, y, z, yaw)
+    return tool(T, a=roll) if roll else T
