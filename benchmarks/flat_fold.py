@@ -1,6 +1,6 @@
 """Folding a garment that already lies flat, judged by the bench's fold-success rule: the ceiling of the fold alone.
 
-    python benchmarks/flat_fold.py [--garment towel] [--poses 12] [--seed 7] [--yaw-offset RAD]
+    python benchmarks/flat_fold.py [--garment towel] [--poses 12] [--seed 7] [--yaw-offset RAD] [--x-range LO HI]
         [--fold-param NAME=VALUE ...] [--param NAME=VALUE ...] [--sim NAME=VALUE ...]
 
 The garment is laid flat at ``--poses`` poses drawn from ``--seed`` (x 0.40-0.48 m, y -0.05-0.05 m, yaw -0.08-0.08
@@ -32,9 +32,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 RANGES = {"x": (0.40, 0.48), "y": (-0.05, 0.05), "yaw": (-0.08, 0.08)}
 
 
-def poses(n: int, seed: int, yaw_offset: float = 0.0) -> list[tuple[float, float, float]]:
+def poses(n: int, seed: int, yaw_offset: float = 0.0, x_range=None) -> list[tuple[float, float, float]]:
     rng = np.random.default_rng(seed)
-    out = [tuple(float(rng.uniform(*RANGES[k])) for k in ("x", "y", "yaw")) for _ in range(n)]
+    ranges = dict(RANGES, x=tuple(x_range or RANGES["x"]))
+    out = [tuple(float(rng.uniform(*ranges[k])) for k in ("x", "y", "yaw")) for _ in range(n)]
     return [(x, y, yaw + yaw_offset) for x, y, yaw in out]
 
 
@@ -55,6 +56,7 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None) -> dict
     from executive.bench.episode import judge
     from skills import SkillContext
     from skills.instruction_fold import fold_instruction
+    from world.errors import WorldError
     from world.garments import FlatPose
     from world.sim import make_sim_world
 
@@ -63,8 +65,11 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None) -> dict
         world.lay_flat(FlatPose(*pose))
         ctx = SkillContext(robot=world.robot, motion=motion, world=world, garment=garment)
         w0 = time.perf_counter()
-        rep = fold_instruction(ctx, garment, params)
-        verdict, _ = judge(world, PerceptionFacade(world, garment=garment), garment, garment, motion)
+        try:
+            rep = fold_instruction(ctx, garment, params)
+            verdict, _ = judge(world, PerceptionFacade(world, garment=garment), garment, garment, motion)
+        except WorldError as e:  # the cloth blew up (seen with --sim self_collision=true): this pose is not judged
+            return {"pose": pose, "error": f"{type(e).__name__}: {e}", "wall_s": time.perf_counter() - w0}
         single = sum(1 for r in rep.lines if r.result is not None and r.result.plan is not None
                      and len(r.result.plan.notes.get("arms", ())) == 1)
         return {"pose": pose, "lines_ok": sum(r.ok for r in rep.lines), "lines": len(rep.lines),
@@ -84,6 +89,7 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--yaw-offset", type=float, default=0.0, metavar="RAD",
                     help="added to every pose's yaw (1.5708: the garment lies along x and the fold turns it first)")
+    ap.add_argument("--x-range", type=float, nargs=2, metavar=("LO", "HI"), help="of the poses' x (default 0.40 0.48)")
     ap.add_argument("--fold-param", action="append", default=[], metavar="NAME=VALUE",
                     help="a skills.fold.FoldParams field")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
@@ -108,7 +114,7 @@ def main() -> int:
     print(f"{'x':>5} {'y':>6} {'yaw':>6} {'lines':>6} {'1-arm':>5} {'IoU':>5} {'kp cm':>6} {'high cm':>7} "
           f"{'robot s':>7} {'wall s':>6}  verdict")
     rows = []
-    for pose in poses(args.poses, args.seed, args.yaw_offset):
+    for pose in poses(args.poses, args.seed, args.yaw_offset, args.x_range):
         r = run_one(args.garment, pose, params, motion, sim)
         rows.append(r)
         if r.get("error"):
@@ -129,7 +135,7 @@ def main() -> int:
                       "fail_keypoint": fails("keypoint"), "fail_height": fails("resting"),
                       "robot_s_median": med("robot_s"), "wall_s_median": med("wall_s"),
                       "moves_median": med("moves"),
-                      "yaw_offset": args.yaw_offset, "params": dict(kv.split("=", 1) for kv in args.param + args.fold_param + args.sim)}))
+                      "yaw_offset": args.yaw_offset, "x_range": args.x_range or list(RANGES["x"]), "params": dict(kv.split("=", 1) for kv in args.param + args.fold_param + args.sim)}))
     return 0
 
 
