@@ -40,12 +40,13 @@ class FoldAction:
 class FoldParams:
     grasp: GraspParams = PLACE_GRASP  # approach 6 cm, 8 mm deeper on bunched cloth, settle 0.4 s
     approach_height_m: float = 0.04  # h for the first fold; h/2 above the pick, h above the place, h/2 release
-    # ... plus this per fold: 0.04, 0.07, 0.10 m (reference). Measured 2026-12-15 (docs/evaluation.md, fifth session):
-    # 0.015 per fold (carry 0.04 / 0.055 / 0.07 m, release at h/2) lays the flat towel's third flap down (fold rule at
-    # three flat poses 0/3 -> 1/3, highest node 7.4 / 5.1 / 9.1 -> 4.2 / 5.5 / 6.6 cm), but in towel episodes (6
-    # seeds) the rule still passed none and the trees folded 3/6 (5/6 before), and the t-shirt's seed 0 got worse
-    # (IoU 0.62 -> 0.61, shoulder 16.9 -> 22.7 cm, highest node 7.3 -> 11.2 cm): the reference's value is kept.
-    approach_height_step_m: float = 0.03
+    # ... plus this per fold: the reference's 0.03 (h = 0.04, 0.07, 0.10 m). We use 0.015 (0.04, 0.055, 0.07 m: the
+    # later folds carried and released lower). Measured 2026-12-19 (benchmarks/flat_fold.py, 12 seeded flat poses,
+    # docs/evaluation.md, eighth session): the towel passes the fold rule 7/12 vs 0/12 at 0.03 (highest node median
+    # 4.6 vs 6.4 cm: the gate folds' crease corner lies down), and 10/12 vs 3/12 when it lies along x and is turned
+    # first; the t-shirt 0/12 either way (IoU median 0.49 vs 0.45). The fifth session's episodes at 0.015 (6 towel
+    # seeds, before the turn existed) had shown no gain, so the reference's value stayed until then.
+    approach_height_step_m: float = 0.015
     carry_speed: Speed = FULL_SPEED
     # Lift the folded part along a half-sine arc whose apex rises this fraction of the carry distance above the
     # straight carry (3 interior waypoints). The reference carried flat at h (ratio 0); in simulation a flat carry

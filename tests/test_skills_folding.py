@@ -54,9 +54,9 @@ def test_nominal_fold_keeps_the_reference_carry():
     assert "carry_variant" not in plan.notes
 
 
-@pytest.mark.parametrize("fold_index, apex_above_place, release_above_place", [(0, 0.04, 0.02), (1, 0.07, 0.035),
-                                                                                (2, 0.10, 0.05)])
-def test_carry_height_and_release_grow_by_30_mm_per_fold(fold_index, apex_above_place, release_above_place):
+@pytest.mark.parametrize("fold_index, apex_above_place, release_above_place", [(0, 0.04, 0.02), (1, 0.055, 0.0275),
+                                                                                (2, 0.07, 0.035)])
+def test_carry_height_and_release_grow_by_15_mm_per_fold(fold_index, apex_above_place, release_above_place):
     m = RecordsCarries()
     Fold().plan(FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R, fold_index=fold_index), SkillContext(FakeRobot(), m))
     (carry,) = m.carries
@@ -67,11 +67,12 @@ def test_carry_height_and_release_grow_by_30_mm_per_fold(fold_index, apex_above_
 
 
 def test_carry_falls_back_to_a_lower_release_then_a_flatter_arc():
-    # the nominal carry (h = 0.10, arc 0.5 x 0.25 m) peaks at ~0.24 m; under a 0.20 m cap the same arc with the
-    # first fold's release height (0.04) plans: a high arc is kept before the release is lowered ...
+    # the nominal carry (at the reference's h = 0.10 for the third fold, arc 0.5 x 0.25 m) peaks at ~0.24 m; under a
+    # 0.20 m cap the same arc with the first fold's release height (0.04) plans: a high arc is kept before the
+    # release is lowered ...
     from skills.fold import FoldParams
 
-    fold = Fold(FoldParams(arc_apex_ratio=0.5, fallback_apex_ratios=(0.25, 0.1)))
+    fold = Fold(FoldParams(arc_apex_ratio=0.5, fallback_apex_ratios=(0.25, 0.1), approach_height_step_m=0.03))
     c = SkillContext(robot=FakeRobot(), motion=HighCarryFails(z_max_m=0.20))
     v = fold.plan(FoldAction(PICK_L, PLACE_L, PICK_R, PLACE_R, fold_index=2), c).notes["carry_variant"]
     assert v["arc_apex_ratio"] == 0.5 and v["approach_height_m"] == pytest.approx(0.04)
