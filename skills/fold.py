@@ -1,6 +1,7 @@
 """Fold (paper "Fold"; the reference's bimanual ``pick_and_place``, code facts 4.4): both arms pick the two points
 perception's folding heuristic gives for one folding line and place them mirrored across it. The release height
-grows with each fold of a garment (0.04 + 0.03 i metres of approach height), since the stack gets thicker.
+grows with each fold of a garment (the reference: 0.04 + 0.03 i metres of approach height, since the stack gets
+thicker; we grow it by 0.015 per fold, measured below).
 """
 
 from __future__ import annotations
@@ -67,7 +68,7 @@ class FoldParams:
     near_body_ceiling: tuple[float, float, float] | None = None  # e.g. (0.21, 0.13, 1.5): (x0 m, c0 m, slope)
     arc_points: int = 3  # interior poses of the arc
     # ... and last the first fold's approach height: near the body (x < 0.21 m) the YuMi cannot hold the tool
-    # vertical 0.15 m above the mattress (measured with our IK), which the third fold's h = 0.10 asks for.
+    # vertical 0.15 m above the mattress (measured with our IK), which the reference's third fold (h = 0.10) asks for.
     fallback_approach_height_m: float | None = 0.04
     settle_after_release_s: float = 0.3
     retreat_up_m: float = 0.10  # reference: 10 cm above the place

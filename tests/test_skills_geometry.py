@@ -74,7 +74,11 @@ def test_fling_waypoints_include_the_dropped_one():
 
 def test_fold_approach_height_grows():
     f = Fold()
-    assert [f.approach_height(i) for i in range(3)] == pytest.approx([0.04, 0.07, 0.10])
+    assert [f.approach_height(i) for i in range(3)] == pytest.approx([0.04, 0.055, 0.07])
+    from skills.fold import FoldParams
+
+    ref = Fold(FoldParams(approach_height_step_m=0.03))  # the reference's heights
+    assert [ref.approach_height(i) for i in range(3)] == pytest.approx([0.04, 0.07, 0.10])
 
 
 def test_transform_convention():
