@@ -82,8 +82,10 @@ class FoldParams:
     # If still no bimanual pairing plans, roll the tool of the arm that reaches across the body (its pick on the
     # other arm's side) about tool x by these angles (rad, in this order), for its grasp, carry and retreat: the
     # reference's "reaching under the other arm" roll (optimize_angle_a_for_reachability: 0.45). Measured: the
-    # towel's gate folds (both picks at y ~ 0.27 m, the near one at x ~ 0.27 m) plan with the crossing arm rolled
-    # 0.25 rad, where every unrolled pairing only reaches self-colliding poses.
+    # towel's gate folds (both picks at y ~ 0.27 m, the near one at x ~ 0.27 m) plan two-armed with (0.25, -0.25,
+    # 0.45, -0.45), where every unrolled pairing only reaches self-colliding poses; but two hands on the small quarter
+    # bunch it (flat towel, 12 poses, heights step 0.03: fold rule 1/12 vs 0/12, IoU median 0.69 vs 0.74), and the
+    # one-arm gate at the lower fold heights passes 7/12: off (docs/evaluation.md, eighth session).
     cross_roll_rad: tuple[float, ...] = ()
     # If no pairing plans, fold the two picks one after the other, each with the arm on its side of the body (both
     # with the same arm for a side fold). Off by default, measured: the first pick's fold drags the cloth from under
@@ -125,25 +127,8 @@ class Fold(Skill):
         # carry fails does not end the search the way an unrolled one does
         rolls = [(by_arm, 0.0, roll) for roll in p.cross_roll_rad for by_arm in pairings
                  if crossing_arms(by_arm)] if len(pairs) == 2 else []
-        attempt = lambda vs: [partial(self._plan_pairing, b, action, *v) for v in vs]  # noqa: E731
         try:
-            try:
-                k, plan, first = b.first_that_plans(
-                    attempt(variants), "fold pairing",
-                    stop=lambda f: f.data.get("phase") != "grasp")  # the carry failed: other grasps would not help
-            except SkillFailure as f:
-                if not rolls or f.reason not in RETRYABLE:
-                    raise
-                try:
-                    k, plan, _ = b.first_that_plans(attempt(rolls), "fold pairing, crossing arm rolled")
-                except SkillFailure:
-                    raise f from None
-                k, first, variants = len(variants) + k, f, variants + rolls
-            if k:
-                by_arm, off, roll = variants[k]
-                plan.notes.update(pairing_rejected=str(first)[:200], arms_swapped=by_arm is not pairings[0],
-                                  grasp_yaw_offset_rad=off, cross_roll_rad=roll)
-            return plan
+            return self._first_pairing(b, action, pairings, variants, rolls)
         except SkillFailure as f:
             if len(pairs) < 2 or not p.one_arm_in_turn or f.reason not in RETRYABLE:
                 raise
@@ -154,6 +139,28 @@ class Fold(Skill):
             raise first from None
         b.plan.notes.update(one_arm_in_turn=True, pairing_rejected=str(first)[:200])
         return b.plan
+
+    def _first_pairing(self, b, action: FoldAction, pairings: list, variants: list, rolls: list) -> MotionPlan:
+        """The first (pairing, push-in yaw offset, roll) of ``variants``, then of ``rolls``, that plans; the notes
+        say what was rejected first. Raises the first refusal."""
+        attempt = lambda vs: [partial(self._plan_pairing, b, action, *v) for v in vs]  # noqa: E731
+        try:
+            k, plan, first = b.first_that_plans(
+                attempt(variants), "fold pairing",
+                stop=lambda f: f.data.get("phase") != "grasp")  # the carry failed: other grasps would not help
+        except SkillFailure as f:
+            if not rolls or f.reason not in RETRYABLE:
+                raise
+            try:
+                k, plan, _ = b.first_that_plans(attempt(rolls), "fold pairing, crossing arm rolled")
+            except SkillFailure:
+                raise f from None
+            k, first, variants = len(variants) + k, f, variants + rolls
+        if k:
+            by_arm, off, roll = variants[k]
+            plan.notes.update(pairing_rejected=str(first)[:200], arms_swapped=by_arm is not pairings[0],
+                              grasp_yaw_offset_rad=off, cross_roll_rad=roll)
+        return plan
 
     def _plan_in_turn(self, b, action: FoldAction, pairs: list) -> MotionPlan:
         """Each (pick, place) folded alone, one after the other, by the arm on the pick's side of the body (each at
