@@ -1,6 +1,6 @@
 """Folding a garment that already lies flat, judged by the bench's fold-success rule: the ceiling of the fold alone.
 
-    python benchmarks/flat_fold.py [--garment towel] [--poses 12] [--seed 7] [--yaw-offset RAD] [--x-range LO HI]
+    python benchmarks/flat_fold.py [--garment towel] [--poses 12] [--seed 7] [--yaw-offset RAD] [--range KEY LO HI]
         [--fold-param NAME=VALUE ...] [--param NAME=VALUE ...] [--sim NAME=VALUE ...]
 
 The garment is laid flat at ``--poses`` poses drawn from ``--seed`` (x 0.40-0.48 m, y -0.05-0.05 m, yaw -0.08-0.08
@@ -32,9 +32,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 RANGES = {"x": (0.40, 0.48), "y": (-0.05, 0.05), "yaw": (-0.08, 0.08)}
 
 
-def poses(n: int, seed: int, yaw_offset: float = 0.0, x_range=None) -> list[tuple[float, float, float]]:
+def poses(n: int, seed: int, yaw_offset: float = 0.0, ranges: dict | None = None) -> list[tuple[float, float, float]]:
     rng = np.random.default_rng(seed)
-    ranges = dict(RANGES, x=tuple(x_range or RANGES["x"]))
+    ranges = dict(RANGES, **(ranges or {}))
     out = [tuple(float(rng.uniform(*ranges[k])) for k in ("x", "y", "yaw")) for _ in range(n)]
     return [(x, y, yaw + yaw_offset) for x, y, yaw in out]
 
@@ -89,7 +89,8 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--yaw-offset", type=float, default=0.0, metavar="RAD",
                     help="added to every pose's yaw (1.5708: the garment lies along x and the fold turns it first)")
-    ap.add_argument("--x-range", type=float, nargs=2, metavar=("LO", "HI"), help="of the poses' x (default 0.40 0.48)")
+    ap.add_argument("--range", nargs=3, action="append", default=[], metavar=("KEY", "LO", "HI"),
+                    help="draw the poses' x, y or yaw from [LO, HI] (m, rad) instead of " + str(RANGES))
     ap.add_argument("--fold-param", action="append", default=[], metavar="NAME=VALUE",
                     help="a skills.fold.FoldParams field")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
@@ -110,11 +111,19 @@ def main() -> int:
 
     sim = dataclasses.asdict(overrides(SimParams, args.sim, "--sim"))
     sim = {k: v for k, v in sim.items() if v != getattr(SimParams(), k)}
+    ranges = {}
+    for key, lo, hi in args.range:
+        if key not in RANGES:
+            raise SystemExit(f"error: --range {key}: expected one of {', '.join(RANGES)}")
+        try:
+            ranges[key] = (float(lo), float(hi))
+        except ValueError:
+            raise SystemExit(f"error: --range {key} {lo} {hi}: LO and HI must be numbers") from None
     motion = make_motion_backend()
     print(f"{'x':>5} {'y':>6} {'yaw':>6} {'lines':>6} {'1-arm':>5} {'IoU':>5} {'kp cm':>6} {'high cm':>7} "
           f"{'robot s':>7} {'wall s':>6}  verdict")
     rows = []
-    for pose in poses(args.poses, args.seed, args.yaw_offset, args.x_range):
+    for pose in poses(args.poses, args.seed, args.yaw_offset, ranges):
         r = run_one(args.garment, pose, params, motion, sim)
         rows.append(r)
         if r.get("error"):
@@ -135,7 +144,7 @@ def main() -> int:
                       "fail_keypoint": fails("keypoint"), "fail_height": fails("resting"),
                       "robot_s_median": med("robot_s"), "wall_s_median": med("wall_s"),
                       "moves_median": med("moves"),
-                      "yaw_offset": args.yaw_offset, "x_range": args.x_range or list(RANGES["x"]), "params": dict(kv.split("=", 1) for kv in args.param + args.fold_param + args.sim)}))
+                      "yaw_offset": args.yaw_offset, "ranges": dict(RANGES, **ranges), "params": dict(kv.split("=", 1) for kv in args.param + args.fold_param + args.sim)}))
     return 0
 
 
