@@ -27,7 +27,7 @@ from skills.fold import Fold, FoldAction, FoldParams
 from skills.geometry import PlanarPose
 from skills.home import Home, HomeAction
 from skills.move import Move, MoveAction
-from skills.pixels import pose_from_pixel, xy_from_pixel
+from skills.pixels import pose_from_pixel, world_centroid, xy_from_pixel
 from skills.types import Reason, SkillResult
 
 log = logging.getLogger(__name__)
@@ -61,6 +61,12 @@ class InstructionFoldParams:
     turn_min_gain_m: float = 0.05
     turn_grasp_ratio: float = 0.33
     turn_centre_x_m: float | None = 0.40  # the turn also brings the centre to this x (None: stays), by <= 0.1 m
+    # The garment's centre is brought to this world y before the first line (None: it stays): by the turn when it
+    # turns, else by a y-only move (plan_y_move) when it lies more than centre_y_tolerance_m off; by <= 0.1 m.
+    # Measured from flat (benchmarks/flat_fold.py, the towel lying along x at y 0.06-0.12 m, turned first): a centre
+    # off by 6-12 cm puts one gate fold's picks out of reach and the fold rule passed 4/12 (10/12 within 5 cm).
+    centre_y_m: float | None = 0.0
+    centre_y_tolerance_m: float = 0.03
     # side_move_before_fold: a side fold (both picks on one side of the body: the towel's gate folds, picks at
     # |y| ~ 0.2-0.27 m) is first moved sideways (y only, by at most side_fold_max_shift_m) until its nearer pick lies
     # at side_fold_cross_y_m. Measured from flat (benchmarks/flat_fold.py, towel, 12 poses): the fold rule passes
@@ -96,6 +102,7 @@ class InstructionFoldReport:
     robot_time_s: float
     frames: list = field(default_factory=list)  # grey (H, W) u8 view before the first line and after each line
     turn: SkillResult | None = None  # the turn before the first line (None: none was needed)
+    centring: SkillResult | None = None  # else the y-only move to InstructionFoldParams.centre_y_m (None: none)
 
     @property
     def ok(self) -> bool:
@@ -160,9 +167,8 @@ def plan_turn(seg, obs, params: InstructionFoldParams = InstructionFoldParams())
     for s_ in (-1.0, 1.0):  # the mask point nearest mid + s * off * axis (the hands must pinch cloth)
         j = int(np.argmin(np.linalg.norm(P - (mid + s_ * off * axis), axis=1)))
         picks.append(PlanarPose(float(P[j, 0]), float(P[j, 1]), np.pi))
-    shift = (0.0, 0.0)
-    if params.turn_centre_x_m is not None:
-        shift = (float(np.clip(params.turn_centre_x_m - c[0], -0.1, 0.1)), 0.0)
+    shift = tuple(0.0 if goal is None else float(np.clip(goal - c[k], -0.1, 0.1))
+                  for k, goal in enumerate((params.turn_centre_x_m, params.centre_y_m)))
     other = turn - np.sign(turn) * np.pi  # turn != 0 here: a zero turn gains nothing
     return [MoveAction(picks[0], picks[1], shift, t, (float(c[0]), float(c[1]))) for t in (turn, other)], ""
 
@@ -297,6 +303,19 @@ class InstructionFolder:
             poses.append(pose_from_pixel(u, v, None, obs, theta=theta))
         return MoveAction(poses[0], poses[1], (0.0, float(dy_m)))
 
+    def plan_centring(self, seg, obs) -> tuple[MoveAction | None, str]:
+        """The y-only move that brings the garment's centre to ``centre_y_m`` before the first line, when no turn
+        does it: (action, '') or (None, why none)."""
+        p = self.params
+        if p.centre_y_m is None:
+            return None, "centring before folding is off (centre_y_m None)"
+        y = world_centroid(seg, obs)[1]
+        dy = p.centre_y_m - y
+        if abs(dy) <= p.centre_y_tolerance_m:
+            return None, f"the centre lies at y = {y:.3f} m, within {p.centre_y_tolerance_m} m of {p.centre_y_m} m"
+        action = self.plan_y_move(seg, obs, float(np.clip(dy, -0.1, 0.1)))
+        return (action, "") if action is not None else (None, "the mask is too thin beside its centre to hold")
+
     def shift_for(self, action: FoldAction) -> float:
         """World-x shift (m) after no candidate planned: toward the robot if a pick is far, away if a place is near."""
         p = self.params
@@ -334,6 +353,16 @@ class InstructionFolder:
                 obs, seg = _observe(ctx)
             else:
                 log.info("no turn before folding: %s", why)
+        centring = None
+        if p.turn_before_fold and turn is None:  # (turn_before_fold off: folded as it lies, as in the trees)
+            action, why = self.plan_centring(seg, obs)
+            if action is not None:
+                centring = Move().run(action, ctx)
+                Home().run(HomeAction(), ctx)
+                log.info("centring before folding: %s %s", centring.status, centring.message[:300])
+                obs, seg = _observe(ctx)
+            else:
+                log.info("no centring before folding: %s", why)
         inst = load_instruction(instruction)
         reg = register(seg, inst)
         alt_index, alt = choose_alternative(inst, reg)
@@ -396,7 +425,8 @@ class InstructionFolder:
             frames.append(obs.gray)
             if not rep.ok:
                 break
-        return InstructionFoldReport(inst.name, alt_index, reports, areas, ctx.robot.now() - t0, frames, turn)
+        return InstructionFoldReport(inst.name, alt_index, reports, areas, ctx.robot.now() - t0, frames, turn,
+                                     centring)
 
 
 def fold_instruction(ctx: SkillContext, instruction: str = "tshirt",

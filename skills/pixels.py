@@ -48,6 +48,20 @@ def xy_from_pixel(u: float, v: float, obs: Observation) -> tuple[float, float]:
     return float(p[0]), float(p[1])
 
 
+def world_centroid(seg, obs: Observation) -> tuple[float, float]:
+    """World (x, y) centre of area of the garment's outline on the table plane: its contour deprojected, then the
+    polygon centroid. Not the deprojected image centroid, which the camera's tilt pulls toward the nearer side (by
+    ~1.3 cm in y for a towel 8 cm off the middle)."""
+    P = pixel_to_table(np.asarray(seg.contour, float), obs.intrinsics, obs.T_world_camera, MATTRESS_TOP_Z_M)[:, :2]
+    x, y = P[:, 0], P[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    a = 0.5 * cross.sum()
+    if abs(a) < 1e-9:  # a degenerate outline: the mean of its points
+        return float(x.mean()), float(y.mean())
+    return float(((x + xn) * cross).sum() / (6 * a)), float(((y + yn) * cross).sum() / (6 * a))
+
+
 def skill_action_from_pixels(action, obs: Observation):
     """The typed skill action for a policy's pixel action (``models.action.Action``: primitive, pose1, pose2).
 

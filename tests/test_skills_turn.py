@@ -67,7 +67,7 @@ def test_no_turn_when_it_would_not_help(length, width, yaw, why):
 
 def test_turn_can_be_switched_off_and_keeps_the_centre():
     seg, obs = rectangle_obs(0.45, 0.0, 0.50, 0.30, 0.0)
-    [first, _], _ = plan_turn(seg, obs, InstructionFoldParams(turn_centre_x_m=None))
+    [first, _], _ = plan_turn(seg, obs, InstructionFoldParams(turn_centre_x_m=None, centre_y_m=None))
     c = np.array(first.centre_xy)
     np.testing.assert_allclose(first.carry_point(c), c, atol=1e-12)
 
@@ -159,3 +159,41 @@ def test_the_sideways_move_holds_the_near_and_far_edges_apart_in_y():
     assert far.y > 0.03 and near.y < -0.03 and max(abs(far.y), abs(near.y)) < 0.1
     # pushing in toward the centre: a far-edge grasp's tool points toward the robot and vice versa
     assert np.cos(far.yaw - near.yaw) < -0.9
+
+
+@pytest.mark.parametrize("y,expected_dy", [(0.08, -0.08), (-0.05, 0.05), (0.16, -0.10)])
+def test_the_turn_also_brings_the_centre_to_y_0(y, expected_dy):
+    seg, obs = rectangle_obs(0.45, y, 0.50, 0.30, 0.0)
+    [first, _], _ = plan_turn(seg, obs)
+    assert first.shift_xy[1] == pytest.approx(expected_dy, abs=0.01)
+    assert first.shift_xy[0] == pytest.approx(-0.05, abs=0.01)  # and x to 0.40
+
+
+def test_an_unturned_garment_off_the_middle_is_centred_in_y_first():
+    """Lying across the robot already (no turn), 8 cm left of the middle: a y-only move by -8 cm, the hands on its
+    far and near edges; within 3 cm, or with centring off, none."""
+    from skills.instruction_fold import InstructionFolder
+
+    seg, obs = rectangle_obs(0.42, 0.08, 0.50, 0.30, np.pi / 2)
+    assert plan_turn(seg, obs)[0] == []
+    m, why = InstructionFolder().plan_centring(seg, obs)
+    assert why == "" and m.turn_rad == 0.0
+    assert m.shift_xy[0] == 0.0 and m.shift_xy[1] == pytest.approx(-0.08, abs=0.01)
+    assert m.pose_1.x > 0.5 > 0.34 > m.pose_2.x  # far edge, near edge
+    seg, obs = rectangle_obs(0.42, 0.02, 0.50, 0.30, np.pi / 2)
+    m, why = InstructionFolder().plan_centring(seg, obs)
+    assert m is None and "within 0.03 m" in why
+    seg, obs = rectangle_obs(0.42, 0.08, 0.50, 0.30, np.pi / 2)
+    m, why = InstructionFolder(InstructionFoldParams(centre_y_m=None)).plan_centring(seg, obs)
+    assert m is None and "off" in why
+
+
+@pytest.mark.parametrize("cx,cy,yaw", [(0.42, 0.08, np.pi / 2), (0.45, -0.07, 0.3), (0.38, 0.0, 0.0)])
+def test_world_centroid_is_the_outlines_centre_of_area_on_the_table(cx, cy, yaw):
+    from skills.pixels import world_centroid, xy_from_pixel
+
+    seg, obs = rectangle_obs(cx, cy, 0.50, 0.30, yaw)
+    err = np.linalg.norm(np.subtract(world_centroid(seg, obs), (cx, cy)))
+    assert err < 0.004
+    if cy:  # the deprojected image centroid is pulled off by the camera's tilt
+        assert np.linalg.norm(np.subtract(xy_from_pixel(*seg.centroid, obs), (cx, cy))) > err + 0.002

@@ -143,12 +143,17 @@ class PerceptionFacade:
 
     def turn_for_folding_action(self, mask, obs) -> Action:
         """The turn before the first fold line that lays the garment's long axis across the robot, when it lies
-        deeper in x than the fold reach band (``skills.instruction_fold.plan_turn``); ValueError saying why not."""
-        from skills.instruction_fold import plan_turn
+        deeper in x than the fold reach band (``skills.instruction_fold.plan_turn``); else the y-only move that
+        centres it (``InstructionFolder.plan_centring``, turn_rad 0); ValueError saying why neither."""
+        from skills.instruction_fold import InstructionFolder, plan_turn
 
-        turns, why = plan_turn(self._seg_of(mask, obs), obs)
+        seg = self._seg_of(mask, obs)
+        turns, why = plan_turn(seg, obs)
         if not turns:
-            raise ValueError(f"no turn needed: {why}")
+            m, why_not = InstructionFolder().plan_centring(seg, obs)
+            if m is None:
+                raise ValueError(f"no turn needed: {why}; no centring: {why_not}")
+            turns = [m]
         m = turns[0]  # the short way round; the other sense when that one cannot be planned
         return Action("move", m.pose_1, m.pose_2, 1.0, details={
             "shift_xy": m.shift_xy, "turn_rad": m.turn_rad, "centre_xy": m.centre_xy, "fallbacks": list(turns[1:])})

@@ -117,7 +117,9 @@ class PlanMoveForFolding(_NeedsPerception):
 class PlanTurnForFolding(_NeedsPerception):
     """Plan the turn before folding: when the garment lies deeper in x than our arms' fold reach band and turning
     it about its centre would make it shallower (a towel lying along x), a two-arm move that lays its long axis
-    across the robot. FAILURE (with the reason) when no turn is needed."""
+    across the robot (and brings its centre to x 0.40 m, y 0); else, when its centre lies more than 3 cm off y = 0,
+    the y-only move that centres it (``InstructionFolder.plan_centring``). FAILURE (with the reason) when neither
+    is needed."""
 
     INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask"),
                    "enabled": port(bool, "false: never turn (FAILURE, the garment is folded as it lies)", default=True)}
@@ -133,7 +135,9 @@ class PlanTurnForFolding(_NeedsPerception):
         self.ctx.metrics.folding = True  # the turn prepares the fold: not a smoothing action
         self.out("action", action)
         self.recorder.log_action(action, "move")
-        self.feedback_message = f"turn by {np.degrees(action.details['turn_rad']):.0f} deg planned"
+        turn, (_, dy) = action.details["turn_rad"], action.details["shift_xy"]
+        self.feedback_message = (f"turn by {np.degrees(turn):.0f} deg planned" if turn else
+                                 f"centring move by {100 * dy:+.1f} cm in y planned")
         return Status.SUCCESS
 
 
