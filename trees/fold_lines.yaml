@@ -24,7 +24,9 @@ root:
       name: TurnIfTooDeepForFolding
       doc: >
         a garment lying deeper in x than the arms' fold reach band (a towel along x) is turned about its centre to
-        lie across the robot, then seen again; a failed turn is seen again too (it may have moved the cloth)
+        lie across the robot (its centre to x 0.40 m, y 0), else a garment more than 3 cm off y = 0 is moved along
+        y to the middle (the move is labelled turn either way), then seen again; a failed move is seen again too
+        (it may have moved the cloth)
       child:
         type: Sequence
         name: TurnForFolding
