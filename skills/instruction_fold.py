@@ -63,9 +63,11 @@ class InstructionFoldParams:
     turn_centre_x_m: float | None = 0.40  # the turn also brings the centre to this x (None: stays), by <= 0.1 m
     # The garment's centre is brought to this world y before the first line (None: it stays): by the turn when it
     # turns, else by a y-only move (plan_y_move) when it lies more than centre_y_tolerance_m off; by <= 0.1 m.
-    # Measured from flat (benchmarks/flat_fold.py, the towel lying along x at y 0.06-0.12 m, turned first): a centre
-    # off by 6-12 cm puts one gate fold's picks out of reach and the fold rule passed 4/12 (10/12 within 5 cm).
-    centre_y_m: float | None = 0.0
+    # Measured from flat (benchmarks/flat_fold.py, the towel 6-12 cm off the middle): a centre that far off puts one
+    # gate fold's picks out of reach; centred at 0.0 the fold rule passes 11/12 vs 4/12 (lying along x, turned
+    # first) and 3/12 vs 0/12 (lying across). But in towel episodes (experiments/centring.yaml, seeds 0-29) 1/30 with
+    # it vs 4/30 without: off by default, as the side move (docs/evaluation.md, eighth session).
+    centre_y_m: float | None = None
     centre_y_tolerance_m: float = 0.03
     # side_move_before_fold: a side fold (both picks on one side of the body: the towel's gate folds, picks at
     # |y| ~ 0.2-0.27 m) is first moved sideways (y only, by at most side_fold_max_shift_m) until its nearer pick lies

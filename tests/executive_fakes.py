@@ -135,7 +135,8 @@ class FakePerception:
     def move_for_folding_action(self, mask, obs):
         return Action("move", (0.5, 0.0, 0.0), (0.3, 0.0, 0.0), 1.0, details={"shift_px": (0.0, 10.0)})
 
-    def turn_for_folding_action(self, mask, obs):
+    def turn_for_folding_action(self, mask, obs, centre: bool = False):
+        self.turn_centre_asked = getattr(self, "turn_centre_asked", []) + [centre]
         if not self.turn_script or not self.turn_script.pop(0):
             raise ValueError("no turn needed")
         return Action("move", (0.3, 0.0, 0.0), (0.5, 0.0, 0.0), 1.0,

@@ -222,9 +222,11 @@ def test_perception_facade_turns_a_towel_lying_along_x_with_the_other_sense_as_f
     assert abs(other.turn_rad - a.details["turn_rad"]) == pytest.approx(np.pi)
     seg, obs = rectangle_obs(0.42, 0.0, 0.50, 0.30, np.pi / 2)
     with pytest.raises(ValueError, match="no turn needed: .*; no centring: the centre lies at y"):
-        f.turn_for_folding_action(seg.mask, obs)
+        f.turn_for_folding_action(seg.mask, obs, centre=True)
     seg, obs = rectangle_obs(0.42, -0.07, 0.50, 0.30, np.pi / 2)  # across the robot, 7 cm right: centred in y
-    a = f.turn_for_folding_action(seg.mask, obs)
+    with pytest.raises(ValueError, match="no centring: centring before folding is off"):  # the default
+        f.turn_for_folding_action(seg.mask, obs)
+    a = f.turn_for_folding_action(seg.mask, obs, centre=True)
     assert a.primitive == "move" and a.details["turn_rad"] == 0.0
     assert a.details["shift_xy"][0] == 0.0 and a.details["shift_xy"][1] == pytest.approx(0.07, abs=0.01)
 

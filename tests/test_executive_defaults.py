@@ -374,6 +374,7 @@ def test_the_turn_before_folding_can_be_switched_off_by_a_tree_param(tree):
     params = load_tree(ROOT / f"trees/{tree}.yaml").params
     assert params["turn_before_fold"] is True
     assert params["side_move_before_fold"] is False  # measured: no gain in towel episodes (docs/evaluation.md)
+    assert params["centre_before_fold"] is False  # measured: 1/30 vs 4/30 in towel episodes (docs/evaluation.md)
     if tree != "fold_lines":
         return
     from executive_fakes import FakePerception
@@ -383,3 +384,13 @@ def test_the_turn_before_folding_can_be_switched_off_by_a_tree_param(tree):
     root = run_fold_lines(ctx, params={"turn_before_fold": False})
     assert root.status == Status.SUCCESS and ctx.metrics.folded
     assert ctx.skills["move"].runs == []  # a turn was there to plan, but the tree folded the garment as it lay
+
+
+@pytest.mark.parametrize("centre", [True, False])
+def test_centring_before_folding_is_asked_of_the_turn_by_a_tree_param(centre):
+    from executive_fakes import FakePerception
+
+    perception = FakePerception(lines=1, turn=(True,))
+    ctx = make_ctx(skills=fake_skills({"move": ["ok"]}, ticks=1), perception=perception)
+    root = run_fold_lines(ctx, params={"centre_before_fold": centre})
+    assert root.status == Status.SUCCESS and perception.turn_centre_asked == [centre]

@@ -164,8 +164,10 @@ def test_the_sideways_move_holds_the_near_and_far_edges_apart_in_y():
 @pytest.mark.parametrize("y,expected_dy", [(0.08, -0.08), (-0.05, 0.05), (0.16, -0.10)])
 def test_the_turn_also_brings_the_centre_to_y_0(y, expected_dy):
     seg, obs = rectangle_obs(0.45, y, 0.50, 0.30, 0.0)
-    [first, _], _ = plan_turn(seg, obs)
+    [first, _], _ = plan_turn(seg, obs, InstructionFoldParams(centre_y_m=0.0))
     assert first.shift_xy[1] == pytest.approx(expected_dy, abs=0.01)
+    [first, _], _ = plan_turn(seg, obs)  # off by default: y stays
+    assert first.shift_xy[1] == 0.0
     assert first.shift_xy[0] == pytest.approx(-0.05, abs=0.01)  # and x to 0.40
 
 
@@ -174,17 +176,18 @@ def test_an_unturned_garment_off_the_middle_is_centred_in_y_first():
     far and near edges; within 3 cm, or with centring off, none."""
     from skills.instruction_fold import InstructionFolder
 
+    on = InstructionFolder(InstructionFoldParams(centre_y_m=0.0))
     seg, obs = rectangle_obs(0.42, 0.08, 0.50, 0.30, np.pi / 2)
     assert plan_turn(seg, obs)[0] == []
-    m, why = InstructionFolder().plan_centring(seg, obs)
+    m, why = on.plan_centring(seg, obs)
     assert why == "" and m.turn_rad == 0.0
     assert m.shift_xy[0] == 0.0 and m.shift_xy[1] == pytest.approx(-0.08, abs=0.01)
     assert m.pose_1.x > 0.5 > 0.34 > m.pose_2.x  # far edge, near edge
     seg, obs = rectangle_obs(0.42, 0.02, 0.50, 0.30, np.pi / 2)
-    m, why = InstructionFolder().plan_centring(seg, obs)
+    m, why = on.plan_centring(seg, obs)
     assert m is None and "within 0.03 m" in why
     seg, obs = rectangle_obs(0.42, 0.08, 0.50, 0.30, np.pi / 2)
-    m, why = InstructionFolder(InstructionFoldParams(centre_y_m=None)).plan_centring(seg, obs)
+    m, why = InstructionFolder().plan_centring(seg, obs)  # the default
     assert m is None and "off" in why
 
 

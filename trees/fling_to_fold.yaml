@@ -7,6 +7,7 @@ params:
   instruction: {default: "", doc: "instruction for the lines after the F2F ('' = the episode's garment)"}
   side_move_before_fold: {default: false, doc: "move a side fold (both picks on one side of the body) toward the middle first (measured: helps from flat, not in towel episodes; docs/evaluation.md)"}
   turn_before_fold: {default: true, doc: "turn the garment across the robot before folding when it lies deeper in x than the fold reach (false: fold as it lies)"}
+  centre_before_fold: {default: false, doc: "bring the garment's centre to y = 0 before folding (with the turn, or a y-only move when more than 3 cm off; measured: helps from flat, not in towel episodes; docs/evaluation.md)"}
 root:
   type: Sequence
   name: FlingToFold
@@ -22,4 +23,4 @@ root:
       name: Fold
       remap: {observation: observation, mask: mask, coverage: coverage}
       params: {instruction: $instruction, turn_before_fold: $turn_before_fold,
-               side_move_before_fold: $side_move_before_fold}
+               side_move_before_fold: $side_move_before_fold, centre_before_fold: $centre_before_fold}

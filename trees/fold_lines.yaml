@@ -11,6 +11,7 @@ params:
   fold_passes: {default: 3, doc: "folds of one line at most (a one-arm fold may leave part of it behind)"}
   side_move_before_fold: {default: false, doc: "move a side fold (both picks on one side of the body) toward the middle first (measured: helps from flat, not in towel episodes; docs/evaluation.md)"}
   turn_before_fold: {default: true, doc: "turn the garment across the robot before folding when it lies deeper in x than the fold reach (false: fold as it lies)"}
+  centre_before_fold: {default: false, doc: "bring the garment's centre to y = 0 before folding (with the turn, or a y-only move when more than 3 cm off; measured: helps from flat, not in towel episodes; docs/evaluation.md)"}
 root:
   type: Sequence
   name: FoldLines
@@ -24,8 +25,8 @@ root:
       name: TurnIfTooDeepForFolding
       doc: >
         a garment lying deeper in x than the arms' fold reach band (a towel along x) is turned about its centre to
-        lie across the robot (its centre to x 0.40 m, y 0), else a garment more than 3 cm off y = 0 is moved along
-        y to the middle (the move is labelled turn either way), then seen again; a failed move is seen again too
+        lie across the robot (its centre to x 0.40 m), and with centre_before_fold also to y 0, or, needing no turn,
+        moved along y to the middle when more than 3 cm off (labelled turn either way), then seen again; a failed move is seen again too
         (it may have moved the cloth)
       child:
         type: Sequence
@@ -33,7 +34,7 @@ root:
         memory: true
         children:
           - {type: PlanTurnForFolding, name: PlanTurnForFolding, observation: "{observation}", mask: "{mask}",
-             enabled: $turn_before_fold, action: "{turn_action}"}
+             enabled: $turn_before_fold, centre: $centre_before_fold, action: "{turn_action}"}
           - type: FailureIsSuccess
             name: SeeAgainAfterAnyTurn
             child: {type: RunPrimitive, name: RunTurnForFolding, action: "{turn_action}", primitive: move,

@@ -141,16 +141,18 @@ class PerceptionFacade:
         folder = InstructionFolder()
         return self._x_move(folder, mask, obs, folder.fold_move_target(), "no move plan for folding")
 
-    def turn_for_folding_action(self, mask, obs) -> Action:
+    def turn_for_folding_action(self, mask, obs, centre: bool = False) -> Action:
         """The turn before the first fold line that lays the garment's long axis across the robot, when it lies
-        deeper in x than the fold reach band (``skills.instruction_fold.plan_turn``); else the y-only move that
-        centres it (``InstructionFolder.plan_centring``, turn_rad 0); ValueError saying why neither."""
-        from skills.instruction_fold import InstructionFolder, plan_turn
+        deeper in x than the fold reach band (``skills.instruction_fold.plan_turn``); with ``centre`` the turn also
+        brings the centre to y = 0, else the y-only move that centres it (``InstructionFolder.plan_centring``,
+        turn_rad 0); ValueError saying why neither."""
+        from skills.instruction_fold import InstructionFolder, InstructionFoldParams, plan_turn
 
         seg = self._seg_of(mask, obs)
-        turns, why = plan_turn(seg, obs)
+        params = InstructionFoldParams(centre_y_m=0.0 if centre else None)
+        turns, why = plan_turn(seg, obs, params)
         if not turns:
-            m, why_not = InstructionFolder().plan_centring(seg, obs)
+            m, why_not = InstructionFolder(params).plan_centring(seg, obs)
             if m is None:
                 raise ValueError(f"no turn needed: {why}; no centring: {why_not}")
             turns = [m]

@@ -117,19 +117,22 @@ class PlanMoveForFolding(_NeedsPerception):
 class PlanTurnForFolding(_NeedsPerception):
     """Plan the turn before folding: when the garment lies deeper in x than our arms' fold reach band and turning
     it about its centre would make it shallower (a towel lying along x), a two-arm move that lays its long axis
-    across the robot (and brings its centre to x 0.40 m, y 0); else, when its centre lies more than 3 cm off y = 0,
-    the y-only move that centres it (``InstructionFolder.plan_centring``). FAILURE (with the reason) when neither
-    is needed."""
+    across the robot (and brings its centre to x 0.40 m); with ``centre`` also to y = 0, and when no turn is needed
+    but the centre lies more than 3 cm off y = 0, the y-only move that centres it (``InstructionFolder.plan_centring``).
+    FAILURE (with the reason) when neither is needed."""
 
     INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask"),
-                   "enabled": port(bool, "false: never turn (FAILURE, the garment is folded as it lies)", default=True)}
+                   "enabled": port(bool, "false: never turn (FAILURE, the garment is folded as it lies)", default=True),
+                   "centre": port(bool, "true: also bring the centre to y = 0 (a y-only move when no turn is needed)",
+                                  default=False)}
     OUTPUT_PORTS = {"action": port(ActionLike, "the planned turning move")}
 
     def step(self) -> Status:
         if not self.inp("enabled"):
             return self.fail("no turn: turning before folding is off (turn_before_fold: false)")
         try:
-            action = self.ctx.perception.turn_for_folding_action(self.inp("mask"), self.inp("observation"))
+            action = self.ctx.perception.turn_for_folding_action(self.inp("mask"), self.inp("observation"),
+                                                                 centre=self.inp("centre"))
         except ValueError as e:
             return self.fail(str(e))
         self.ctx.metrics.folding = True  # the turn prepares the fold: not a smoothing action
