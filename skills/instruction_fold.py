@@ -65,7 +65,7 @@ class InstructionFoldParams:
     # turns, else by a y-only move (plan_y_move) when it lies more than centre_y_tolerance_m off; by <= 0.1 m.
     # Measured from flat (benchmarks/flat_fold.py, the towel 6-12 cm off the middle): a centre that far off puts one
     # gate fold's picks out of reach; centred at 0.0 the fold rule passes 11/12 vs 4/12 (lying along x, turned
-    # first) and 3/12 vs 0/12 (lying across). But in towel episodes (experiments/centring.yaml, seeds 0-29) 1/30 with
+    # first) and 3/12 vs 1/12 (lying across). But in towel episodes (experiments/centring.yaml, seeds 0-29) 1/30 with
     # it vs 4/30 without: off by default, as the side move (docs/evaluation.md, eighth session).
     centre_y_m: float | None = None
     centre_y_tolerance_m: float = 0.03
