@@ -26,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 def run_one(garment: str, yaw: float, motion) -> dict:
     from perception.segmentation import segment_observation
     from skills import Home, HomeAction, Move, SkillContext
-    from skills.instruction_fold import plan_turn
+    from skills.turn import plan_turn
     from world.garments import FlatPose
     from world.sim import make_sim_world
 

@@ -146,7 +146,8 @@ class PerceptionFacade:
         deeper in x than the fold reach band (``skills.instruction_fold.plan_turn``); with ``centre`` the turn also
         brings the centre to y = 0, else the y-only move that centres it (``InstructionFolder.plan_centring``,
         turn_rad 0); ValueError saying why neither."""
-        from skills.instruction_fold import InstructionFolder, InstructionFoldParams, plan_turn
+        from skills.instruction_fold import InstructionFolder, InstructionFoldParams
+        from skills.turn import plan_turn
 
         seg = self._seg_of(mask, obs)
         params = InstructionFoldParams(centre_y_m=0.0 if centre else None)
