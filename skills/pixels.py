@@ -50,16 +50,15 @@ def xy_from_pixel(u: float, v: float, obs: Observation) -> tuple[float, float]:
 
 def world_centroid(seg, obs: Observation) -> tuple[float, float]:
     """World (x, y) centre of area of the garment's outline on the table plane: its contour deprojected, then the
-    polygon centroid. Not the deprojected image centroid, which the camera's tilt pulls toward the nearer side (by
-    ~1.3 cm in y for a towel 8 cm off the middle)."""
+    polygon's moments (``cv2.moments``). Not the deprojected image centroid, which the camera's tilt pulls toward the
+    nearer side (by ~1.3 cm in y for a towel 8 cm off the middle)."""
+    import cv2
+
     P = pixel_to_table(np.asarray(seg.contour, float), obs.intrinsics, obs.T_world_camera, MATTRESS_TOP_Z_M)[:, :2]
-    x, y = P[:, 0], P[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
-    cross = x * yn - xn * y
-    a = 0.5 * cross.sum()
-    if abs(a) < 1e-9:  # a degenerate outline: the mean of its points
-        return float(x.mean()), float(y.mean())
-    return float(((x + xn) * cross).sum() / (6 * a)), float(((y + yn) * cross).sum() / (6 * a))
+    m = cv2.moments(P.astype(np.float32))
+    if abs(m["m00"]) < 1e-9:  # a degenerate outline: the mean of its points
+        return float(P[:, 0].mean()), float(P[:, 1].mean())
+    return float(m["m10"] / m["m00"]), float(m["m01"] / m["m00"])
 
 
 def skill_action_from_pixels(action, obs: Observation):
