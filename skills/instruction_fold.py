@@ -263,6 +263,15 @@ class InstructionFolder:
             poses.append(pose_from_pixel(u, v, None, obs, theta=theta))
         return MoveAction(poses[0], poses[1], (0.0, float(dy_m)))
 
+    def plan_before_fold(self, seg, obs) -> tuple[list[MoveAction], str]:
+        """The move before the first line: the turns (``plan_turn``: the short way round, then the other sense), else
+        the centring move (``plan_centring``); ([], why neither)."""
+        turns, why = plan_turn(seg, obs, self.params)
+        if turns:
+            return turns, ""
+        m, why_not = self.plan_centring(seg, obs)
+        return ([m], "") if m is not None else ([], f"{why}; no centring: {why_not}")
+
     def plan_centring(self, seg, obs) -> tuple[MoveAction | None, str]:
         """The y-only move that brings the garment's centre to ``centre_y_m`` before the first line, when no turn
         does it: (action, '') or (None, why none)."""
@@ -303,26 +312,18 @@ class InstructionFolder:
         t0 = ctx.robot.now()
         Home().run(HomeAction(), ctx)
         obs, seg = _observe(ctx)
-        turn = None
-        if p.turn_before_fold:
-            turns, why = plan_turn(seg, obs, p)
-            if turns:
-                turn = Move().run_first(turns, ctx)
+        turn = centring = None
+        if p.turn_before_fold:  # (off: folded as it lies, as in the trees)
+            moves, why = self.plan_before_fold(seg, obs)
+            if moves:
+                res = Move().run_first(moves, ctx)
                 Home().run(HomeAction(), ctx)
-                log.info("turn before folding: %s %s %s", turn.status, turn.reason.value, turn.message[:300])
+                what = "turn" if moves[0].turn_rad else "centring"
+                log.info("%s before folding: %s %s %s", what, res.status, res.reason.value, res.message[:300])
+                turn, centring = (res, None) if moves[0].turn_rad else (None, res)
                 obs, seg = _observe(ctx)
             else:
                 log.info("no turn before folding: %s", why)
-        centring = None
-        if p.turn_before_fold and turn is None:  # (turn_before_fold off: folded as it lies, as in the trees)
-            action, why = self.plan_centring(seg, obs)
-            if action is not None:
-                centring = Move().run(action, ctx)
-                Home().run(HomeAction(), ctx)
-                log.info("centring before folding: %s %s", centring.status, centring.message[:300])
-                obs, seg = _observe(ctx)
-            else:
-                log.info("no centring before folding: %s", why)
         inst = load_instruction(instruction)
         reg = register(seg, inst)
         alt_index, alt = choose_alternative(inst, reg)

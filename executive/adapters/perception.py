@@ -147,16 +147,11 @@ class PerceptionFacade:
         brings the centre to y = 0, else the y-only move that centres it (``InstructionFolder.plan_centring``,
         turn_rad 0); ValueError saying why neither."""
         from skills.instruction_fold import InstructionFolder, InstructionFoldParams
-        from skills.turn import plan_turn
 
-        seg = self._seg_of(mask, obs)
         params = InstructionFoldParams(centre_y_m=0.0 if centre else None)
-        turns, why = plan_turn(seg, obs, params)
+        turns, why = InstructionFolder(params).plan_before_fold(self._seg_of(mask, obs), obs)
         if not turns:
-            m, why_not = InstructionFolder(params).plan_centring(seg, obs)
-            if m is None:
-                raise ValueError(f"no turn needed: {why}; no centring: {why_not}")
-            turns = [m]
+            raise ValueError(f"no turn needed: {why}")
         m = turns[0]  # the short way round; the other sense when that one cannot be planned
         return Action("move", m.pose_1, m.pose_2, 1.0, details={
             "shift_xy": m.shift_xy, "turn_rad": m.turn_rad, "centre_xy": m.centre_xy, "fallbacks": list(turns[1:])})
