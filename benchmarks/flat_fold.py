@@ -47,8 +47,36 @@ def overrides(cls, pairs: list[str], flag: str):
         k, sep, v = p.partition("=")
         if not sep or k not in names:
             raise SystemExit(f"error: {flag} {p!r}: expected NAME=VALUE with NAME one of {', '.join(sorted(names))}")
-        kw[k] = yaml.safe_load(v)
-    return dataclasses.replace(cls(), **kw)
+        kw[k] = value = yaml.safe_load(v)
+        default = getattr(cls(), k)
+        expected = _kind(default)
+        if value is not None and expected and _kind(value) != expected \
+                and not (expected == "a number" and _kind(value) == "an integer"):
+            raise SystemExit(f"error: {flag} {p!r}: {k} takes {expected} (default {default!r})")
+    out = dataclasses.replace(cls(), **kw)
+    if hasattr(out, "validate"):  # SimParams checks its own ranges
+        from world.errors import WorldError
+
+        try:
+            out.validate()
+        except WorldError as e:
+            raise SystemExit(f"error: {flag}: {e}") from None
+    return out
+
+
+def _kind(v) -> str:
+    """What a field's value is, for the override check ('' when anything goes, e.g. a None default)."""
+    if isinstance(v, bool):
+        return "true or false"
+    if isinstance(v, int):
+        return "an integer"
+    if isinstance(v, float):
+        return "a number"
+    if isinstance(v, (tuple, list)):
+        return "a list"
+    if isinstance(v, str):
+        return "a string"
+    return ""
 
 
 def run_one(garment: str, pose, params, motion, sim: dict | None = None) -> dict:
@@ -73,7 +101,8 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None) -> dict
         single = sum(1 for r in rep.lines if r.result is not None and r.result.plan is not None
                      and len(r.result.plan.notes.get("arms", ())) == 1)
         return {"pose": pose, "lines_ok": sum(r.ok for r in rep.lines), "lines": len(rep.lines),
-                "single_arm_lines": single, "moves": sum(len(r.moves) for r in rep.lines), "turned": rep.turn is not None, "robot_s": rep.robot_time_s,
+                "single_arm_lines": single, "moves": sum(len(r.moves) for r in rep.lines),
+                "turned": rep.turn is not None, "robot_s": rep.robot_time_s,
                 "wall_s": time.perf_counter() - w0, **{k: verdict.get(k) for k in ("success", "iou",
                                                                                    "keypoint_err_max_m",
                                                                                    "height_max_m", "error")},
@@ -144,7 +173,8 @@ def main() -> int:
                       "fail_keypoint": fails("keypoint"), "fail_height": fails("resting"),
                       "robot_s_median": med("robot_s"), "wall_s_median": med("wall_s"),
                       "moves_median": med("moves"),
-                      "yaw_offset": args.yaw_offset, "ranges": dict(RANGES, **ranges), "params": dict(kv.split("=", 1) for kv in args.param + args.fold_param + args.sim)}))
+                      "yaw_offset": args.yaw_offset, "ranges": dict(RANGES, **ranges),
+                      "params": dict(kv.split("=", 1) for kv in args.param + args.fold_param + args.sim)}))
     return 0
 
 
