@@ -1,0 +1,234 @@
+"""How flat one fling lands a crumpled garment: coverage, and how far the landed garment is from lying flat.
+
+    python benchmarks/fling.py [--garment towel] [--seeds 10] [--first-seed 0] [--grasp oracle|heuristic]
+        [--fling-param NAME=VALUE ...] [--images DIR]
+
+Each seed crumples the garment (``world.reset_scene(seed)``, as an episode starts), then flings it once, grasped
+either by the ground-truth pairs of ``skills.oracle.fling_candidates`` (``--grasp oracle``, the default: the
+towel's short-edge corners, a shirt's shoulders; the first pair that plans), or by the default heuristic policy's
+fling candidates on the first image (``--grasp heuristic``: ``executive.adapters.heuristic.HeuristicPolicy``, image
+only, as an episode's first fling). Each grasp is scored by how far (in the garment's rest shape) the top cloth node
+under it lies from the nearest named keypoint: a corner buried in the crumple is grasped through the layer on top of
+it, and a towel flung by two points away from its corners does not spread. After the arms go home and the cloth rests 3 s it is judged against the garment lying flat, with the fold rule's
+machinery (``executive.bench.fold_success``; the target is the flat layout, a face-down garment allowed):
+
+- coverage (seen cloth area / flat area, the paper's measure), and the IoU of the final mask with the fitted flat
+  silhouette;
+- the worst named keypoint's distance from its place in the fitted flat layout (a corner folded under is 5-20 cm
+  off), and the highest node above the mattress;
+- **flat**: IoU >= 0.85 and every keypoint within 5 cm (what a fold from flat needs: ``benchmarks/flat_fold.py``).
+
+``--fling-param`` overrides a ``skills.fling.FlingParams`` field (values read as YAML); ``fling`` takes the
+stroke waypoints as ``[[x, z, pitch, speed], ...]`` with speed one of fling, drag, full, half, stretch or a number
+in m/s. Prints a row per seed, and as the LAST line one JSON object of the medians and counts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+FLAT_IOU, FLAT_KEYPOINT_M = 0.85, 0.05
+AT_KEYPOINT_M = 0.04  # a grasp whose top node lies this close to a keypoint (rest shape) holds that keypoint
+
+
+def speed(v):
+    from skills import types
+
+    named = {"fling": types.FLING_SPEED, "drag": types.DRAG_SPEED, "full": types.FULL_SPEED,
+             "half": types.HALF_SPEED, "stretch": types.STRETCH_SPEED}
+    if isinstance(v, str) and v in named:
+        return named[v]
+    if isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0:
+        return types.Speed(float(v), float(v) * np.pi)
+    raise ValueError(f"speed {v!r}: expected one of {', '.join(named)} or a positive number (m/s)")
+
+
+def fling_params(pairs: list[str]):
+    """``FlingParams()`` with NAME=VALUE fields replaced; one line naming the flag and key on a bad value."""
+    from skills.fling import FlingParams
+
+    default = FlingParams()
+    names = {f.name: getattr(default, f.name) for f in dataclasses.fields(FlingParams)}
+    kw = {}
+    for p in pairs:
+        k, sep, raw = p.partition("=")
+        if not sep or k not in names:
+            raise SystemExit(f"error: --fling-param {p!r}: expected NAME=VALUE with NAME one of {', '.join(names)}")
+        try:
+            v = yaml.safe_load(raw)
+        except yaml.YAMLError as e:
+            raise SystemExit(f"error: --fling-param {p!r}: not YAML ({e.problem})") from None
+        try:
+            kw[k] = _convert(k, v, names[k])
+        except (TypeError, ValueError) as e:
+            raise SystemExit(f"error: --fling-param {p!r}: {e}") from None
+    return dataclasses.replace(default, **kw)
+
+
+def _convert(key: str, v, default):
+    if key == "fling":
+        if not isinstance(v, list) or not v or not all(isinstance(w, list) and len(w) == 4 for w in v):
+            raise ValueError("fling takes a list of [x, z, pitch, speed] waypoints")
+        return tuple((float(x), float(z), float(b), speed(s)) for x, z, b, s in v)
+    if key == "lift":
+        if not isinstance(v, list) or not all(isinstance(w, list) and len(w) == 3 for w in v):
+            raise ValueError("lift takes a list of [x, z, pitch] waypoints")
+        return tuple(tuple(float(c) for c in w) for w in v)
+    if key.endswith("_speed"):
+        return speed(v)
+    if isinstance(default, bool):
+        if not isinstance(v, bool):
+            raise ValueError(f"{key} takes true or false")
+        return v
+    if isinstance(default, (int, float)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ValueError(f"{key} takes a number (default {default!r})")
+        return type(default)(v)
+    raise ValueError(f"{key} cannot be set from the command line")
+
+
+def flat_verdict(world, garment: str, motion) -> tuple[dict, np.ndarray]:
+    """Arms home, 3 s of rest, then the landed garment against its flat layout (fitted rigidly, mirror allowed)."""
+    from executive.adapters.perception import PerceptionFacade
+    from executive.bench.episode import SETTLE_S, retract
+    from executive.bench.fold_success import fold_target, judge_fold
+
+    retract(world, motion, garment)
+    world.robot.wait(SETTLE_S)
+    obs = world.camera.capture()
+    mask = np.asarray(PerceptionFacade(world, garment=garment).segment(obs), bool)
+    target = fold_target(garment, garment)
+    flat = dataclasses.replace(target, folded_xy=(target.flat_xy,))
+    v = judge_fold(flat, world.ground_truth.node_positions(), mask, obs.intrinsics, obs.T_world_camera)
+    worst = max(v.keypoint_err_m, key=v.keypoint_err_m.get) if v.keypoint_err_m else ""
+    out = {"iou": v.iou, "keypoint_err_max_m": v.keypoint_err_max_m, "worst_keypoint": worst,
+           "height_max_m": v.height_max_m,
+           "flat": bool(v.iou >= FLAT_IOU and v.keypoint_err_max_m <= FLAT_KEYPOINT_M)}
+    return out, obs.gray
+
+
+def keypoint_miss_m(world, pose, radius_m: float = 0.03) -> float:
+    """Rest-shape distance from the top cloth node under ``pose`` (the highest within ``radius_m`` horizontally, what
+    a top-down gripper meets first) to the nearest named keypoint; inf when no cloth lies under it."""
+    X = world.ground_truth.node_positions()
+    rest = world.scene.cloth.rest_nodes
+    near = np.flatnonzero(np.linalg.norm(X[:, :2] - np.array([pose.x, pose.y]), axis=1) < radius_m)
+    if not len(near):
+        return float("inf")
+    top = near[int(np.argmax(X[near, 2]))]
+    kps = np.array(list(world.scene.model.keypoints.values()))
+    return float(np.linalg.norm(rest[kps] - rest[top], axis=1).min())
+
+
+def candidates(world, garment: str, grasp: str) -> list:
+    from skills import oracle
+    from skills.fling import FlingAction
+
+    if grasp == "oracle":
+        return oracle.fling_candidates(world)
+    from executive.adapters.heuristic import HeuristicPolicy
+    from executive.adapters.perception import PerceptionFacade
+
+    ctx = type("PolicyContext", (), {"garment": garment, "perception": PerceptionFacade(world, garment=garment)})()
+    a = HeuristicPolicy(world, garment=garment).act(world.camera.capture(), ctx, primitive="fling")
+    return [FlingAction(c.pose_1, c.pose_2) for c in (a, *a.alternatives) if c.primitive == "fling"]
+
+
+def run_one(garment: str, seed: int, params, motion, grasp: str = "oracle") -> tuple[dict, np.ndarray | None]:
+    from skills import SkillContext, oracle
+    from skills.fling import Fling
+    from world.errors import WorldError
+    from world.sim import make_sim_world
+
+    world = make_sim_world(garment, seed=seed)
+    try:
+        world.reset_scene(seed)
+        ctx = SkillContext(robot=world.robot, motion=motion, rng=np.random.default_rng(seed), world=world,
+                           garment=garment)
+        before = oracle.coverage(world)
+        w0 = time.perf_counter()
+        try:
+            cands = candidates(world, garment, grasp)
+            misses = [max(keypoint_miss_m(world, a.pose_1), keypoint_miss_m(world, a.pose_2)) for a in cands]
+            res = Fling(params).run_first(cands, ctx)
+            if not res.ok:
+                return {"seed": seed, "error": f"fling {res.reason.value}: {res.message}"}, None
+            after = oracle.coverage(world)
+            verdict, gray = flat_verdict(world, garment, motion)
+        except WorldError as e:  # the cloth blew up: not judged
+            return {"seed": seed, "error": f"{type(e).__name__}: {e}"}, None
+        return {"seed": seed, "coverage_before": before, "coverage": after, "robot_s": res.robot_time_s,
+                "grasp_miss_m": misses[int(res.details.get("candidate", 0))],
+                "tension": bool(res.plan is not None and "stretched_y" in res.plan.notes),
+                "wall_s": time.perf_counter() - w0, **verdict}, gray
+    finally:
+        world.close()
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--garment", default="towel")
+    ap.add_argument("--seeds", type=int, default=10, help="how many crumpled starts")
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--grasp", choices=("oracle", "heuristic"), default="oracle",
+                    help="ground-truth keypoint pairs, or the default heuristic policy's fling candidates")
+    ap.add_argument("--fling-param", action="append", default=[], metavar="NAME=VALUE",
+                    help="a skills.fling.FlingParams field")
+    ap.add_argument("--images", type=Path, default=None, help="write each landed garment's image here")
+    args = ap.parse_args()
+    from world.garments import GARMENTS
+
+    if args.garment not in GARMENTS:
+        raise SystemExit(f"error: --garment {args.garment!r}: expected one of {', '.join(sorted(GARMENTS))}")
+    if args.seeds < 1:
+        raise SystemExit("error: --seeds must be at least 1")
+    params = fling_params(args.fling_param)
+    import torch
+
+    torch.set_num_threads(1)
+    from skills.planning import make_motion_backend
+
+    motion = make_motion_backend()
+    if args.images:
+        args.images.mkdir(parents=True, exist_ok=True)
+    print(f"{'seed':>4} {'grasp cm':>8} {'cov0':>5} {'cov':>5} {'IoU':>5} {'kp cm':>6} {'worst':>20} {'high cm':>7} "
+          f"{'robot s':>7} {'wall s':>6}  flat")
+    rows = []
+    for seed in range(args.first_seed, args.first_seed + args.seeds):
+        r, gray = run_one(args.garment, seed, params, motion, args.grasp)
+        rows.append(r)
+        if r.get("error"):
+            print(f"{seed:4d}  not judged: {r['error']}", flush=True)
+            continue
+        if args.images is not None and gray is not None:
+            import cv2
+
+            cv2.imwrite(str(args.images / f"{args.garment}-seed{seed}.png"), gray)
+        print(f"{seed:4d} {100 * r['grasp_miss_m']:8.1f} {r['coverage_before']:5.2f} {r['coverage']:5.2f} {r['iou']:5.2f} "
+              f"{100 * r['keypoint_err_max_m']:6.1f} {r['worst_keypoint']:>20} {100 * r['height_max_m']:7.1f} "
+              f"{r['robot_s']:7.1f} {r['wall_s']:6.1f}  {'FLAT' if r['flat'] else '-'}", flush=True)
+    judged = [r for r in rows if not r.get("error")]
+    med = (lambda k: round(statistics.median(r[k] for r in judged), 3)) if judged else (lambda k: None)
+    print(json.dumps({"garment": args.garment, "seeds": len(rows), "judged": len(judged),
+                      "grasp": args.grasp, "flat": sum(r["flat"] for r in judged),
+                      "at_keypoints": sum(r["grasp_miss_m"] <= AT_KEYPOINT_M for r in judged),
+                      "coverage_median": med("coverage"),
+                      "iou_median": med("iou"), "keypoint_err_m_median": med("keypoint_err_max_m"),
+                      "height_m_median": med("height_max_m"), "robot_s_median": med("robot_s"),
+                      "wall_s_median": med("wall_s"), "params": args.fling_param}))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
