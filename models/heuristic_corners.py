@@ -69,10 +69,109 @@ def corner_pairs(mask: np.ndarray, sides_px: tuple[float, ...], length_tol: floa
     return sorted(out, key=lambda p: p.match)
 
 
+@dataclass(frozen=True)
+class Corner:
+    """A convex vertex of the mask outline that looks like a cloth corner lying flat (net pixels, (u, v))."""
+
+    uv: tuple[float, float]
+    angle_deg: float  # interior angle of the outline polygon at the vertex
+    height_m: float  # the cloth's height above the mattress just inside the vertex
+    inward: tuple[float, float]  # unit bisector into the mask (the grasp's push direction)
+
+
+def right_angle_corners(mask: np.ndarray, height_m: np.ndarray, angle_tol_deg: float = 10.0,
+                        max_height_m: float = 0.01, eps_px: float = 3.0, probe_px: float = 3.0,
+                        border_px: int = 2) -> list[Corner]:
+    """Convex outline vertices of ``mask`` with an interior angle within ``angle_tol_deg`` of 90 degrees whose cloth
+    lies within ``max_height_m`` of the mattress (median of the valid heights 3x3 around the point ``probe_px``
+    inside the vertex), nearest 90 degrees first.
+
+    A rectangular garment's own corners are right angles lying on the table; a crumple's outline has few right
+    angles, and those it has are mostly raised (measured on 30 crumpled and once-flung towels: 44 of 49 such
+    vertices lie within 4 cm of a towel corner, 69 % of vertices with any angle 80-100 degrees)."""
+    poly = polygon(mask, eps_px)
+    H, W = np.asarray(mask).shape
+    if len(poly) < 3:
+        return []
+    orient = np.sign(cv2.contourArea(poly.astype(np.float32), oriented=True))
+    h = np.asarray(height_m, float)
+    out = []
+    for i in range(len(poly)):
+        a, p, b = poly[i - 1], poly[i], poly[(i + 1) % len(poly)]
+        if p[0] <= border_px or p[1] <= border_px or p[0] >= W - 1 - border_px or p[1] >= H - 1 - border_px:
+            continue  # the view cuts the garment here
+        e1, e2 = a - p, b - p
+        n1, n2 = float(np.linalg.norm(e1)), float(np.linalg.norm(e2))
+        if n1 < 1e-9 or n2 < 1e-9:
+            continue
+        # convex: the turn a -> p -> b has the sign of the outline's orientation (image axes, v down)
+        if np.sign(e1[0] * e2[1] - e1[1] * e2[0]) != -orient:
+            continue
+        angle = float(np.degrees(np.arccos(np.clip(e1 @ e2 / (n1 * n2), -1.0, 1.0))))
+        if abs(angle - 90.0) > angle_tol_deg:
+            continue
+        bis = e1 / n1 + e2 / n2
+        bis = bis / max(float(np.linalg.norm(bis)), 1e-9)
+        q = np.round(p + probe_px * bis).astype(int)
+        win = h[max(0, q[1] - 1):q[1] + 2, max(0, q[0] - 1):q[0] + 2]
+        win = win[np.isfinite(win)]
+        if not win.size or float(np.median(win)) > max_height_m:
+            continue
+        out.append(Corner((float(p[0]), float(p[1])), angle, float(np.median(win)), (float(bis[0]), float(bis[1]))))
+    return sorted(out, key=lambda c: abs(c.angle_deg - 90.0))
+
+
+def right_angle_pairs(corners: list[Corner], min_dist_px: float = 30.0) -> list[tuple[Corner, Corner]]:
+    """Pairs of ``corners`` at least ``min_dist_px`` apart (two grippers need room), the straightest pair first."""
+    pairs = [(a, b) for i, a in enumerate(corners) for b in corners[i + 1:]
+             if float(np.hypot(a.uv[0] - b.uv[0], a.uv[1] - b.uv[1])) >= min_dist_px]
+    return sorted(pairs, key=lambda ab: abs(ab[0].angle_deg - 90.0) + abs(ab[1].angle_deg - 90.0))
+
+
+def edge_partner(mask: np.ndarray, corner: Corner, length_px: float, max_turn_deg: float = 20.0) -> np.ndarray | None:
+    """The point (u, v) a garment edge leads to from ``corner``: walking the mask outline away from the corner, each
+    way, until ``length_px`` of outline or until the outline turns more than ``max_turn_deg`` from the way it left
+    the corner (the edge runs into the crumple); the longer walk's end. A fling by a corner and this point holds one
+    edge of the garment (on 27 once-corner-only towel looks: the end was itself a corner in 10). None if the walks
+    are shorter than a third of ``length_px``."""
+    cs, _ = cv2.findContours(np.asarray(mask, np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not cs:
+        return None
+    C = max(cs, key=cv2.contourArea)[:, 0, :].astype(float)
+    i0 = int(np.argmin(np.hypot(*(C - np.asarray(corner.uv)).T)))
+    best, best_len = None, 0.0
+    for step in (1, -1):
+        j, walked, way = i0, 0.0, None
+        for _ in range(len(C) - 1):
+            k = (j + step) % len(C)
+            walked += float(np.hypot(*(C[k] - C[j])))
+            j = k
+            v = C[j] - C[i0]
+            if way is None and walked > 6.0:
+                way = v / max(float(np.hypot(*v)), 1e-9)
+            elif way is not None and float(v @ way) < np.cos(np.radians(max_turn_deg)) * float(np.hypot(*v)):
+                break
+            if walked >= length_px:
+                break
+        if walked > best_len:
+            best, best_len = C[j], walked
+    return best if best_len >= length_px / 3.0 else None
+
+
 def _on_border(a: np.ndarray, b: np.ndarray, H: int, W: int, border_px: int) -> bool:
     near = [(a[k] <= border_px and b[k] <= border_px) or (a[k] >= lim - 1 - border_px and b[k] >= lim - 1 - border_px)
             for k, lim in ((0, W), (1, H))]
     return any(near)
+
+
+# A corner's grasp pushes along its bisector, or turned by these (deg) when that does not reach (the skill tries the
+# candidates in order): a far corner's bisector often points away from the robot, where the tilted grasp has no IK.
+PUSH_TURNS_DEG = ((0.0, 0.0), (25.0, 25.0), (-25.0, -25.0), (25.0, -25.0), (-25.0, 25.0))
+
+
+def _turned(d, deg: float) -> np.ndarray:
+    c, s = np.cos(np.radians(deg)), np.sin(np.radians(deg))
+    return np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
 
 
 class CornerFlingPolicy:
@@ -80,10 +179,12 @@ class CornerFlingPolicy:
 
     name = "heuristic_corners"
 
-    def __init__(self, params, template: np.ndarray, length_tol: float = 0.12, corner_fling_below: float = 0.8):
+    def __init__(self, params, template: np.ndarray, length_tol: float = 0.12, corner_fling_below: float = 0.8,
+                 right_angles: bool = True):
         from models.heuristic import HeuristicSmoothingPolicy
 
         self.base = HeuristicSmoothingPolicy(params)
+        self.right_angles = right_angles
         self.params, self.length_tol, self.corner_fling_below = params, length_tol, corner_fling_below
         self.sides_px = template_sides_px(template)
 
@@ -96,31 +197,52 @@ class CornerFlingPolicy:
         seg = segment_observation(obs)
         if seg.empty or prop.primitive == Primitive.DONE or primitive not in (None, Primitive.FLING):
             return prop
-        corners, unreachable = self.corner_flings(seg, reach, 1.0 - cov)
+        corners, unreachable, n_right = self.corner_flings(seg, reach, 1.0 - cov, obs)
         if prop.primitive != Primitive.FLING:  # the plain rule says pick-and-place: a corner fling first if spread
             if primitive is not None or cov >= self.corner_fling_below or not corners:
                 return prop
             prop = self.base.propose(obs, reach, primitive=Primitive.FLING)
         allc = [replace(a, rank=i) for i, a in enumerate(corners + list(prop))]
-        info = {**prop.info, "corner_pairs": len(corners), "corner_pairs_unreachable": unreachable}
+        info = {**prop.info, "corner_pairs": len(corners), "right_angle_pairs": n_right,
+                "corner_pairs_unreachable": unreachable}
         return Proposal(Primitive.FLING, None, iter(allc), len(allc), info)
 
-    def corner_flings(self, seg, reach=None, score: float = 1.0) -> tuple[list[Action], int]:
-        """The corner-pair flings of the segmented garment whose grasps are reachable, best match first, and how
-        many pairs were left out as unreachable."""
+    def corner_flings(self, seg, reach=None, score: float = 1.0, obs=None) -> tuple[list[Action], int, int]:
+        """The corner flings of the segmented garment whose grasps are reachable, and how many were left out as
+        unreachable: first the pairs of right-angle corners lying flat (:func:`right_angle_corners`, when ``obs``
+        gives the depth), each grasped along its bisector; then the ends of straight sides as long as a template
+        side (:func:`corner_pairs`), pushed towards the centroid. The third number: how many of the reachable flings
+        are right-angle pairs."""
         from models.heuristic import _arms, _pose, _reachable
         from models.policy import full_masks
 
         H, W = seg.mask.shape
         reach = full_masks(1, H, W) if reach is None else np.asarray(reach)
         c = np.asarray(seg.centroid, float)
-        corners, unreachable = [], 0
+        grasps = []  # (point, push direction) pairs
+        if obs is not None and self.right_angles:
+            from perception.segmentation import height_above_mattress
+
+            height = height_above_mattress(obs.depth_m, obs.intrinsics, obs.T_world_camera)
+            for a, b in right_angle_pairs(right_angle_corners(seg.mask, height)):
+                for ta, tb in PUSH_TURNS_DEG:  # the push need not be the bisector: any way into the corner holds it
+                    grasps.append(((np.asarray(a.uv), _turned(a.inward, ta)), (np.asarray(b.uv), _turned(b.inward, tb))))
+        n_right = len(grasps)
         for pair in corner_pairs(seg.mask, self.sides_px, self.length_tol):
             a, b = np.asarray(pair.a), np.asarray(pair.b)
-            p1, p2 = _pose(a, c - a, self.params.inset_px), _pose(b, c - b, self.params.inset_px)
+            grasps.append(((a, c - a), (b, c - b)))
+        if obs is not None and self.right_angles and n_right == 0:  # one corner: fling it by the edge it starts
+            for corner in right_angle_corners(seg.mask, height)[:2]:
+                e = edge_partner(seg.mask, corner, self.sides_px[0])
+                if e is not None:
+                    grasps.append(((np.asarray(corner.uv), np.asarray(corner.inward)), (e, c - e)))
+        corners, unreachable, right = [], 0, 0
+        for i, ((a, da), (b, db)) in enumerate(grasps):
+            p1, p2 = _pose(a, da, self.params.inset_px), _pose(b, db, self.params.inset_px)
             act = Action(Primitive.FLING, p1, p2, score, _arms(p1, p2))
             if all(_reachable(reach, p, arm) for p, arm in zip((p1, p2), act.arms)):
                 corners.append(act)
+                right += i < n_right
             else:
                 unreachable += 1
-        return corners, unreachable
+        return corners, unreachable, right

@@ -73,8 +73,9 @@ def test_recentre_moves_a_shirt_cut_by_the_view_away_from_the_edge():
 
 def test_a_refused_action_is_not_proposed_forever():
     pol = _policy("towel")
-    blob = np.zeros((192, 256), bool)
-    blob[60:130, 70:190] = True  # 0.53 of the towel: pick-and-place
+    blob = np.zeros((192, 256), np.uint8)
+    cv2.ellipse(blob, (130, 95), (66, 40), 0.0, 0.0, 360.0, 1, -1)  # 0.53 of the towel, no corners: pick-and-place
+    blob = blob.astype(bool)
     first = pol.act(_obs(blob), None)
     assert first.primitive == "pick_and_place"
     assert pol.act(_obs(blob), None).primitive == "pick_and_place"  # nothing changed once: a repeat may work
@@ -88,7 +89,7 @@ def test_the_towel_is_not_recentred():
     blob = np.zeros((192, 256), bool)
     blob[128:192, 60:200] = True  # 0.57 of the towel, running along the image bottom
     a = _policy("towel").act(_obs(blob), None)
-    assert a.primitive == "pick_and_place"
+    assert a.primitive in ("pick_and_place", "fling")  # not a move (its two upper corners make a corner fling)
 
 
 @pytest.mark.parametrize("garment", ["tshirt", "towel"])

@@ -105,3 +105,68 @@ def test_spread_enough_or_unreachable_corners_fall_back_to_the_plain_rule(templa
     assert list(prop) == []
     forced = _policy(template).propose(_obs(mask), primitive=Primitive.PICK_AND_PLACE)
     assert forced.primitive == Primitive.PICK_AND_PLACE
+
+
+# --- right-angle corners lying flat ---------------------------------------------------------------------------------
+
+def _heights(obs):
+    from perception.segmentation import height_above_mattress
+
+    return height_above_mattress(obs.depth_m, obs.intrinsics, obs.T_world_camera)
+
+
+@pytest.mark.parametrize("angle", [0.0, 23.0, -40.0])
+def test_a_flat_rectangle_has_four_right_angle_corners_pointing_inwards(angle):
+    from models.heuristic_corners import right_angle_corners
+
+    mask, box = _rect((128, 96), 110, 70, angle)
+    obs = _obs(mask)
+    corners = right_angle_corners(mask, _heights(obs))
+    assert len(corners) == 4
+    centre = box.mean(axis=0)
+    for c in corners:
+        assert _near_any(c.uv, box, 2.5)
+        assert abs(c.angle_deg - 90.0) <= 10.0 and c.height_m < 0.01
+        to_centre = (centre - np.asarray(c.uv)) / np.linalg.norm(centre - np.asarray(c.uv))
+        assert float(np.dot(to_centre, c.inward)) > 0.9  # the bisector of a rectangle's corner aims at its centre
+
+
+def test_raised_sharp_or_reflex_vertices_are_not_corners():
+    from models.heuristic_corners import right_angle_corners
+
+    mask, _ = _rect((128, 96), 110, 70, 10.0)
+    assert right_angle_corners(mask, _heights(observation_from_mask(mask, height_m=0.05))) == []  # a heap's top
+    tri = np.zeros((192, 256), np.uint8)
+    cv2.fillPoly(tri, [np.array([[60, 150], [200, 150], [130, 40]], np.int32)], 1)  # 51-65 degree corners
+    assert right_angle_corners(tri.astype(bool), _heights(_obs(tri.astype(bool)))) == []
+    ell = np.zeros((192, 256), np.uint8)
+    cv2.ellipse(ell, (128, 96), (60, 35), 0.0, 0.0, 360.0, 1, -1)
+    assert right_angle_corners(ell.astype(bool), _heights(_obs(ell.astype(bool)))) == []
+    # an L: five convex right angles and one reflex (270 degree) vertex, which is not a corner
+    ell_shape = np.zeros((192, 256), bool)
+    ell_shape[40:150, 60:110] = ell_shape[110:150, 60:200] = True
+    got = right_angle_corners(ell_shape, _heights(_obs(ell_shape)))
+    assert len(got) == 5 and not _near_any((110, 110), [c.uv for c in got], 3.0)
+
+
+def test_corner_pairs_need_room_for_two_grippers():
+    from models.heuristic_corners import Corner, right_angle_pairs
+
+    a, b, c = (Corner((u, 50.0), ang, 0.0, (0.0, 1.0)) for u, ang in ((50.0, 90.0), (70.0, 91.0), (150.0, 95.0)))
+    pairs = right_angle_pairs([a, b, c], min_dist_px=30.0)
+    assert [(p[0].uv, p[1].uv) for p in pairs] == [(a.uv, c.uv), (b.uv, c.uv)]  # a-b only 20 px apart
+
+
+def test_a_folded_towel_is_flung_by_two_right_angle_corners_first(template):
+    # a towel half folded over onto itself: a rectangle with right-angle corners lying flat (its short sides also
+    # match the template's; the right-angle pairs come first)
+    short, long_ = template_sides_px(template)
+    mask, box = _rect((128, 96), long_ * 0.55, short, 8.0)
+    pol = CornerFlingPolicy(HeuristicParams(flat_area_px=float(template.sum()), done_coverage=0.8), template)
+    prop = pol.propose(_obs(mask))
+    assert prop.primitive == Primitive.FLING and prop.info["right_angle_pairs"] >= 1
+    first = next(iter(prop))
+    assert _near_any((first.pose1.u, first.pose1.v), box, 6.0) and _near_any((first.pose2.u, first.pose2.v), box, 6.0)
+    plain = CornerFlingPolicy(HeuristicParams(flat_area_px=float(template.sum()), done_coverage=0.8), template,
+                              right_angles=False).propose(_obs(mask))
+    assert plain.info["right_angle_pairs"] == 0

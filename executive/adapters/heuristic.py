@@ -241,7 +241,7 @@ class HeuristicPolicy(ModelPolicy):
         cov = coverage(seg, params.flat_area_px)
         if cov >= min(params.done_coverage, self.policy.corner_fling_below):
             return None
-        reachable, unreachable = self.policy.corner_flings(seg, self.reach)
+        reachable, unreachable, _ = self.policy.corner_flings(seg, self.reach, obs=observation)
         if reachable or not unreachable or math.dist(seg.centroid, self._centre) < CENTRE_TOL_PX:
             return None
         return self._move_to_centre(seg, observation, f"{unreachable} corner pair(s) out of reach")
