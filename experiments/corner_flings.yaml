@@ -1,0 +1,22 @@
+# The towel instruction fold with the heuristic's right-angle corner flings (models.heuristic_corners, since the
+# ninth session), seeds 0-29:
+#   python -m executive bench experiments/corner_flings.yaml --workers 2
+# The same cell before them is results/sim-2026-12-19-s8-fold-height (commit d558efa: 4/30). One fling from the
+# crumpled start (benchmarks/fling.py --grasp heuristic, seeds 0-19) lands at coverage 0.61 on average vs 0.52
+# before; see docs/evaluation.md, ninth session.
+name: corner_flings
+doc: The heuristic towel instruction fold with right-angle corner flings, seeds 0-29.
+backend: sim
+episodes: 30
+seed: 0
+horizon: 10
+quick: {episodes: 2, garments: [towel]}
+defaults:
+  instruction: {towel: ""}
+cells:
+  - name: heuristic-towel-corners
+    method: Heuristic (image only), right-angle corner flings
+    approach: Instruction
+    tree: trees/instruction_fold.yaml
+    garment: towel
+    policy: heuristic
