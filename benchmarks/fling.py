@@ -118,15 +118,18 @@ def flat_verdict(world, garment: str, motion) -> tuple[dict, np.ndarray]:
     return out, obs.gray
 
 
-def keypoint_miss_m(world, pose, radius_m: float = 0.03) -> float:
-    """Rest-shape distance from the top cloth node under ``pose`` (the highest within ``radius_m`` horizontally, what
-    a top-down gripper meets first) to the nearest named keypoint; inf when no cloth lies under it."""
+def keypoint_miss_m(world, pose, radius_m: float = 0.03, layer_m: float = 0.01) -> float:
+    """Rest-shape distance from the cloth node a top-down gripper at ``pose`` meets first (of the nodes within
+    ``radius_m`` horizontally, those within ``layer_m`` of the highest: the top layer; of these the nearest) to the
+    nearest named keypoint; inf when no cloth lies under it."""
     X = world.ground_truth.node_positions()
     rest = world.scene.cloth.rest_nodes
-    near = np.flatnonzero(np.linalg.norm(X[:, :2] - np.array([pose.x, pose.y]), axis=1) < radius_m)
+    dxy = np.linalg.norm(X[:, :2] - np.array([pose.x, pose.y]), axis=1)
+    near = np.flatnonzero(dxy < radius_m)
     if not len(near):
         return float("inf")
-    top = near[int(np.argmax(X[near, 2]))]
+    layer = near[X[near, 2] >= X[near, 2].max() - layer_m]
+    top = layer[int(np.argmin(dxy[layer]))]
     kps = np.array(list(world.scene.model.keypoints.values()))
     return float(np.linalg.norm(rest[kps] - rest[top], axis=1).min())
 

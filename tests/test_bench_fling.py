@@ -1,0 +1,71 @@
+"""benchmarks/fling.py: its overrides (one-line errors), the grasp-to-keypoint score on a flat towel, and (slow) one
+ground-truth corner fling from a crumpled start landing spread."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from skills.geometry import PlanarPose
+from skills.types import DRAG_SPEED, FLING_SPEED
+
+
+def _bench():
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "fling.py"
+    spec = importlib.util.spec_from_file_location("bench_fling", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_fling_params_overrides_waypoints_speeds_and_numbers():
+    p = _bench().fling_params(["fling=[[0.6, 0.5, 1.2, fling], [0.3, 0.04, 0.4, drag], [0.2, 0.04, 0.0, 0.05]]",
+                               "tension_threshold_n=0.8", "include_final_waypoint=false", "stretch_speed=0.1"])
+    assert p.fling[0] == (0.6, 0.5, 1.2, FLING_SPEED) and p.fling[1][3] == DRAG_SPEED
+    assert p.fling[2][3].linear_mps == 0.05
+    assert p.tension_threshold_n == 0.8 and p.include_final_waypoint is False
+    assert p.stretch_speed.linear_mps == 0.1
+
+
+@pytest.mark.parametrize("arg, words", [
+    ("tension=0.8", "NAME one of"),
+    ("tension_threshold_n=abc", "takes a number"),
+    ("include_final_waypoint=3", "true or false"),
+    ("fling=[[0.6, 0.5, 1.2]]", "[x, z, pitch, speed]"),
+    ("fling=[[0.6, 0.5, 1.2, warp]]", "expected one of fling, drag"),
+    ("grasp=1", "cannot be set"),
+])
+def test_fling_params_bad_values_end_with_one_line_naming_the_key(arg, words):
+    with pytest.raises(SystemExit) as e:
+        _bench().fling_params([arg])
+    msg = str(e.value)
+    assert msg.startswith("error: --fling-param") and repr(arg) in msg and words in msg and "\n" not in msg
+
+
+def test_keypoint_miss_is_zero_at_a_corner_and_half_a_diagonal_at_the_centre():
+    from world.sim import make_sim_world
+
+    bench = _bench()
+    world = make_sim_world("towel", seed=0)
+    try:
+        world.lay_flat()
+        kp = world.ground_truth.keypoints()
+        X = world.ground_truth.node_positions()
+        at = lambda p: PlanarPose(float(p[0]), float(p[1]), 0.0, float(p[2]))  # noqa: E731
+        assert bench.keypoint_miss_m(world, at(kp["corner_top_left"])) == pytest.approx(0.0, abs=1e-9)
+        centre = X.mean(axis=0)
+        assert bench.keypoint_miss_m(world, at(centre)) == pytest.approx(np.hypot(0.25, 0.15), abs=0.03)
+        assert bench.keypoint_miss_m(world, at(centre + np.array([1.0, 0.0, 0.0]))) == float("inf")  # no cloth
+    finally:
+        world.close()
+
+
+@pytest.mark.slow
+def test_a_corner_fling_of_a_crumpled_towel_lands_it_spread():
+    from skills.planning import make_motion_backend
+
+    r, gray = _bench().run_one("towel", 1, _bench().fling_params([]), make_motion_backend(), "oracle")
+    # measured 2026-12-19: coverage 0.51 -> 0.98, IoU with the flat layout 0.95, worst corner 5.1 cm
+    assert not r.get("error"), r
+    assert r["grasp_miss_m"] < 0.01 and r["coverage"] > 0.85 and r["iou"] > 0.85 and gray is not None
