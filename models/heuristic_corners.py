@@ -87,7 +87,7 @@ def right_angle_corners(mask: np.ndarray, height_m: np.ndarray, angle_tol_deg: f
     inside the vertex), nearest 90 degrees first.
 
     A rectangular garment's own corners are right angles lying on the table; a crumple's outline has few right
-    angles, and those it has are mostly raised (measured on 30 crumpled and once-flung towels: 44 of 49 such
+    angles, and those it has are mostly raised (measured on 40 crumpled and once-flung towels: 44 of 49 such
     vertices lie within 4 cm of a towel corner, 69 % of vertices with any angle 80-100 degrees)."""
     poly = polygon(mask, eps_px)
     H, W = np.asarray(mask).shape

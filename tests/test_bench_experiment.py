@@ -137,3 +137,25 @@ def test_commit_prefers_the_stamp_and_marks_local_changes(tmp_path, monkeypatch)
     assert cli._commit() == "abc1234"
     stamp.write_text("$Format:%h$\n")  # an unsubstituted template outside any checkout: unknown, not a guess
     assert cli._commit() == ""
+
+
+def test_policy_params_reach_the_policy_and_a_wrong_one_is_a_mistake_not_a_skip(tmp_path):
+    from executive.bench.policies import policy_kwargs
+    from executive.errors import ExecutiveError
+
+    text = GOOD.replace("    policy: heuristic\n", "    policy: heuristic\n    policy_params: {done_coverage: 0.88}\n", 1)
+    e = load_experiment(write(tmp_path, text))
+    assert e.cells[0].policy_params == {"done_coverage": 0.88} and e.cells[3].policy_params == {}
+    assert policy_kwargs("heuristic", "", 4, "towel", e.cells[0].policy_params) == {"garment": "towel",
+                                                                                  "done_coverage": 0.88}
+    assert preflight(e.cells[0], "mock") == ""
+    for bad, says in (("{done_coverage: 1.5}", "done_coverage must be a coverage in [0, 1], got 1.5"),
+                      ("{done_coverge: 0.9}", "done_coverge"), ("{corner_flings: maybe}", "true or false")):
+        e = load_experiment(write(tmp_path, GOOD.replace("    policy: heuristic\n",
+                                                         f"    policy: heuristic\n    policy_params: {bad}\n", 1)))
+        with pytest.raises(ExecutiveError, match=r"cell h-towel: policy_params ") as info:
+            preflight(e.cells[0], "mock")
+        assert says in str(info.value)
+    with pytest.raises(BenchConfigError, match=r"exp.yaml:9: policy_params: expected a mapping NAME: VALUE"):
+        load_experiment(write(tmp_path, GOOD.replace("    policy: heuristic\n",
+                                                     "    policy: heuristic\n    policy_params: [1, 2]\n", 1)))

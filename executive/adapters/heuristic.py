@@ -66,6 +66,16 @@ class HeuristicPolicy(ModelPolicy):
                  use_reachability: bool = True, use_template: bool = True, recentre: bool = True,
                  corner_flings: bool = True):
         super().__init__(None)
+        for name, v in (("done_coverage", done_coverage), ("fling_below", fling_below)):
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0):
+                raise ValueError(f"{name} must be a coverage in [0, 1], got {v!r}")
+        for name, v in (("place_px", place_px), ("inset_px", inset_px)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0:
+                raise ValueError(f"{name} must be a number of pixels >= 0, got {v!r}")
+        for name, v in (("use_reachability", use_reachability), ("use_template", use_template),
+                        ("recentre", recentre), ("corner_flings", corner_flings)):
+            if not isinstance(v, bool):
+                raise ValueError(f"{name} must be true or false, got {v!r}")
         self.corner_flings = corner_flings
         self.garment, self.done_coverage, self.fling_below, self.place_px = garment, done_coverage, fling_below, place_px
         self.inset_px = inset_px

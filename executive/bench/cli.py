@@ -78,8 +78,15 @@ def preflight(cell, backend: str) -> str:
     world.connect()
     try:
         components.resolve("policy", cell.policy, world=world,
-                           **policy_kwargs(cell.policy, cell.checkpoint, 0, cell.garment))
+                           **policy_kwargs(cell.policy, cell.checkpoint, 0, cell.garment, cell.policy_params))
     except (ExecutiveError, ValueError, OSError) as e:
+        if cell.policy_params:  # the cell's own keyword arguments may be what is wrong: a mistake, not a skip
+            try:
+                components.resolve("policy", cell.policy, world=world,
+                                   **policy_kwargs(cell.policy, cell.checkpoint, 0, cell.garment))
+            except (ExecutiveError, ValueError, OSError):
+                return str(e)
+            raise ExecutiveError(f"cell {cell.name}: policy_params {cell.policy_params}: {e}") from None
         return str(e)
     finally:
         world.close()
@@ -143,7 +150,8 @@ def cmd_bench(a) -> int:
         why = preflight(c, backend)
         records.append({"name": c.name, "method": c.method, "approach": c.approach, "tree": c.tree,
                         "garment": c.garment, "policy": c.policy, "checkpoint": c.checkpoint,
-                        "instruction": c.instruction, "judge_with": c.judge_with, "table": c.table, "curves": c.curves, "paper": c.paper,
+                        "instruction": c.instruction, "judge_with": c.judge_with, "policy_params": c.policy_params,
+                        "table": c.table, "curves": c.curves, "paper": c.paper,
                         "seeds": exp.seeds(c), "skipped": why, "episodes": []})
         print(f"cell {c.name}: " + (f"SKIPPED -- {why}" if why else f"{c.episodes} trials, seeds "
                                      f"{exp.seeds(c)[0]}..{exp.seeds(c)[-1]}"), file=sys.stderr)
@@ -153,7 +161,8 @@ def cmd_bench(a) -> int:
         for c in cells:
             if i < c.episodes and not by_name[c.name]["skipped"]:
                 trials.append(Trial(c.name, c.tree, c.garment, c.policy, backend, exp.seed + i, i, exp.horizon,
-                                    c.checkpoint, c.instruction, c.judge_with, dict(c.params), a.max_ticks))
+                                    c.checkpoint, c.instruction, c.judge_with, dict(c.params), a.max_ticks,
+                                    dict(c.policy_params)))
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "episodes.jsonl"
     if a.from_jsonl:

@@ -34,6 +34,7 @@ class Trial:
     judge_with: str = ""
     params: dict = field(default_factory=dict)
     max_ticks: int = 20000
+    policy_params: dict = field(default_factory=dict)
 
 
 def init_worker(silence_stdout: bool = True) -> None:
@@ -145,7 +146,7 @@ def run_trial(trial: Trial) -> dict:
     try:
         spec, instruction = _tree_params(trial)
         world = _world(trial.backend, trial.garment, trial.seed)
-        kw = policy_kwargs(trial.policy, trial.checkpoint, trial.seed, trial.garment)
+        kw = policy_kwargs(trial.policy, trial.checkpoint, trial.seed, trial.garment, trial.policy_params)
         policy = components.resolve("policy", trial.policy, world=world, **kw)
         perception = components.resolve("perception", "default", world=world)
         try:

@@ -18,6 +18,7 @@ cells:
     checkpoint: models/bimama.pt           # for network policies; missing file -> the cell is skipped
     instruction: tests/data/instructions/tshirt-sim.yaml   # or {garment: instruction}; '' = the garment's name
     params: {}                             # more tree params
+    policy_params: {}                      # keyword arguments of the policy (as run's --policy-param NAME=VALUE)
     table: true                            # a Table I row (false: curves only)
     paper: {smoothing_actions: [3.0, 0.4], duration_s: [108.7, 7.3], success: 0.93, cycle_s: [116.9, 7.9],
             fph: [30.8, 2.1]}
@@ -36,7 +37,7 @@ from executive.yaml_lines import LDict, LList, load_yaml
 
 TOP_KEYS = ("name", "doc", "backend", "episodes", "seed", "horizon", "quick", "defaults", "cells")
 CELL_KEYS = ("name", "method", "approach", "tree", "garment", "policy", "checkpoint", "instruction", "judge_with",
-             "params", "table", "curves", "paper", "episodes")
+             "params", "policy_params", "table", "curves", "paper", "episodes")
 PAPER_KEYS = ("smoothing_actions", "duration_s", "success", "cycle_s", "fph")
 
 
@@ -63,6 +64,7 @@ class Cell:
     curves: bool = True
     paper: dict = field(default_factory=dict)
     episodes: int = 15
+    policy_params: dict = field(default_factory=dict)  # keyword arguments of the policy's factory
 
 
 @dataclass(frozen=True)
@@ -167,6 +169,9 @@ def load_experiment(path: str, quick: bool = False, episodes: int | None = None)
         params = c2.get("params", {})
         if not isinstance(params, dict):
             raise err(c2, "params", "expected a mapping of tree params")
+        policy_params = c2.get("policy_params", {})
+        if not isinstance(policy_params, dict) or not all(isinstance(k, str) for k in policy_params):
+            raise err(c2, "policy_params", "expected a mapping NAME: VALUE of the policy's keyword arguments")
         trees = []
         for t in lists["tree"]:
             tp = _resolve_path(str(t), base)
@@ -204,6 +209,6 @@ def load_experiment(path: str, quick: bool = False, episodes: int | None = None)
             cells.append(Cell(name, t, g, pol, str(c2.get("method", pol)), str(c2.get("approach", Path(t).stem)),
                               _resolve_path(ck, base) if ck else "", _resolve_path(str(gi), base) if gi else "",
                               _resolve_path(str(jw), base) if jw else "", dict(params), bool(c2.get("table", True)), bool(c2.get("curves", True)), dict(paper),
-                              episodes if episodes else (q_eps if quick else n)))
+                              episodes if episodes else (q_eps if quick else n), dict(policy_params)))
     return Experiment(str(raw.get("name", p.stem)), str(p), backend, seed, horizon, tuple(cells),
                       str(raw.get("doc", "")))

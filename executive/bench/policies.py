@@ -49,8 +49,10 @@ def register_bench_policies() -> None:
             components.register("policy", name, factory)
 
 
-def policy_kwargs(policy: str, checkpoint: str, seed: int, garment: str) -> dict:
-    """The keyword arguments of ``components.resolve("policy", policy, ...)`` for one trial."""
+def policy_kwargs(policy: str, checkpoint: str, seed: int, garment: str, extra: dict | None = None) -> dict:
+    """The keyword arguments of ``components.resolve("policy", policy, ...)`` for one trial: what the policy takes
+    from the cell (checkpoint, per-trial seed, garment), then the cell's ``policy_params`` (``extra``)."""
     avail = {"checkpoint": checkpoint or None, "seed": seed, "garment": garment}
     args = _ARGS.get(policy, ("checkpoint",) if checkpoint else ())
-    return {k: avail[k] for k in args if not (k == "checkpoint" and not checkpoint)}
+    out = {k: avail[k] for k in args if not (k == "checkpoint" and not checkpoint)}
+    return {**out, **(extra or {})}
