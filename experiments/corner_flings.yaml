@@ -20,3 +20,12 @@ cells:
     tree: trees/instruction_fold.yaml
     garment: towel
     policy: heuristic
+  # Towels handed over to the fold at coverage >= 0.92 passed the rule 4 of 11 times in the cell above, below
+  # 0.92 none of 12: the same cell with the towel smoothed on to 0.92 (the default stops at 0.80).
+  - name: heuristic-towel-corners-done092
+    method: Heuristic (image only), right-angle corner flings, done at 0.92
+    approach: Instruction
+    tree: trees/instruction_fold.yaml
+    garment: towel
+    policy: heuristic
+    policy_params: {done_coverage: 0.92}
