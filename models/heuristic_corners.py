@@ -180,11 +180,15 @@ class CornerFlingPolicy:
     name = "heuristic_corners"
 
     def __init__(self, params, template: np.ndarray, length_tol: float = 0.12, corner_fling_below: float = 0.8,
-                 right_angles: bool = True):
+                 right_angles: bool = True, corner_inset_px: float = 0.0):
         from models.heuristic import HeuristicSmoothingPolicy
 
         self.base = HeuristicSmoothingPolicy(params)
         self.right_angles = right_angles
+        # A corner is grasped at its vertex, not params.inset_px inside: the cloth a gripper holds lies around the
+        # grasp point, and a corner tip left beyond it folds over on the fling's final drag (benchmarks/fling.py,
+        # seeds whose grasps met two corners: worst corner 4.5-6.8 cm at 0 px vs 7.9-14.4 cm at 4 px).
+        self.corner_inset_px = corner_inset_px
         self.params, self.length_tol, self.corner_fling_below = params, length_tol, corner_fling_below
         self.sides_px = template_sides_px(template)
 
@@ -231,14 +235,18 @@ class CornerFlingPolicy:
         for pair in corner_pairs(seg.mask, self.sides_px, self.length_tol):
             a, b = np.asarray(pair.a), np.asarray(pair.b)
             grasps.append(((a, c - a), (b, c - b)))
+        n_edge = 0
         if obs is not None and self.right_angles and n_right == 0:  # one corner: fling it by the edge it starts
             for corner in right_angle_corners(seg.mask, height)[:2]:
                 e = edge_partner(seg.mask, corner, self.sides_px[0])
                 if e is not None:
                     grasps.append(((np.asarray(corner.uv), np.asarray(corner.inward)), (e, c - e)))
+                    n_edge += 1
         corners, unreachable, right = [], 0, 0
+        n_corner_pairs = len(grasps) - n_edge
         for i, ((a, da), (b, db)) in enumerate(grasps):
-            p1, p2 = _pose(a, da, self.params.inset_px), _pose(b, db, self.params.inset_px)
+            inset_b = self.corner_inset_px if i < n_corner_pairs else self.params.inset_px  # an edge's end: no corner
+            p1, p2 = _pose(a, da, self.corner_inset_px), _pose(b, db, inset_b)
             act = Action(Primitive.FLING, p1, p2, score, _arms(p1, p2))
             if all(_reachable(reach, p, arm) for p, arm in zip((p1, p2), act.arms)):
                 corners.append(act)

@@ -123,7 +123,7 @@ def test_a_towel_whose_corners_are_out_of_reach_is_moved_to_the_middle_first():
     mask, _ = _towel_half((200, 40))  # far right and far away
     pol = _policy("towel", done_coverage=0.8)
     pol.reach = np.ones((2, 20, 192, 256), bool)
-    pol.reach[:, :, :, 150:] = False  # nothing right of u = 150 is reachable
+    pol.reach[:, :, :, 140:] = False  # nothing right of u = 140 is reachable (the corners lie at u >= 148)
     a = pol.act(_obs(mask), None)
     assert a.primitive == "move" and "corner" in a.details["why"]
     dx, dy = a.details["shift_xy"]

@@ -170,3 +170,18 @@ def test_a_folded_towel_is_flung_by_two_right_angle_corners_first(template):
     plain = CornerFlingPolicy(HeuristicParams(flat_area_px=float(template.sum()), done_coverage=0.8), template,
                               right_angles=False).propose(_obs(mask))
     assert plain.info["right_angle_pairs"] == 0
+
+
+def test_corners_are_grasped_at_the_vertex_unless_an_inset_is_asked_for(template):
+    # the cloth a gripper holds lies around its grasp point: a corner grasped inside leaves its tip free to fold over
+    short, long_ = template_sides_px(template)
+    mask, box = _rect((128, 96), long_ * 0.55, short, 8.0)
+    params = HeuristicParams(flat_area_px=float(template.sum()), done_coverage=0.8)
+
+    def gaps(**kw):
+        a = next(iter(CornerFlingPolicy(params, template, **kw).propose(_obs(mask))))
+        return [min(np.hypot(p.u - q[0], p.v - q[1]) for q in box) for p in (a.pose1, a.pose2)]
+
+    assert max(gaps()) <= 2.0  # at the vertices (pixel rounding, the outline's 3 px simplification)
+    inside = gaps(corner_inset_px=8.0)
+    assert min(inside) >= 6.0 and max(inside) <= 10.0  # 8 px in along the bisector
