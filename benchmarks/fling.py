@@ -1,7 +1,7 @@
 """How flat one fling lands a crumpled garment: coverage, and how far the landed garment is from lying flat.
 
     python benchmarks/fling.py [--garment towel] [--seeds 10] [--first-seed 0] [--grasp oracle|heuristic]
-        [--fling-param NAME=VALUE ...] [--images DIR]
+        [--fling-param NAME=VALUE ...] [--policy-param NAME=VALUE ...] [--seed-list S,S,...] [--images DIR]
 
 Each seed crumples the garment (``world.reset_scene(seed)``, as an episode starts), then flings it once, grasped
 either by the ground-truth pairs of ``skills.oracle.fling_candidates`` (``--grasp oracle``, the default: the
@@ -134,7 +134,25 @@ def keypoint_miss_m(world, pose, radius_m: float = 0.03, layer_m: float = 0.01) 
     return float(np.linalg.norm(rest[kps] - rest[top], axis=1).min())
 
 
-def candidates(world, garment: str, grasp: str) -> list:
+def policy_kwargs(pairs: list[str]) -> dict:
+    """``--policy-param NAME=VALUE`` pairs as keyword arguments of the heuristic policy (values read as YAML),
+    checked by building the policy once; one line naming the flag on a bad name or value."""
+    from executive.adapters.heuristic import HeuristicPolicy
+
+    kw = {}
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        if not sep or not name:
+            raise SystemExit(f"error: --policy-param expects NAME=VALUE, got {pair!r}")
+        kw[name.strip()] = yaml.safe_load(value)
+    try:
+        HeuristicPolicy(None, **kw)
+    except (TypeError, ValueError) as e:
+        raise SystemExit(f"error: --policy-param: {e}") from None
+    return kw
+
+
+def candidates(world, garment: str, grasp: str, policy_kw: dict | None = None) -> list:
     from skills import oracle
     from skills.fling import FlingAction
 
@@ -144,11 +162,12 @@ def candidates(world, garment: str, grasp: str) -> list:
     from executive.adapters.perception import PerceptionFacade
 
     ctx = type("PolicyContext", (), {"garment": garment, "perception": PerceptionFacade(world, garment=garment)})()
-    a = HeuristicPolicy(world, garment=garment).act(world.camera.capture(), ctx, primitive="fling")
+    a = HeuristicPolicy(world, garment=garment, **(policy_kw or {})).act(world.camera.capture(), ctx, primitive="fling")
     return [FlingAction(c.pose_1, c.pose_2) for c in (a, *a.alternatives) if c.primitive == "fling"]
 
 
-def run_one(garment: str, seed: int, params, motion, grasp: str = "oracle") -> tuple[dict, np.ndarray | None]:
+def run_one(garment: str, seed: int, params, motion, grasp: str = "oracle",
+            policy_kw: dict | None = None) -> tuple[dict, np.ndarray | None]:
     from skills import SkillContext, oracle
     from skills.fling import Fling
     from world.errors import WorldError
@@ -162,7 +181,7 @@ def run_one(garment: str, seed: int, params, motion, grasp: str = "oracle") -> t
         before = oracle.coverage(world)
         w0 = time.perf_counter()
         try:
-            cands = candidates(world, garment, grasp)
+            cands = candidates(world, garment, grasp, policy_kw)
             misses = [max(keypoint_miss_m(world, a.pose_1), keypoint_miss_m(world, a.pose_2)) for a in cands]
             res = Fling(params).run_first(cands, ctx)
             if not res.ok:
@@ -188,6 +207,9 @@ def main() -> int:
                     help="ground-truth keypoint pairs, or the default heuristic policy's fling candidates")
     ap.add_argument("--fling-param", action="append", default=[], metavar="NAME=VALUE",
                     help="a skills.fling.FlingParams field")
+    ap.add_argument("--policy-param", action="append", default=[], metavar="NAME=VALUE",
+                    help="a keyword argument of the heuristic policy (--grasp heuristic), as run's --policy-param")
+    ap.add_argument("--seed-list", default="", metavar="S,S,...", help="these seeds instead of --first-seed/--seeds")
     ap.add_argument("--images", type=Path, default=None, help="write each landed garment's image here")
     args = ap.parse_args()
     from world.garments import GARMENTS
@@ -197,6 +219,14 @@ def main() -> int:
     if args.seeds < 1:
         raise SystemExit("error: --seeds must be at least 1")
     params = fling_params(args.fling_param)
+    if args.policy_param and args.grasp != "heuristic":
+        raise SystemExit("error: --policy-param is for --grasp heuristic")
+    policy_kw = policy_kwargs(args.policy_param)
+    try:
+        seeds = [int(v) for v in args.seed_list.split(",")] if args.seed_list else \
+            list(range(args.first_seed, args.first_seed + args.seeds))
+    except ValueError:
+        raise SystemExit(f"error: --seed-list {args.seed_list!r}: expected integers separated by commas") from None
     import torch
 
     torch.set_num_threads(1)
@@ -208,8 +238,8 @@ def main() -> int:
     print(f"{'seed':>4} {'grasp cm':>8} {'cov0':>5} {'cov':>5} {'IoU':>5} {'kp cm':>6} {'worst':>20} {'high cm':>7} "
           f"{'robot s':>7} {'wall s':>6}  flat")
     rows = []
-    for seed in range(args.first_seed, args.first_seed + args.seeds):
-        r, gray = run_one(args.garment, seed, params, motion, args.grasp)
+    for seed in seeds:
+        r, gray = run_one(args.garment, seed, params, motion, args.grasp, policy_kw)
         rows.append(r)
         if r.get("error"):
             print(f"{seed:4d}  not judged: {r['error']}", flush=True)
@@ -229,7 +259,8 @@ def main() -> int:
                       "coverage_median": med("coverage"),
                       "iou_median": med("iou"), "keypoint_err_m_median": med("keypoint_err_max_m"),
                       "height_m_median": med("height_max_m"), "robot_s_median": med("robot_s"),
-                      "wall_s_median": med("wall_s"), "params": args.fling_param}))
+                      "wall_s_median": med("wall_s"), "params": args.fling_param,
+                      "policy_params": args.policy_param}))
     return 0
 
 

@@ -43,6 +43,18 @@ def test_fling_params_bad_values_end_with_one_line_naming_the_key(arg, words):
     assert msg.startswith("error: --fling-param") and repr(arg) in msg and words in msg and "\n" not in msg
 
 
+def test_policy_params_reach_the_heuristic_and_bad_ones_end_with_one_line():
+    bench = _bench()
+    assert bench.policy_kwargs(["corner_inset_px=4", "done_coverage=0.9"]) == {"corner_inset_px": 4,
+                                                                                "done_coverage": 0.9}
+    for arg, words in (("corner_inset_px=-1", "corner_inset_px must be a number of pixels >= 0"),
+                       ("inset=3", "unexpected keyword argument 'inset'"), ("inset_px", "expects NAME=VALUE")):
+        with pytest.raises(SystemExit) as e:
+            bench.policy_kwargs([arg])
+        msg = str(e.value)
+        assert msg.startswith("error: --policy-param") and words in msg and "\n" not in msg
+
+
 def test_keypoint_miss_is_zero_at_a_corner_and_half_a_diagonal_at_the_centre():
     from world.sim import make_sim_world
 
