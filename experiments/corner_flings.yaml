@@ -3,7 +3,7 @@
 #   python -m executive bench experiments/corner_flings.yaml --workers 2
 # The same cell before them is results/sim-2026-12-19-s8-fold-height (commit d558efa: 4/30). One fling from the
 # crumpled start (benchmarks/fling.py --grasp heuristic, seeds 0-19) lands at coverage 0.61 on average vs 0.52
-# before; see docs/evaluation.md, ninth session.
+# before, 0.64 with the corners grasped at the vertex (eleventh session); see docs/evaluation.md.
 name: corner_flings
 doc: The heuristic towel instruction fold with right-angle corner flings, seeds 0-29.
 backend: sim
@@ -20,8 +20,10 @@ cells:
     tree: trees/instruction_fold.yaml
     garment: towel
     policy: heuristic
-  # Towels handed over to the fold at coverage >= 0.92 passed the rule 4 of 11 times in the cell above, below
-  # 0.92 none of 12: the same cell with the towel smoothed on to 0.92 (the default stops at 0.80).
+  # Towels handed over to the fold at coverage >= 0.92 passed the rule 4 of 11 times in the cell above (tenth
+  # session), below 0.92 none of 12; with the corners grasped at the vertex (eleventh session, 7/30) 6 of 8 handed
+  # over at >= 0.98 passed, 1 of 8 at 0.92-0.98, none below: the same cell smoothed on to 0.92 and to 0.96 (the
+  # default stops at 0.80).
   - name: heuristic-towel-corners-done092
     method: Heuristic (image only), right-angle corner flings, done at 0.92
     approach: Instruction
@@ -29,3 +31,10 @@ cells:
     garment: towel
     policy: heuristic
     policy_params: {done_coverage: 0.92}
+  - name: heuristic-towel-corners-done096
+    method: Heuristic (image only), right-angle corner flings, done at 0.96
+    approach: Instruction
+    tree: trees/instruction_fold.yaml
+    garment: towel
+    policy: heuristic
+    policy_params: {done_coverage: 0.96}
