@@ -180,10 +180,15 @@ class CornerFlingPolicy:
     name = "heuristic_corners"
 
     def __init__(self, params, template: np.ndarray, length_tol: float = 0.12, corner_fling_below: float = 0.8,
-                 right_angles: bool = True, corner_inset_px: float = 0.0):
+                 right_angles: bool = True, corner_inset_px: float = 0.0, unfolds: bool = False):
         from models.heuristic import HeuristicSmoothingPolicy
+        from models.heuristic_template import TemplateSmoothingPolicy
 
-        self.base = HeuristicSmoothingPolicy(params)
+        # unfolds: the pick-and-places of a spread towel lay back what the rigidly placed template shows missing (a
+        # corner folded over: models.heuristic_template.plan_unfold), before the plain rule's pull of the most
+        # folded-in side; flings are the same either way
+        self.unfolds = unfolds
+        self.base = TemplateSmoothingPolicy(params, template) if unfolds else HeuristicSmoothingPolicy(params)
         self.right_angles = right_angles
         # A corner is grasped at its vertex, not params.inset_px inside: the cloth a gripper holds lies around the
         # grasp point, and a corner tip left beyond it folds over on the fling's final drag (benchmarks/fling.py,

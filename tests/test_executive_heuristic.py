@@ -44,6 +44,9 @@ def test_per_garment_policy_and_threshold():
     assert not isinstance(towel.policy, TemplateSmoothingPolicy) and isinstance(towel.policy, CornerFlingPolicy)
     assert towel.policy.params.done_coverage == DONE_COVERAGE_BY_GARMENT.get("towel", DONE_COVERAGE)
     assert type(_policy("towel", corner_flings=False).policy) is HeuristicSmoothingPolicy
+    assert not towel.policy.unfolds and _policy("towel", corner_unfolds=True).policy.unfolds  # --policy-param
+    with pytest.raises(ValueError, match="corner_unfolds must be true or false"):
+        _policy("towel", corner_unfolds="yes")
     assert _policy("tshirt", done_coverage=0.9).policy.params.done_coverage == 0.9  # --policy-param wins
     assert not isinstance(_policy("tshirt", use_template=False).policy, TemplateSmoothingPolicy)
 

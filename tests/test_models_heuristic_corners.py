@@ -185,3 +185,31 @@ def test_corners_are_grasped_at_the_vertex_unless_an_inset_is_asked_for(template
     assert max(gaps()) <= 2.0  # at the vertices (pixel rounding, the outline's 3 px simplification)
     inside = gaps(corner_inset_px=8.0)
     assert min(inside) >= 6.0 and max(inside) <= 10.0  # 8 px in along the bisector
+
+
+def test_a_corner_folded_over_is_laid_back_by_an_unfold_when_asked_for(template):
+    # the flat towel with one corner folded over onto itself along a 45 deg crease (legs of 24 px, ~7 cm): coverage
+    # ~0.97, spread beyond the corner flings; the unfold lays the flap's tip back on the corner, the plain pull does not
+    t = template.astype(np.uint8)
+    box = cv2.boxPoints(cv2.minAreaRect(np.argwhere(t)[:, ::-1].astype(np.float32)))
+    c = box.mean(axis=0)
+    k = int(np.argmin(box[:, 0] + box[:, 1]))  # the top-left corner on screen
+    tv, tu = np.nonzero(t)
+    j = int(np.argmin((tu - box[k][0]) ** 2 + (tv - box[k][1]) ** 2))
+    corner = np.array([tu[j], tv[j]], float)  # the template's own corner pixel (its outline is rounded by a px or two)
+    legs = 24.0
+    a = corner + legs * (box[(k + 1) % 4] - corner) / np.linalg.norm(box[(k + 1) % 4] - corner)
+    b = corner + legs * (box[(k - 1) % 4] - corner) / np.linalg.norm(box[(k - 1) % 4] - corner)
+    mask = t.copy()
+    cv2.fillPoly(mask, [np.round([corner, a, b]).astype(np.int32)], 0)
+    mask = mask.astype(bool)
+    params = HeuristicParams(flat_area_px=float(template.sum()), done_coverage=0.995)
+    flap = np.round([a, b, a + b - corner]).astype(np.float32)  # the folded-over corner lies here, on top
+
+    unfold = next(iter(CornerFlingPolicy(params, template, unfolds=True).propose(_obs(mask))))
+    assert unfold.primitive == Primitive.PICK_AND_PLACE
+    assert math.dist((unfold.pose2.u, unfold.pose2.v), corner) <= 6.0  # placed back on the corner
+    assert cv2.pointPolygonTest(flap, (float(unfold.pose1.u), float(unfold.pose1.v)), True) >= -1.0  # on the flap
+    plain = next(iter(CornerFlingPolicy(params, template).propose(_obs(mask))))
+    assert plain.primitive == Primitive.PICK_AND_PLACE and math.dist((plain.pose2.u, plain.pose2.v), corner) > 15.0
+    assert math.dist(c, corner) > 40  # (the test's geometry: a corner, not the middle)

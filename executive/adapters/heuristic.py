@@ -64,7 +64,7 @@ class HeuristicPolicy(ModelPolicy):
     def __init__(self, world: Any = None, garment: str = "", done_coverage: float | None = None,
                  fling_below: float | None = None, place_px: float = 30.0, inset_px: float = 4.0,
                  use_reachability: bool = True, use_template: bool = True, recentre: bool = True,
-                 corner_flings: bool = True, corner_inset_px: float = 0.0):
+                 corner_flings: bool = True, corner_inset_px: float = 0.0, corner_unfolds: bool = False):
         super().__init__(None)
         for name, v in (("done_coverage", done_coverage), ("fling_below", fling_below)):
             if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0):
@@ -73,10 +73,10 @@ class HeuristicPolicy(ModelPolicy):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0:
                 raise ValueError(f"{name} must be a number of pixels >= 0, got {v!r}")
         for name, v in (("use_reachability", use_reachability), ("use_template", use_template),
-                        ("recentre", recentre), ("corner_flings", corner_flings)):
+                        ("recentre", recentre), ("corner_flings", corner_flings), ("corner_unfolds", corner_unfolds)):
             if not isinstance(v, bool):
                 raise ValueError(f"{name} must be true or false, got {v!r}")
-        self.corner_flings, self.corner_inset_px = corner_flings, corner_inset_px
+        self.corner_flings, self.corner_inset_px, self.corner_unfolds = corner_flings, corner_inset_px, corner_unfolds
         self.garment, self.done_coverage, self.fling_below, self.place_px = garment, done_coverage, fling_below, place_px
         self.inset_px = inset_px
         self.use_reachability, self.use_template, self.recentre = use_reachability, use_template, recentre
@@ -113,7 +113,8 @@ class HeuristicPolicy(ModelPolicy):
         if template is not None and self.corner_flings and garment in CORNER_GARMENTS:
             from models.heuristic_corners import CornerFlingPolicy
 
-            self.policy = CornerFlingPolicy(params, template, corner_inset_px=self.corner_inset_px)
+            self.policy = CornerFlingPolicy(params, template, corner_inset_px=self.corner_inset_px,
+                                            unfolds=self.corner_unfolds)
             self._cornered = True
         template = template if self.use_template and garment in TEMPLATE_GARMENTS else None
         self._templated = template is not None
