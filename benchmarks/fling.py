@@ -16,7 +16,10 @@ machinery (``executive.bench.fold_success``; the target is the flat layout, a fa
   silhouette;
 - the worst named keypoint's distance from its place in the fitted flat layout (a corner folded under is 5-20 cm
   off), and the highest node above the mattress;
-- **flat**: IoU >= 0.85 and every keypoint within 5 cm (what a fold from flat needs: ``benchmarks/flat_fold.py``).
+- **flat**: IoU >= 0.85 and every keypoint within 5 cm (what a fold from flat needs: ``benchmarks/flat_fold.py``);
+- what the policy can see of it, image only: the seen coverage (mask area / the template's) and ``tIoU``, the IoU of
+  the mask with the garment's flat template placed rigidly on it (``models.heuristic_template.fit_template``, the
+  template unfold's registration): how well an image-only measure of shape tells a flat landing from a corner off.
 
 ``--fling-param`` overrides a ``skills.fling.FlingParams`` field (values read as YAML); ``fling`` takes the
 stroke waypoints as ``[[x, z, pitch, speed], ...]`` with speed one of fling, drag, full, half, stretch or a number
@@ -103,6 +106,8 @@ def flat_verdict(world, garment: str, motion) -> tuple[dict, np.ndarray]:
     from executive.adapters.perception import PerceptionFacade
     from executive.bench.episode import SETTLE_S, retract
     from executive.bench.fold_success import fold_target, judge_fold
+    from models.heuristic_template import fit_template
+    from perception.instructions import load_instruction
 
     retract(world, motion, garment)
     world.robot.wait(SETTLE_S)
@@ -113,9 +118,15 @@ def flat_verdict(world, garment: str, motion) -> tuple[dict, np.ndarray]:
     v = judge_fold(flat, world.ground_truth.node_positions(), mask, obs.intrinsics, obs.T_world_camera)
     worst = max(v.keypoint_err_m, key=v.keypoint_err_m.get) if v.keypoint_err_m else ""
     out = {"iou": v.iou, "keypoint_err_max_m": v.keypoint_err_max_m, "worst_keypoint": worst,
-           "height_max_m": v.height_max_m,
+           "height_max_m": v.height_max_m, **seen_shape(mask, load_instruction(garment), fit_template),
            "flat": bool(v.iou >= FLAT_IOU and v.keypoint_err_max_m <= FLAT_KEYPOINT_M)}
     return out, obs.gray
+
+
+def seen_shape(mask: np.ndarray, instruction, fit_template) -> dict:
+    template = instruction.template_net()
+    return {"seen_coverage": float(mask.sum() / instruction.flat_area_net_px),
+            "template_iou": float(fit_template(mask, template).iou) if mask.any() else 0.0}
 
 
 def keypoint_miss_m(world, pose, radius_m: float = 0.03, layer_m: float = 0.01) -> float:
@@ -236,7 +247,7 @@ def main() -> int:
     if args.images:
         args.images.mkdir(parents=True, exist_ok=True)
     print(f"{'seed':>4} {'grasp cm':>8} {'cov0':>5} {'cov':>5} {'IoU':>5} {'kp cm':>6} {'worst':>20} {'high cm':>7} "
-          f"{'robot s':>7} {'wall s':>6}  flat")
+          f"{'robot s':>7} {'wall s':>6} {'seen':>5} {'tIoU':>5}  flat")
     rows = []
     for seed in seeds:
         r, gray = run_one(args.garment, seed, params, motion, args.grasp, policy_kw)
@@ -250,7 +261,8 @@ def main() -> int:
             cv2.imwrite(str(args.images / f"{args.garment}-seed{seed}.png"), gray)
         print(f"{seed:4d} {100 * r['grasp_miss_m']:8.1f} {r['coverage_before']:5.2f} {r['coverage']:5.2f} {r['iou']:5.2f} "
               f"{100 * r['keypoint_err_max_m']:6.1f} {r['worst_keypoint']:>20} {100 * r['height_max_m']:7.1f} "
-              f"{r['robot_s']:7.1f} {r['wall_s']:6.1f}  {'FLAT' if r['flat'] else '-'}", flush=True)
+              f"{r['robot_s']:7.1f} {r['wall_s']:6.1f} {r['seen_coverage']:5.2f} {r['template_iou']:5.2f}  "
+              f"{'FLAT' if r['flat'] else '-'}", flush=True)
     judged = [r for r in rows if not r.get("error")]
     med = (lambda k: round(statistics.median(r[k] for r in judged), 3)) if judged else (lambda k: None)
     print(json.dumps({"garment": args.garment, "seeds": len(rows), "judged": len(judged),
@@ -258,7 +270,8 @@ def main() -> int:
                       "at_keypoints": sum(r["grasp_miss_m"] <= AT_KEYPOINT_M for r in judged),
                       "coverage_median": med("coverage"),
                       "iou_median": med("iou"), "keypoint_err_m_median": med("keypoint_err_max_m"),
-                      "height_m_median": med("height_max_m"), "robot_s_median": med("robot_s"),
+                      "height_m_median": med("height_max_m"), "template_iou_median": med("template_iou"),
+                      "robot_s_median": med("robot_s"),
                       "wall_s_median": med("wall_s"), "params": args.fling_param,
                       "policy_params": args.policy_param}))
     return 0

@@ -81,3 +81,22 @@ def test_a_corner_fling_of_a_crumpled_towel_lands_it_spread():
     # measured 2026-12-19: coverage 0.51 -> 0.98, IoU with the flat layout 0.95, worst corner 5.1 cm
     assert not r.get("error"), r
     assert r["grasp_miss_m"] < 0.01 and r["coverage"] > 0.85 and r["iou"] > 0.85 and gray is not None
+
+
+def test_seen_shape_tells_a_flat_towel_from_one_with_a_corner_off():
+    import cv2
+
+    from models.heuristic_template import fit_template
+    from perception.instructions import load_instruction
+
+    bench = _bench()
+    instr = load_instruction("towel")
+    t = instr.template_net()
+    flat = bench.seen_shape(t.copy(), instr, fit_template)
+    assert flat["template_iou"] > 0.99 and flat["seen_coverage"] == pytest.approx(1.0, abs=0.02)
+    bent = t.astype(np.uint8)
+    v, u = np.nonzero(t)
+    k = int(np.argmin(u + v))  # the top-left corner folded under (a 30 px triangle) and its area added elsewhere
+    cv2.fillPoly(bent, [np.array([[u[k], v[k]], [u[k] + 30, v[k]], [u[k], v[k] + 30]], np.int32)], 0)
+    s = bench.seen_shape(bent.astype(bool), instr, fit_template)
+    assert s["template_iou"] < flat["template_iou"] - 0.02 and s["seen_coverage"] < 0.98
