@@ -28,7 +28,11 @@ log = logging.getLogger(__name__)
 DONE_COVERAGE = 0.60
 # Per garment (measured, docs/executive.md "Default heuristic policy in simulation"); others use DONE_COVERAGE.
 # The towel's corner flings land it at 0.83-0.96 (8 of 12 seeds within H; the plain heuristic reached 0.8 in 1 of 12).
-DONE_COVERAGE_BY_GARMENT: dict[str, float] = {"tshirt": 0.70, "tshirt_unseen": 0.70, "towel": 0.80}
+# Since the eleventh session the towel is smoothed on to 0.92: of the towels handed to the fold below 0.92 none passed
+# the fold rule (0 of 21 over two 30-trial runs), at 0.92-0.98 a quarter, at >= 0.98 two thirds; over seeds 0-29 the
+# cell read 9/30 and 12.2 FPH at 0.92, 7/30 and 10.2 FPH at 0.80, 6/30 at 0.96 (more towels ran out of the horizon;
+# experiments/corner_flings.yaml, docs/evaluation.md).
+DONE_COVERAGE_BY_GARMENT: dict[str, float] = {"tshirt": 0.70, "tshirt_unseen": 0.70, "towel": 0.92}
 CUT_PX = 20  # a mask touching an image edge along more than this many px is cut off by the view: recentre it
 STALE_IOU = 0.97  # a look whose mask matches the previous one this well: the last action changed nothing
 STALE_LOOKS = 2  # after this many such looks in a row, ask for the other primitive (one repeat may still work)
