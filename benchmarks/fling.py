@@ -19,7 +19,8 @@ machinery (``executive.bench.fold_success``; the target is the flat layout, a fa
 - **flat**: IoU >= 0.85 and every keypoint within 5 cm (what a fold from flat needs: ``benchmarks/flat_fold.py``);
 - what the policy can see of it, image only: the seen coverage (mask area / the template's) and ``tIoU``, the IoU of
   the mask with the garment's flat template placed rigidly on it (``models.heuristic_template.fit_template``, the
-  template unfold's registration): how well an image-only measure of shape tells a flat landing from a corner off.
+  template unfold's registration), and ``gap px``, how far the two outlines lie apart at worst
+  (``outline_gap_px``): how well an image-only measure of shape tells a flat landing from a corner off.
 
 ``--fling-param`` overrides a ``skills.fling.FlingParams`` field (values read as YAML); ``fling`` takes the
 stroke waypoints as ``[[x, z, pitch, speed], ...]`` with speed one of fling, drag, full, half, stretch or a number
@@ -124,9 +125,13 @@ def flat_verdict(world, garment: str, motion) -> tuple[dict, np.ndarray]:
 
 
 def seen_shape(mask: np.ndarray, instruction, fit_template) -> dict:
+    from models.heuristic_template import outline_gap_px
+
     template = instruction.template_net()
+    fit = fit_template(mask, template) if mask.any() else None
     return {"seen_coverage": float(mask.sum() / instruction.flat_area_net_px),
-            "template_iou": float(fit_template(mask, template).iou) if mask.any() else 0.0}
+            "template_iou": float(fit.iou) if fit else 0.0,
+            "outline_gap_px": outline_gap_px(mask, fit) if fit else float("inf")}
 
 
 def keypoint_miss_m(world, pose, radius_m: float = 0.03, layer_m: float = 0.01) -> float:
@@ -247,7 +252,7 @@ def main() -> int:
     if args.images:
         args.images.mkdir(parents=True, exist_ok=True)
     print(f"{'seed':>4} {'grasp cm':>8} {'cov0':>5} {'cov':>5} {'IoU':>5} {'kp cm':>6} {'worst':>20} {'high cm':>7} "
-          f"{'robot s':>7} {'wall s':>6} {'seen':>5} {'tIoU':>5}  flat")
+          f"{'robot s':>7} {'wall s':>6} {'seen':>5} {'tIoU':>5} {'gap px':>6}  flat")
     rows = []
     for seed in seeds:
         r, gray = run_one(args.garment, seed, params, motion, args.grasp, policy_kw)
@@ -261,7 +266,8 @@ def main() -> int:
             cv2.imwrite(str(args.images / f"{args.garment}-seed{seed}.png"), gray)
         print(f"{seed:4d} {100 * r['grasp_miss_m']:8.1f} {r['coverage_before']:5.2f} {r['coverage']:5.2f} {r['iou']:5.2f} "
               f"{100 * r['keypoint_err_max_m']:6.1f} {r['worst_keypoint']:>20} {100 * r['height_max_m']:7.1f} "
-              f"{r['robot_s']:7.1f} {r['wall_s']:6.1f} {r['seen_coverage']:5.2f} {r['template_iou']:5.2f}  "
+              f"{r['robot_s']:7.1f} {r['wall_s']:6.1f} {r['seen_coverage']:5.2f} {r['template_iou']:5.2f} "
+              f"{r['outline_gap_px']:6.1f}  "
               f"{'FLAT' if r['flat'] else '-'}", flush=True)
     judged = [r for r in rows if not r.get("error")]
     med = (lambda k: round(statistics.median(r[k] for r in judged), 3)) if judged else (lambda k: None)
@@ -271,6 +277,7 @@ def main() -> int:
                       "coverage_median": med("coverage"),
                       "iou_median": med("iou"), "keypoint_err_m_median": med("keypoint_err_max_m"),
                       "height_m_median": med("height_max_m"), "template_iou_median": med("template_iou"),
+                      "outline_gap_px_median": med("outline_gap_px"),
                       "robot_s_median": med("robot_s"),
                       "wall_s_median": med("wall_s"), "params": args.fling_param,
                       "policy_params": args.policy_param}))

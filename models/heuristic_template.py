@@ -113,6 +113,24 @@ def missing_parts(mask: np.ndarray, fit: RigidFit, min_px: int = 120, open_px: i
     return [lab == i for _, i in sorted(parts, reverse=True)]
 
 
+def outline_gap_px(mask: np.ndarray, fit: RigidFit) -> float:
+    """How far the mask's outline and the placed template's outline lie apart at their worst (symmetric Hausdorff
+    distance between the two outer contours, px): a corner folded under or pulled out of place moves a stretch of
+    outline by its displacement, where the IoU barely notices it."""
+    def edge(m):
+        img = np.zeros(m.shape, np.uint8)
+        contours, _ = cv2.findContours(np.asarray(m, np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        cv2.drawContours(img, contours, -1, 1, 1)
+        return img.astype(bool)
+
+    a, b = edge(mask), edge(fit.warped)
+    if not a.any() or not b.any():
+        return float("inf")
+    da = cv2.distanceTransform((~a).astype(np.uint8), cv2.DIST_L2, 5)  # distance to the mask's outline
+    db = cv2.distanceTransform((~b).astype(np.uint8), cv2.DIST_L2, 5)
+    return float(max(db[a].max(), da[b].max()))
+
+
 def _nearest(points: np.ndarray, q: np.ndarray) -> np.ndarray:
     return points[int(np.argmin(np.sum((points - q) ** 2, axis=1)))]
 

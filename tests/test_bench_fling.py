@@ -100,3 +100,5 @@ def test_seen_shape_tells_a_flat_towel_from_one_with_a_corner_off():
     cv2.fillPoly(bent, [np.array([[u[k], v[k]], [u[k] + 30, v[k]], [u[k], v[k] + 30]], np.int32)], 0)
     s = bench.seen_shape(bent.astype(bool), instr, fit_template)
     assert s["template_iou"] < flat["template_iou"] - 0.02 and s["seen_coverage"] < 0.98
+    # the outline moves by the cut's depth at the corner (30 px legs: 15 * sqrt(2) ~ 21 px), the flat one by ~0
+    assert flat["outline_gap_px"] <= 2.0 and 15.0 <= s["outline_gap_px"] <= 30.0
