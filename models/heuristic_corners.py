@@ -180,7 +180,8 @@ class CornerFlingPolicy:
     name = "heuristic_corners"
 
     def __init__(self, params, template: np.ndarray, length_tol: float = 0.12, corner_fling_below: float = 0.8,
-                 right_angles: bool = True, corner_inset_px: float = 0.0, unfolds: bool = False):
+                 right_angles: bool = True, corner_inset_px: float = 0.0, unfolds: bool = False,
+                 done_gap_px: float | None = None, max_shape_fixes: int = 2):
         from models.heuristic import HeuristicSmoothingPolicy
         from models.heuristic_template import TemplateSmoothingPolicy
 
@@ -189,6 +190,12 @@ class CornerFlingPolicy:
         # folded-in side; flings are the same either way
         self.unfolds = unfolds
         self.base = TemplateSmoothingPolicy(params, template) if unfolds else HeuristicSmoothingPolicy(params)
+        # done_gap_px: Sufficiently Smoothed also needs the mask's outline within this many px of the rigidly placed
+        # template's (models.heuristic_template.outline_gap_px); coverage alone passes a towel whose corner was
+        # pulled or folded out of place. Past it, at most max_shape_fixes times an episode: the template's unfolds,
+        # else a fling by two right-angle corners, else done.
+        self.template, self.done_gap_px, self.max_shape_fixes = np.asarray(template, bool), done_gap_px, max_shape_fixes
+        self.shape_fixes = 0
         self.right_angles = right_angles
         # A corner is grasped at its vertex, not params.inset_px inside: the cloth a gripper holds lies around the
         # grasp point, and a corner tip left beyond it folds over on the fling's final drag (benchmarks/fling.py,
@@ -204,6 +211,10 @@ class CornerFlingPolicy:
         prop = self.base.propose(obs, reach, primitive=primitive)
         cov = float(prop.info.get("coverage", 0.0))
         seg = segment_observation(obs)
+        if prop.primitive == Primitive.DONE and primitive is None and self.done_gap_px is not None and not seg.empty:
+            fix = self._shape_fix(obs, seg, reach, prop)
+            if fix is not None:
+                return fix
         if seg.empty or prop.primitive == Primitive.DONE or primitive not in (None, Primitive.FLING):
             return prop
         corners, unreachable, n_right = self.corner_flings(seg, reach, 1.0 - cov, obs)
@@ -215,6 +226,30 @@ class CornerFlingPolicy:
         info = {**prop.info, "corner_pairs": len(corners), "right_angle_pairs": n_right,
                 "corner_pairs_unreachable": unreachable}
         return Proposal(Primitive.FLING, None, iter(allc), len(allc), info)
+
+    def _shape_fix(self, obs, seg, reach, done):
+        """When the spread garment's outline is off the template's by more than ``done_gap_px``: a proposal that fixes
+        it (the template's unfolds, else right-angle corner flings), or None to accept Sufficiently Smoothed."""
+        from models.heuristic_template import TemplateSmoothingPolicy, fit_template, outline_gap_px
+        from models.policy import Proposal
+
+        gap = outline_gap_px(seg.mask, fit_template(seg.mask, self.template))
+        done.info["outline_gap_px"] = gap
+        if gap <= self.done_gap_px or self.shape_fixes >= self.max_shape_fixes:
+            return None
+        unfold = TemplateSmoothingPolicy(self.params, self.template).propose(obs, reach,
+                                                                             primitive=Primitive.PICK_AND_PLACE)
+        n = int(unfold.info.get("unfolds", 0))
+        cands = list(unfold)[:n]
+        if not cands:
+            flings, _, n_right = self.corner_flings(seg, reach, 1.0 - float(done.info.get("coverage", 0.0)), obs)
+            cands = flings[:n_right]
+        if not cands:
+            return None
+        self.shape_fixes += 1
+        info = {**done.info, "shape_fix": self.shape_fixes}
+        return Proposal(cands[0].primitive, None, iter([replace(a, rank=i) for i, a in enumerate(cands)]),
+                        len(cands), info)
 
     def corner_flings(self, seg, reach=None, score: float = 1.0, obs=None) -> tuple[list[Action], int, int]:
         """The corner flings of the segmented garment whose grasps are reachable, and how many were left out as

@@ -47,6 +47,9 @@ def test_per_garment_policy_and_threshold():
     assert not towel.policy.unfolds and _policy("towel", corner_unfolds=True).policy.unfolds  # --policy-param
     with pytest.raises(ValueError, match="corner_unfolds must be true or false"):
         _policy("towel", corner_unfolds="yes")
+    assert _policy("towel", done_gap_px=9).policy.done_gap_px == 9 and towel.policy.done_gap_px is None
+    with pytest.raises(ValueError, match="done_gap_px must be a number of pixels > 0"):
+        _policy("towel", done_gap_px=0)
     assert _policy("tshirt", done_coverage=0.9).policy.params.done_coverage == 0.9  # --policy-param wins
     assert not isinstance(_policy("tshirt", use_template=False).policy, TemplateSmoothingPolicy)
 

@@ -213,3 +213,25 @@ def test_a_corner_folded_over_is_laid_back_by_an_unfold_when_asked_for(template)
     plain = next(iter(CornerFlingPolicy(params, template).propose(_obs(mask))))
     assert plain.primitive == Primitive.PICK_AND_PLACE and math.dist((plain.pose2.u, plain.pose2.v), corner) > 15.0
     assert math.dist(c, corner) > 40  # (the test's geometry: a corner, not the middle)
+
+
+def test_a_spread_towel_with_its_outline_off_the_template_is_not_done_until_fixed(template):
+    # coverage 0.99 but a corner folded over: with a shape check the policy unfolds it (at most max_shape_fixes
+    # times an episode) instead of declaring Sufficiently Smoothed; the flat towel is done either way
+    t = template.astype(np.uint8)
+    v, u = np.nonzero(t)
+    k = int(np.argmin(u + v))
+    bent = t.copy()
+    cv2.fillPoly(bent, [np.array([[u[k], v[k]], [u[k] + 24, v[k]], [u[k], v[k] + 24]], np.int32)], 0)
+    bent = bent.astype(bool)
+    params = HeuristicParams(flat_area_px=float(template.sum()), done_coverage=0.95)
+    assert CornerFlingPolicy(params, template).propose(_obs(bent)).primitive == Primitive.DONE  # coverage alone
+    pol = CornerFlingPolicy(params, template, done_gap_px=8.0, max_shape_fixes=2)
+    flat = pol.propose(_obs(template))
+    assert flat.primitive == Primitive.DONE and flat.info["outline_gap_px"] <= 2.0
+    for i in (1, 2):
+        fix = pol.propose(_obs(bent))
+        assert fix.primitive == Primitive.PICK_AND_PLACE and fix.info["shape_fix"] == i
+        a = fix.best()
+        assert math.dist((a.pose2.u, a.pose2.v), (u[k], v[k])) <= 8.0  # laid back onto the corner
+    assert pol.propose(_obs(bent)).primitive == Primitive.DONE  # the fixes are used up: done, not the horizon

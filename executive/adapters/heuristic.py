@@ -68,7 +68,8 @@ class HeuristicPolicy(ModelPolicy):
     def __init__(self, world: Any = None, garment: str = "", done_coverage: float | None = None,
                  fling_below: float | None = None, place_px: float = 30.0, inset_px: float = 4.0,
                  use_reachability: bool = True, use_template: bool = True, recentre: bool = True,
-                 corner_flings: bool = True, corner_inset_px: float = 0.0, corner_unfolds: bool = False):
+                 corner_flings: bool = True, corner_inset_px: float = 0.0, corner_unfolds: bool = False,
+                 done_gap_px: float | None = None):
         super().__init__(None)
         for name, v in (("done_coverage", done_coverage), ("fling_below", fling_below)):
             if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0):
@@ -80,7 +81,11 @@ class HeuristicPolicy(ModelPolicy):
                         ("recentre", recentre), ("corner_flings", corner_flings), ("corner_unfolds", corner_unfolds)):
             if not isinstance(v, bool):
                 raise ValueError(f"{name} must be true or false, got {v!r}")
+        if done_gap_px is not None and (isinstance(done_gap_px, bool) or not isinstance(done_gap_px, (int, float))
+                                        or done_gap_px <= 0):
+            raise ValueError(f"done_gap_px must be a number of pixels > 0 (or null: no shape check), got {done_gap_px!r}")
         self.corner_flings, self.corner_inset_px, self.corner_unfolds = corner_flings, corner_inset_px, corner_unfolds
+        self.done_gap_px = done_gap_px
         self.garment, self.done_coverage, self.fling_below, self.place_px = garment, done_coverage, fling_below, place_px
         self.inset_px = inset_px
         self.use_reachability, self.use_template, self.recentre = use_reachability, use_template, recentre
@@ -118,7 +123,7 @@ class HeuristicPolicy(ModelPolicy):
             from models.heuristic_corners import CornerFlingPolicy
 
             self.policy = CornerFlingPolicy(params, template, corner_inset_px=self.corner_inset_px,
-                                            unfolds=self.corner_unfolds)
+                                            unfolds=self.corner_unfolds, done_gap_px=self.done_gap_px)
             self._cornered = True
         template = template if self.use_template and garment in TEMPLATE_GARMENTS else None
         self._templated = template is not None
