@@ -44,7 +44,7 @@ def test_per_garment_policy_and_threshold():
     assert not isinstance(towel.policy, TemplateSmoothingPolicy) and isinstance(towel.policy, CornerFlingPolicy)
     assert towel.policy.params.done_coverage == DONE_COVERAGE_BY_GARMENT.get("towel", DONE_COVERAGE)
     assert type(_policy("towel", corner_flings=False).policy) is HeuristicSmoothingPolicy
-    assert not towel.policy.unfolds and _policy("towel", corner_unfolds=True).policy.unfolds  # --policy-param
+    assert towel.policy.unfolds and not _policy("towel", corner_unfolds=False).policy.unfolds  # --policy-param
     with pytest.raises(ValueError, match="corner_unfolds must be true or false"):
         _policy("towel", corner_unfolds="yes")
     assert _policy("towel", done_gap_px=9).policy.done_gap_px == 9 and towel.policy.done_gap_px is None

@@ -33,6 +33,9 @@ DONE_COVERAGE = 0.60
 # cell read 9/30 and 12.2 FPH at 0.92, 7/30 and 10.2 FPH at 0.80, 6/30 at 0.96 (more towels ran out of the horizon;
 # experiments/corner_flings.yaml, docs/evaluation.md).
 DONE_COVERAGE_BY_GARMENT: dict[str, float] = {"tshirt": 0.70, "tshirt_unseen": 0.70, "towel": 0.92}
+# Between the corner flings (below 0.8) and done, the towel's pick-and-places are the template's unfolds first
+# (corner_unfolds): 10/30 and 13.4 FPH against 9/30 and 12.2 FPH with the plain pull only (seeds 0-29, within the
+# runs' noise; on, as for the t-shirt, because it lays back what the image shows missing and did not cost folds).
 CUT_PX = 20  # a mask touching an image edge along more than this many px is cut off by the view: recentre it
 STALE_IOU = 0.97  # a look whose mask matches the previous one this well: the last action changed nothing
 STALE_LOOKS = 2  # after this many such looks in a row, ask for the other primitive (one repeat may still work)
@@ -68,7 +71,7 @@ class HeuristicPolicy(ModelPolicy):
     def __init__(self, world: Any = None, garment: str = "", done_coverage: float | None = None,
                  fling_below: float | None = None, place_px: float = 30.0, inset_px: float = 4.0,
                  use_reachability: bool = True, use_template: bool = True, recentre: bool = True,
-                 corner_flings: bool = True, corner_inset_px: float = 0.0, corner_unfolds: bool = False,
+                 corner_flings: bool = True, corner_inset_px: float = 0.0, corner_unfolds: bool = True,
                  done_gap_px: float | None = None):
         super().__init__(None)
         for name, v in (("done_coverage", done_coverage), ("fling_below", fling_below)):
