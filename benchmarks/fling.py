@@ -107,7 +107,6 @@ def flat_verdict(world, garment: str, motion) -> tuple[dict, np.ndarray]:
     from executive.adapters.perception import PerceptionFacade
     from executive.bench.episode import SETTLE_S, retract
     from executive.bench.fold_success import fold_target, judge_fold
-    from models.heuristic_template import fit_template
     from perception.instructions import load_instruction
 
     retract(world, motion, garment)
@@ -119,13 +118,14 @@ def flat_verdict(world, garment: str, motion) -> tuple[dict, np.ndarray]:
     v = judge_fold(flat, world.ground_truth.node_positions(), mask, obs.intrinsics, obs.T_world_camera)
     worst = max(v.keypoint_err_m, key=v.keypoint_err_m.get) if v.keypoint_err_m else ""
     out = {"iou": v.iou, "keypoint_err_max_m": v.keypoint_err_max_m, "worst_keypoint": worst,
-           "height_max_m": v.height_max_m, **seen_shape(mask, load_instruction(garment), fit_template),
+           "height_max_m": v.height_max_m, **seen_shape(mask, load_instruction(garment)),
            "flat": bool(v.iou >= FLAT_IOU and v.keypoint_err_max_m <= FLAT_KEYPOINT_M)}
     return out, obs.gray
 
 
-def seen_shape(mask: np.ndarray, instruction, fit_template) -> dict:
-    from models.heuristic_template import outline_gap_px
+def seen_shape(mask: np.ndarray, instruction) -> dict:
+    """What the policy can see of the garment's shape: seen coverage, the placed template's IoU, the outline gap."""
+    from models.heuristic_template import fit_template, outline_gap_px
 
     template = instruction.template_net()
     fit = fit_template(mask, template) if mask.any() else None

@@ -237,8 +237,8 @@ class CornerFlingPolicy:
         done.info["outline_gap_px"] = gap
         if gap <= self.done_gap_px or self.shape_fixes >= self.max_shape_fixes:
             return None
-        unfold = TemplateSmoothingPolicy(self.params, self.template).propose(obs, reach,
-                                                                             primitive=Primitive.PICK_AND_PLACE)
+        unfolder = self.base if self.unfolds else TemplateSmoothingPolicy(self.params, self.template)
+        unfold = unfolder.propose(obs, reach, primitive=Primitive.PICK_AND_PLACE)
         n = int(unfold.info.get("unfolds", 0))
         cands = list(unfold)[:n]
         if not cands:

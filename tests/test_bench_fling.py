@@ -86,19 +86,18 @@ def test_a_corner_fling_of_a_crumpled_towel_lands_it_spread():
 def test_seen_shape_tells_a_flat_towel_from_one_with_a_corner_off():
     import cv2
 
-    from models.heuristic_template import fit_template
     from perception.instructions import load_instruction
 
     bench = _bench()
     instr = load_instruction("towel")
     t = instr.template_net()
-    flat = bench.seen_shape(t.copy(), instr, fit_template)
+    flat = bench.seen_shape(t.copy(), instr)
     assert flat["template_iou"] > 0.99 and flat["seen_coverage"] == pytest.approx(1.0, abs=0.02)
     bent = t.astype(np.uint8)
     v, u = np.nonzero(t)
     k = int(np.argmin(u + v))  # the top-left corner folded under (a 30 px triangle) and its area added elsewhere
     cv2.fillPoly(bent, [np.array([[u[k], v[k]], [u[k] + 30, v[k]], [u[k], v[k] + 30]], np.int32)], 0)
-    s = bench.seen_shape(bent.astype(bool), instr, fit_template)
+    s = bench.seen_shape(bent.astype(bool), instr)
     assert s["template_iou"] < flat["template_iou"] - 0.02 and s["seen_coverage"] < 0.98
     # the outline moves by the cut's depth at the corner (30 px legs: 15 * sqrt(2) ~ 21 px), the flat one by ~0
     assert flat["outline_gap_px"] <= 2.0 and 15.0 <= s["outline_gap_px"] <= 30.0
