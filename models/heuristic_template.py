@@ -117,18 +117,16 @@ def outline_gap_px(mask: np.ndarray, fit: RigidFit) -> float:
     """How far the mask's outline and the placed template's outline lie apart at their worst (symmetric Hausdorff
     distance between the two outer contours, px): a corner folded under or pulled out of place moves a stretch of
     outline by its displacement, where the IoU barely notices it."""
-    def edge(m):
-        img = np.zeros(m.shape, np.uint8)
-        contours, _ = cv2.findContours(np.asarray(m, np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-        cv2.drawContours(img, contours, -1, 1, 1)
-        return img.astype(bool)
+    from scipy.spatial.distance import directed_hausdorff
 
-    a, b = edge(mask), edge(fit.warped)
-    if not a.any() or not b.any():
+    def outline(m):
+        contours, _ = cv2.findContours(np.asarray(m, np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        return np.concatenate([c.reshape(-1, 2) for c in contours]).astype(float) if contours else np.empty((0, 2))
+
+    a, b = outline(mask), outline(fit.warped)
+    if not len(a) or not len(b):
         return float("inf")
-    da = cv2.distanceTransform((~a).astype(np.uint8), cv2.DIST_L2, 5)  # distance to the mask's outline
-    db = cv2.distanceTransform((~b).astype(np.uint8), cv2.DIST_L2, 5)
-    return float(max(db[a].max(), da[b].max()))
+    return float(max(directed_hausdorff(a, b)[0], directed_hausdorff(b, a)[0]))
 
 
 def _nearest(points: np.ndarray, q: np.ndarray) -> np.ndarray:
