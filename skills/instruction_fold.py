@@ -79,6 +79,22 @@ class InstructionFoldParams:
     side_move_before_fold: bool = False
     side_fold_cross_y_m: float | None = 0.15
     side_fold_max_shift_m: float = 0.12
+    # A long fold (its line within long_fold_max_angle_deg of world y, so each hand carries its pick along x on its
+    # own side of the body: the t-shirt's third line) plans inside skills.pixels.LONG_FOLD_REACH_BOX_M (x 0.15-0.60
+    # m) rather than the side folds' band (0.22-0.57 m), where the 0.50 m shirt's half never fitted. Its line is
+    # brought to long_fold_line_x_m, the band's middle, by an x-only move when more than long_fold_line_tolerance_m
+    # off (at most long_fold_max_shift_m): before that line ("line") or before the first line, while the garment
+    # still lies flat ("start"). None: no move.
+    long_fold_reach: bool = True
+    long_fold_max_angle_deg: float = 30.0
+    long_fold_line_x_m: float | None = 0.375
+    long_fold_centre_at: str = "line"
+    long_fold_line_tolerance_m: float = 0.02
+    long_fold_max_shift_m: float = 0.10
+    # Corner snapping (perception.folding.FoldParams.snap_px) for a long fold: off, measured on the flat t-shirt's
+    # third line: snapping moved one pick onto the shoulder corner, 3-6 cm further than the other and outside the
+    # band, and the fold sheared.
+    long_fold_snap_px: float = 0.0
     fold: FoldParams = FoldParams()
 
 
@@ -133,12 +149,40 @@ def move_action_from_plan(plan, seg, obs) -> MoveAction:
     return MoveAction(p1, p2, tuple(map(float, t - c)))
 
 
-def fold_plan_params(obs):
-    """Perception's fold planning with picks and places inside our arms' reach (``skills.pixels.fold_reach_quad``)."""
-    from perception.folding import FoldParams as PlanParams
-    from skills.pixels import fold_reach_quad
+def line_on_table(line, obs) -> np.ndarray:
+    """A fold line's end points (network px) on the mattress plane: (2, 2) world (x, y)."""
+    from perception.camera import pixel_to_table
 
-    return PlanParams(reachable_quad=fold_reach_quad(obs))
+    return pixel_to_table(np.array([line.start, line.end], float), obs.intrinsics, obs.T_world_camera)[:, :2]
+
+
+def is_long_fold(line, obs, params: InstructionFoldParams = InstructionFoldParams()) -> bool:
+    """Whether ``line`` runs across the robot (within ``params.long_fold_max_angle_deg`` of world y): folding over
+    it carries each pick along x, on its own side of the body."""
+    a, b = line_on_table(line, obs)
+    d = b - a
+    n = float(np.linalg.norm(d))
+    return n > 0 and abs(float(d[1])) >= np.cos(np.radians(params.long_fold_max_angle_deg)) * n
+
+
+def line_x_at(line, obs, y_m: float) -> float:
+    """World x where ``line`` crosses world y = ``y_m`` (its mean x if it runs along x)."""
+    (ax, ay), (bx, by) = line_on_table(line, obs)
+    if abs(by - ay) < 1e-9:
+        return 0.5 * (ax + bx)
+    return float(ax + (y_m - ay) / (by - ay) * (bx - ax))
+
+
+def fold_plan_params(obs, line=None, params: InstructionFoldParams = InstructionFoldParams()):
+    """Perception's fold planning with picks and places inside our arms' reach (``skills.pixels.fold_reach_quad``):
+    for a long fold (``is_long_fold``, with ``params.long_fold_reach``) ``LONG_FOLD_REACH_BOX_M`` and
+    ``params.long_fold_snap_px``, else ``FOLD_REACH_BOX_M``."""
+    from perception.folding import FoldParams as PlanParams
+    from skills.pixels import FOLD_REACH_BOX_M, LONG_FOLD_REACH_BOX_M, fold_reach_quad
+
+    if line is not None and params.long_fold_reach and is_long_fold(line, obs, params):
+        return PlanParams(reachable_quad=fold_reach_quad(obs, LONG_FOLD_REACH_BOX_M), snap_px=params.long_fold_snap_px)
+    return PlanParams(reachable_quad=fold_reach_quad(obs, FOLD_REACH_BOX_M))
 
 
 def side_fold_shift_m(y1: float, y2: float, params: InstructionFoldParams = InstructionFoldParams()) -> float:
@@ -226,7 +270,7 @@ class InstructionFolder:
         for _ in range(self.params.rest_passes):
             Home().run(HomeAction(), ctx)
             obs, seg = _observe(ctx)
-            plan = plan_fold(seg, line, fold_plan_params(obs))
+            plan = plan_fold(seg, line, fold_plan_params(obs, line, self.params))
             if not plan.ok or plan.extra["fold_area_px"] < self.params.rest_area_ratio * first_area_px:
                 break
             res = fold.run_first([self.clamp_places(c) for c in fold_candidates(plan, index, obs)], ctx)
@@ -294,6 +338,29 @@ class InstructionFolder:
             return -p.shift_step_m
         return p.shift_step_m if min(q.x for q in places) < p.near_place_x_m else 0.0
 
+    def long_fold_shift_m(self, line, seg, obs) -> float:
+        """World-x shift (m) that brings a long fold's ``line`` to ``long_fold_line_x_m`` where it crosses the
+        garment's centre (0.0: not a long fold, already within the tolerance, or the rule is off)."""
+        p = self.params
+        if p.long_fold_line_x_m is None or seg.empty or not is_long_fold(line, obs, p):
+            return 0.0
+        dx = p.long_fold_line_x_m - line_x_at(line, obs, world_centroid(seg, obs)[1])
+        return 0.0 if abs(dx) <= p.long_fold_line_tolerance_m else float(np.clip(dx, -p.long_fold_max_shift_m,
+                                                                                  p.long_fold_max_shift_m))
+
+    def _centre_long_line(self, ctx, lines: list, i: int, seg, obs, long_index: int, rep) -> tuple:
+        """The x-only move that brings ``lines[long_index]`` to ``long_fold_line_x_m``; the lines from ``i`` follow
+        the garment. Returns the fresh (obs, seg)."""
+        dx = self.long_fold_shift_m(lines[long_index], seg, obs)
+        if not dx:
+            return obs, seg
+        res, (du, dv) = self._move(ctx, seg, obs, self.shift_target(seg, obs, dx))
+        log.info("long fold line %d to x = %s m: shift %.3f m", long_index, self.params.long_fold_line_x_m, dx)
+        if res is not None:
+            rep.moves.append(res)
+        lines[i:] = [_shift_line(ln, du, dv) for ln in lines[i:]]
+        return _observe(ctx)
+
     def shift_target(self, seg, obs, dx_m: float) -> tuple[float, float]:
         """Network pixel the centroid must go to for a world-x shift of ``dx_m`` (x only)."""
         from perception.camera import world_to_pixel
@@ -341,8 +408,15 @@ class InstructionFolder:
                     rep.moves.append(res)
                 lines[i:] = [_shift_line(ln, du, dv) for ln in lines[i:]]
                 obs, seg = _observe(ctx)
+            if p.long_fold_line_x_m is not None:
+                if p.long_fold_centre_at == "line":
+                    obs, seg = self._centre_long_line(ctx, lines, i, seg, obs, i, rep)
+                elif p.long_fold_centre_at == "start" and i == 0:
+                    long = [k for k, ln in enumerate(lines) if is_long_fold(ln, obs, p)]
+                    if long:
+                        obs, seg = self._centre_long_line(ctx, lines, i, seg, obs, long[0], rep)
             for attempt in range(2):
-                plan = plan_fold(seg, lines[i], fold_plan_params(obs))
+                plan = plan_fold(seg, lines[i], fold_plan_params(obs, lines[i], p))
                 if not plan.ok:
                     rep.message = f"no fold plan for line {i}: {plan.reason}"
                     break
@@ -358,7 +432,7 @@ class InstructionFolder:
                     obs, seg = _observe(ctx)
                     du, dv = np.asarray(seg.centroid, float) - c0  # the lines follow the garment as it moved
                     lines[i:] = [_shift_line(ln, float(du), float(dv)) for ln in lines[i:]]
-                    plan = plan_fold(seg, lines[i], fold_plan_params(obs))
+                    plan = plan_fold(seg, lines[i], fold_plan_params(obs, lines[i], p))
                     if not plan.ok:
                         rep.message = f"no fold plan for line {i} after the side move: {plan.reason}"
                         break

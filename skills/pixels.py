@@ -98,14 +98,20 @@ def skill_action_from_pixels(action, obs: Observation):
 # and push in nearer than x ~ 0.21 m, and does not reach beyond x ~ 0.58 m; skills.oracle.REACH_BOX_M), with 1 cm
 # of margin. The authors' image quadrilateral (perception.folding.REACHABLE_QUAD_NET) is their robot's.
 FOLD_REACH_BOX_M = ((0.22, 0.57), (-0.31, 0.31))
+# A long fold (its line runs across the robot, so each hand carries its pick toward the robot on its own side of the
+# body, the t-shirt's third line) reaches further: both arms grasp together, each on its side (|y| >= 0.07 m), from
+# x 0.16 to 0.64 m (collision-aware IK, the tilted grasp pushing in toward the robot), and whole folds from a far pick
+# at x <= 0.60 m to a near place at x >= 0.14 m plan (Fold.plan at y = +-0.07 m; 0.62 m does not). 1 cm of margin in
+# front; the 0.50 m shirt's half needs 0.25 m of the 0.45 m band each way.
+LONG_FOLD_REACH_BOX_M = ((0.15, 0.60), (-0.31, 0.31))
 
 
-def fold_reach_quad(obs: Observation) -> tuple:
-    """``FOLD_REACH_BOX_M`` on the mattress plane as an image quadrilateral (network px) for
-    ``perception.folding.FoldParams.reachable_quad``."""
+def fold_reach_quad(obs: Observation, box=FOLD_REACH_BOX_M) -> tuple:
+    """``box`` ((x0, x1), (y0, y1), m; default ``FOLD_REACH_BOX_M``) on the mattress plane as an image quadrilateral
+    (network px) for ``perception.folding.FoldParams.reachable_quad``."""
     from perception.camera import world_to_pixel
 
-    (x0, x1), (y0, y1) = FOLD_REACH_BOX_M
+    (x0, x1), (y0, y1) = box
     corners = np.array([[x1, y1, MATTRESS_TOP_Z_M], [x1, y0, MATTRESS_TOP_Z_M], [x0, y0, MATTRESS_TOP_Z_M],
                         [x0, y1, MATTRESS_TOP_Z_M]])
     return tuple(map(tuple, world_to_pixel(corners, obs.intrinsics, obs.T_world_camera).tolist()))

@@ -258,3 +258,23 @@ def test_perception_facade_moves_a_side_fold_toward_the_middle_and_not_a_fold_ac
     assert abs(dv) < 0.5 and du < -10  # +y is image-left
     with pytest.raises(ValueError, match="no side move"):
         f.side_move_for_fold_action(reg, 2, seg.mask, obs)
+
+
+def test_the_shirts_long_fold_plans_in_the_long_band_with_places_kept_off_the_body():
+    from skills import FoldAction
+    from skills.pixels import FOLD_REACH_BOX_M, LONG_FOLD_REACH_BOX_M
+    from world.backends import make_world
+
+    w = make_world("mock", garment="tshirt", seed=0)
+    w.connect()  # lays the shirt flat
+    f = PerceptionFacade(w, garment="tshirt")
+    obs = w.camera.capture()
+    mask = f.segment(obs)
+    reg = f.register_instruction(mask, obs, "")
+    side, long = (FoldAction.from_generic(f.fold_action(reg, i, mask, obs)) for i in (0, 2))
+    picks = lambda a: [a.pick_1.x, a.pick_2.x]  # noqa: E731
+    places = lambda a: [a.place_1.x, a.place_2.x]  # noqa: E731
+    assert max(picks(side)) <= FOLD_REACH_BOX_M[0][1] + 0.01
+    # the third line reaches past the side folds' band toward the shoulders, within the long band
+    assert FOLD_REACH_BOX_M[0][1] < max(picks(long)) <= LONG_FOLD_REACH_BOX_M[0][1] + 0.01
+    assert min(places(long)) >= 0.24 - 1e-6  # InstructionFolder.clamp_places, as in the skills' loop

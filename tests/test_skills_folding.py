@@ -348,3 +348,60 @@ def test_the_swapped_pairing_at_the_normal_comes_before_a_turned_push_in():
     plan = Fold().plan(action, SkillContext(robot=FakeRobot(), motion=LeftNearOnlyTurned()))
     assert plan.notes["arms_swapped"] and plan.notes["grasp_yaw_offset_rad"] == 0.0
 
+
+
+def _blank_obs():
+    from world.types import PHOXI_T_WORLD_CAMERA, Observation, network_intrinsics
+
+    K = network_intrinsics()
+    return Observation(np.zeros((192, 256), np.uint8), np.zeros((192, 256), np.float32), K, PHOXI_T_WORLD_CAMERA, 0.0)
+
+
+def _line_across(obs, x_m: float):
+    """A fold line through world x = ``x_m`` running along world y (network px)."""
+    from perception.camera import world_to_pixel
+    from perception.types import FoldLine
+
+    a, b = world_to_pixel(np.array([[x_m, 0.3, 0.04], [x_m, -0.3, 0.04]]), obs.intrinsics, obs.T_world_camera)
+    return FoldLine(tuple(map(float, a)), tuple(map(float, b)))
+
+
+def test_a_line_across_the_robot_is_a_long_fold_and_plans_in_the_long_band():
+    from perception.camera import pixel_to_table
+    from perception.types import FoldLine
+    from skills.instruction_fold import InstructionFoldParams, fold_plan_params, is_long_fold, line_x_at
+    from skills.pixels import FOLD_REACH_BOX_M, LONG_FOLD_REACH_BOX_M
+
+    obs = _blank_obs()
+    across, along = _line_across(obs, 0.40), FoldLine((128.0, 10.0), (126.0, 180.0))
+    assert is_long_fold(across, obs) and not is_long_fold(along, obs)
+    assert abs(line_x_at(across, obs, 0.05) - 0.40) < 2e-3
+    for line, box, snap in ((across, LONG_FOLD_REACH_BOX_M, 0.0), (along, FOLD_REACH_BOX_M, 10.0), (None,
+                                                                                                   FOLD_REACH_BOX_M,
+                                                                                                   10.0)):
+        pp = fold_plan_params(obs, line)
+        xy = pixel_to_table(np.array(pp.reachable_quad), obs.intrinsics, obs.T_world_camera)[:, :2]
+        assert np.allclose(sorted(set(np.round(xy[:, 0], 3))), box[0], atol=2e-3)
+        assert pp.snap_px == snap
+    off = fold_plan_params(obs, across, InstructionFoldParams(long_fold_reach=False))
+    xy = pixel_to_table(np.array(off.reachable_quad), obs.intrinsics, obs.T_world_camera)[:, :2]
+    assert np.allclose(sorted(set(np.round(xy[:, 0], 3))), FOLD_REACH_BOX_M[0], atol=2e-3)
+
+
+def test_the_long_fold_line_is_brought_to_the_band_middle_within_limits():
+    from perception.segmentation import segmentation_from_mask
+    from skills.instruction_fold import InstructionFoldParams
+
+    obs = _blank_obs()
+    mask = np.zeros((192, 256), bool)
+    mask[60:140, 90:170] = True
+    seg = segmentation_from_mask(mask)
+    folder = InstructionFolder()
+    assert abs(folder.long_fold_shift_m(_line_across(obs, 0.45), seg, obs) - (0.375 - 0.45)) < 3e-3
+    assert folder.long_fold_shift_m(_line_across(obs, 0.39), seg, obs) == 0.0  # within 2 cm
+    assert folder.long_fold_shift_m(_line_across(obs, 0.60), seg, obs) == pytest.approx(-0.10)  # at most 10 cm
+    from perception.types import FoldLine
+
+    assert folder.long_fold_shift_m(FoldLine((128.0, 10.0), (126.0, 180.0)), seg, obs) == 0.0  # a side fold
+    off = InstructionFolder(InstructionFoldParams(long_fold_line_x_m=None))
+    assert off.long_fold_shift_m(_line_across(obs, 0.45), seg, obs) == 0.0

@@ -281,14 +281,19 @@ class PerceptionFacade:
             p1 = pose_from_pixel(*g.pick_left, None, obs, theta=g.angle)
             p2 = pose_from_pixel(*g.regrasp_left, None, obs, theta=g.angle)
             return Action("two_second_fold", p1, p2, 1.0, pixel_poses=(g.pick_left, g.regrasp_left))
-        from skills.instruction_fold import fold_plan_params
+        from skills.fold import FoldAction
+        from skills.instruction_fold import InstructionFolder, fold_plan_params
 
-        plan = plan_fold(seg, line, fold_plan_params(obs))
+        plan = plan_fold(seg, line, fold_plan_params(obs, line))
         if not plan.ok:
             raise ValueError(f"no fold plan for line {index}: {plan.reason}")
         registration.fold_area_px.setdefault(index, int(plan.extra["fold_area_px"]))
         picks = [pose_from_pixel(u, v, None, obs, theta=a) for (u, v), a in zip(plan.picks, plan.angles)]
         places = [pose_from_pixel(u, v, None, obs, theta=a) for (u, v), a in zip(plan.places, plan.angles)]
+        # places near the body move away, as in the skills' loop (InstructionFolder.clamp_places)
+        c = InstructionFolder().clamp_places(FoldAction(picks[0], places[0], *(picks[1:2] or [None]),
+                                                        *(places[1:2] or [None])))
+        places = [c.place_1] + ([c.place_2] if len(places) > 1 else [])
         details = {"place_1": places[0], "fold_index": index}
         if len(picks) > 1:
             details["place_2"] = places[1]
@@ -300,17 +305,19 @@ class PerceptionFacade:
     def _single_arm_folds(plan, index: int, obs) -> tuple:
         """Next-best candidates when the bimanual fold is unreachable (both picks on one side make one arm reach
         across the body): one arm at the fold part's edge point nearest the picks' middle, then at each pick
-        alone."""
+        alone (places near the body moved away, ``InstructionFolder.clamp_places``)."""
+        from skills.fold import FoldAction
+        from skills.instruction_fold import InstructionFolder
         from skills.pixels import pose_from_pixel
 
         (a1, a2), (q1, q2) = plan.angles[:2], plan.places[:2]
         options = [(plan.picks[0], q1, a1), (plan.picks[1], q2, a2)]
         if "single_pick" in plan.extra:
             options.insert(0, (plan.extra["single_pick"], plan.extra["single_place"], plan.extra["single_angle"]))
-        out = []
+        out, folder = [], InstructionFolder()
         for k, (pick, place, ang) in enumerate(options):
-            out.append(Action("fold", pose_from_pixel(*pick, None, obs, theta=ang), None, 0.5 - 0.1 * k,
-                              pixel_poses=(tuple(pick),), details={"place_1": pose_from_pixel(*place, None, obs,
-                                                                                             theta=ang),
-                                                                   "fold_index": index, "single_arm": True}))
+            one = folder.clamp_places(FoldAction(pose_from_pixel(*pick, None, obs, theta=ang),
+                                                 pose_from_pixel(*place, None, obs, theta=ang)))
+            out.append(Action("fold", one.pick_1, None, 0.5 - 0.1 * k, pixel_poses=(tuple(pick),),
+                              details={"place_1": one.place_1, "fold_index": index, "single_arm": True}))
         return tuple(out)
