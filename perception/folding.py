@@ -36,6 +36,13 @@ class FoldParams:
     snap_px: float = 10.0  # snap picks to the nearest outline corner within this distance (the reference mapped its
     #                       winners to the nearest CHAIN_APPROX_SIMPLE vertex, i.e. to corners; 0 = off)
     snap_epsilon_px: float = 1.5  # cv2.approxPolyDP tolerance that defines the corners
+    # Instead of the largest quadrilateral: the two picks on the fold part's far edge at these fractions of the
+    # garment's width on the line (each the outline point farthest from the line within edge_pick_window_px of its place across,
+    # moved toward the line until it and its mirror are inside reachable_quad, by at most edge_pick_max_inset_px, else
+    # the quadrilateral), so the edge is carried square to the line; () = the quadrilateral (the reference)
+    edge_picks: tuple = ()
+    edge_pick_window_px: float = 3.0
+    edge_pick_max_inset_px: float = 20.0
 
 
 def line_contour_intersections(contour: np.ndarray, line: FoldLine) -> np.ndarray:
@@ -115,6 +122,38 @@ def best_pick_pair(a: np.ndarray, b: np.ndarray, C: np.ndarray, idx: np.ndarray,
     return np.array([idx[i], idx[j]]), area
 
 
+def edge_pick_points(C: np.ndarray, line: FoldLine, extent: tuple[float, float], fractions: tuple, window_px: float,
+                     quad: np.ndarray | None, max_inset_px: float,
+                     line_margin_px: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """Picks on the fold part's far edge: for each fraction f of ``extent`` (line parameters, px from
+    ``line.start``: where the line enters and leaves the garment, so parts sticking out sideways beyond the folded
+    width, as a shoulder the side folds left out, are not held), the outline point of ``C`` within ``window_px`` of
+    that position (else the nearest) farthest from the line, moved straight toward the line until it and its mirror
+    image lie inside ``quad`` (a hold just inside an edge beyond reach; at most ``max_inset_px``). Returns (picks
+    (2, 2), the outline indices they came from) or None when an inset would exceed ``max_inset_px`` or reach the
+    line."""
+    along = (C - np.asarray(line.start)) @ line.direction
+    lo, hi = map(float, extent)
+    far = np.abs(line.side(C))
+    toward = line.base_normal  # the fold part lies at side < 0: +normal points at the line
+    idx, picks = [], []
+    for f in fractions:
+        gap = np.abs(along - (lo + float(f) * (hi - lo)))
+        near = np.nonzero(gap <= max(window_px, float(gap.min()) + 1e-9))[0]
+        k = int(near[int(np.argmax(far[near]))])
+        p = C[k].astype(float)
+        if quad is not None:
+            steps = np.arange(0.0, max_inset_px + 0.5, 0.5)
+            Q = p[None] + steps[:, None] * toward[None]
+            ok = _inside_polygon(Q, quad) & _inside_polygon(line.mirror(Q), quad) & (line.side(Q) < -line_margin_px)
+            if not ok.any():
+                return None
+            p = Q[int(np.argmax(ok))]
+        idx.append(k)
+        picks.append(p)
+    return np.array(picks), np.array(idx)
+
+
 def max_quadrilateral(a: np.ndarray, b: np.ndarray, cand: np.ndarray) -> tuple[int, int, float]:
     """Indices (i, j) into ``cand`` (N, 2) maximising |area(a, cand[i], cand[j], b)|, and that area."""
     d1 = cand - a  # diagonal a -> h2 uses cand[j]; diagonal h1 -> b uses cand[i]
@@ -172,10 +211,21 @@ def plan_fold(seg: Segmentation, line: FoldLine, params: FoldParams = FoldParams
     idx = np.nonzero(keep)[0]
     if len(idx) == 0:
         return FoldPlan(reason="fold_part_unreachable", extra=extra)
-    pick_idx, area = best_pick_pair(p_ent, p_exit, C, idx, params.max_candidates)
-    if params.snap_px > 0:
-        pick_idx = snap_to_corners(C, pick_idx, params.snap_px, params.snap_epsilon_px, line, params.line_margin_px)
-    picks = C[pick_idx]
+    edge = None
+    if params.edge_picks:
+        edge = edge_pick_points(C, line, (ts[0], ts[-1]), params.edge_picks, params.edge_pick_window_px,
+                                np.asarray(params.reachable_quad, float) if params.reachable_quad else None,
+                                params.edge_pick_max_inset_px, params.line_margin_px)
+    if edge is not None:
+        picks, pick_idx = edge
+        area = 0.0
+        extra["edge_picks"] = True
+    else:
+        pick_idx, area = best_pick_pair(p_ent, p_exit, C, idx, params.max_candidates)
+        if params.snap_px > 0:
+            pick_idx = snap_to_corners(C, pick_idx, params.snap_px, params.snap_epsilon_px, line,
+                                       params.line_margin_px)
+        picks = C[pick_idx]
     angles = inward_normal_angles(C, pick_idx, part.mask, params.normal_radius_px)
     extra["quad_area_px"] = area
     if np.linalg.norm(picks[0] - picks[1]) < params.merge_px:

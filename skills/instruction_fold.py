@@ -81,10 +81,11 @@ class InstructionFoldParams:
     side_fold_max_shift_m: float = 0.12
     # A long fold (its line within long_fold_max_angle_deg of world y, so each hand carries its pick along x on its
     # own side of the body: the t-shirt's third line) plans inside skills.pixels.LONG_FOLD_REACH_BOX_M (x 0.15-0.60
-    # m) rather than the side folds' band (0.22-0.57 m), where the 0.50 m shirt's half never fitted. Its line is
-    # brought to long_fold_line_x_m, the band's middle, by an x-only move when more than long_fold_line_tolerance_m
-    # off (at most long_fold_max_shift_m): before that line ("line") or before the first line, while the garment
-    # still lies flat ("start"). None: no move.
+    # m) rather than the side folds' band (0.22-0.57 m), where the 0.50 m shirt's half never fitted. When the
+    # fold does not fit the band where it lies, an x-only move first brings its line to where it fits, or to
+    # long_fold_line_x_m, the band's middle, when it fits nowhere (the shirt), if more than
+    # long_fold_line_tolerance_m off (at most long_fold_max_shift_m): before that line ("line") or before the first
+    # line, while the garment still lies flat ("start"; measured the same from flat). None: no move.
     long_fold_reach: bool = True
     long_fold_max_angle_deg: float = 30.0
     long_fold_line_x_m: float | None = 0.375
@@ -95,6 +96,12 @@ class InstructionFoldParams:
     # third line: snapping moved one pick onto the shoulder corner, 3-6 cm further than the other and outside the
     # band, and the fold sheared.
     long_fold_snap_px: float = 0.0
+    # Where a long fold holds its far edge: fractions of the garment's width on the line, each pick held just inside
+    # the edge where that lies beyond reach (perception.folding.FoldParams.edge_picks); () = the largest
+    # quadrilateral. Off, measured on the flat t-shirt (benchmarks/flat_fold.py, 12 poses, 0/12 every way): (0.1,
+    # 0.9) brings the worst keypoint median from 22.4 to 13.1 cm but the IoU median from 0.63 to 0.59, (0.03, 0.97)
+    # 17.2 cm / 0.56; our side folds leave the shirt's strip 13-16 cm wide where two hands need >= 14 cm apart.
+    long_fold_edge_picks: tuple = ()
     fold: FoldParams = FoldParams()
 
 
@@ -181,7 +188,8 @@ def fold_plan_params(obs, line=None, params: InstructionFoldParams = Instruction
     from skills.pixels import FOLD_REACH_BOX_M, LONG_FOLD_REACH_BOX_M, fold_reach_quad
 
     if line is not None and params.long_fold_reach and is_long_fold(line, obs, params):
-        return PlanParams(reachable_quad=fold_reach_quad(obs, LONG_FOLD_REACH_BOX_M), snap_px=params.long_fold_snap_px)
+        return PlanParams(reachable_quad=fold_reach_quad(obs, LONG_FOLD_REACH_BOX_M), snap_px=params.long_fold_snap_px,
+                          edge_picks=tuple(params.long_fold_edge_picks))
     return PlanParams(reachable_quad=fold_reach_quad(obs, FOLD_REACH_BOX_M))
 
 
@@ -339,12 +347,28 @@ class InstructionFolder:
         return p.shift_step_m if min(q.x for q in places) < p.near_place_x_m else 0.0
 
     def long_fold_shift_m(self, line, seg, obs) -> float:
-        """World-x shift (m) that brings a long fold's ``line`` to ``long_fold_line_x_m`` where it crosses the
-        garment's centre (0.0: not a long fold, already within the tolerance, or the rule is off)."""
+        """World-x shift (m) before a long fold over ``line``, only when its fold does not fit the long band
+        (``skills.pixels.LONG_FOLD_REACH_BOX_M``): the part folded over spans d from the line (its farthest outline
+        point), so picks and places span [L - d, L + d] about the line's x L where it crosses the garment's centre.
+        Too wide for the band at any L (the 0.50 m shirt's half): L goes to ``long_fold_line_x_m``; else to the
+        nearest L where it fits. 0.0: not a long fold, it fits, within the tolerance, or the rule is off."""
+        from perception.camera import pixel_to_table
+        from perception.folding import split_mask
+        from perception.segmentation import segmentation_from_mask
+        from skills.pixels import LONG_FOLD_REACH_BOX_M
+
         p = self.params
         if p.long_fold_line_x_m is None or seg.empty or not is_long_fold(line, obs, p):
             return 0.0
-        dx = p.long_fold_line_x_m - line_x_at(line, obs, world_centroid(seg, obs)[1])
+        L = line_x_at(line, obs, world_centroid(seg, obs)[1])
+        part = segmentation_from_mask(split_mask(seg.mask, line)[1])
+        if part.empty:
+            return 0.0
+        X = pixel_to_table(np.asarray(part.contour, float), obs.intrinsics, obs.T_world_camera)[:, 0]
+        d = float(np.max(np.abs(X - L)))
+        x0, x1 = LONG_FOLD_REACH_BOX_M[0]
+        goal = p.long_fold_line_x_m if 2 * d > x1 - x0 else float(np.clip(L, x0 + d, x1 - d))
+        dx = goal - L
         return 0.0 if abs(dx) <= p.long_fold_line_tolerance_m else float(np.clip(dx, -p.long_fold_max_shift_m,
                                                                                   p.long_fold_max_shift_m))
 

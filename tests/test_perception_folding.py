@@ -174,3 +174,25 @@ def test_single_arm_alternative_lies_on_the_fold_part_edge_between_the_picks():
     assert np.linalg.norm(s - (a + b) / 2) < 0.1 * np.linalg.norm(a - b)
     assert np.allclose(line.mirror(s[None])[0], q)
     assert line.side(s[None])[0] * line.side(q[None])[0] < 0
+
+
+def test_edge_picks_hold_the_far_edge_square_to_the_line_inside_the_reach():
+    # a 60 px wide strip from row 20 to 170 with a wing sticking out left near its top (a shoulder the side folds
+    # left out) and the top 15 rows beyond the reach quad; line across the strip at row 95, the top part folds down
+    mask = np.zeros((192, 256), np.uint8)
+    mask[20:170, 100:160] = 1
+    mask[30:60, 80:100] = 1  # the wing
+    seg = segmentation_from_mask(mask.astype(bool))
+    line = FoldLine((0.0, 95.0), (256.0, 95.0))  # travels right: the part above (image top) folds down
+    quad = ((0.0, 35.0), (256.0, 35.0), (256.0, 190.0), (0.0, 190.0))
+    ref = plan_fold(seg, line, FoldParams(reachable_quad=quad))
+    even = plan_fold(seg, line, FoldParams(reachable_quad=quad, edge_picks=(0.1, 0.9), snap_px=0.0))
+    assert ref.ok and even.ok and even.extra.get("edge_picks") and not ref.extra.get("edge_picks")
+    P, Q = np.array(even.picks), np.array(even.places)
+    assert np.allclose(P[:, 0], [100 + 0.1 * 59, 100 + 0.9 * 59], atol=3.5)  # fractions of the width on the line
+    assert np.allclose(P[:, 1], 35.0, atol=1.0)  # the far edge (row 20) is beyond reach: held just inside it
+    assert np.allclose(Q[:, 1], 2 * 95 - P[:, 1], atol=1e-6) and np.allclose(Q[:, 0], P[:, 0])
+    assert np.all(P[:, 0] >= 99)  # never the wing
+    # an edge farther beyond reach than edge_pick_max_inset_px falls back to the largest quadrilateral
+    far = plan_fold(seg, line, FoldParams(reachable_quad=quad, edge_picks=(0.1, 0.9), edge_pick_max_inset_px=5.0))
+    assert far.ok and not far.extra.get("edge_picks")

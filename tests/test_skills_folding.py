@@ -388,20 +388,35 @@ def test_a_line_across_the_robot_is_a_long_fold_and_plans_in_the_long_band():
     assert np.allclose(sorted(set(np.round(xy[:, 0], 3))), FOLD_REACH_BOX_M[0], atol=2e-3)
 
 
-def test_the_long_fold_line_is_brought_to_the_band_middle_within_limits():
+def _rect_seg(obs, x0: float, x1: float, y: float = 0.1):
+    """The segmentation of a garment covering world x0..x1, -y..y on the mattress."""
+    import cv2
+
+    from perception.camera import world_to_pixel
     from perception.segmentation import segmentation_from_mask
+
+    P = world_to_pixel(np.array([[x0, y, 0.04], [x1, y, 0.04], [x1, -y, 0.04], [x0, -y, 0.04]]), obs.intrinsics,
+                       obs.T_world_camera)
+    mask = np.zeros((192, 256), np.uint8)
+    cv2.fillPoly(mask, [np.round(P).astype(np.int32)], 1)
+    return segmentation_from_mask(mask.astype(bool))
+
+
+def test_a_long_fold_moves_the_garment_only_when_it_does_not_fit_the_long_band():
+    from perception.types import FoldLine
     from skills.instruction_fold import InstructionFoldParams
 
     obs = _blank_obs()
-    mask = np.zeros((192, 256), bool)
-    mask[60:140, 90:170] = True
-    seg = segmentation_from_mask(mask)
     folder = InstructionFolder()
-    assert abs(folder.long_fold_shift_m(_line_across(obs, 0.45), seg, obs) - (0.375 - 0.45)) < 3e-3
-    assert folder.long_fold_shift_m(_line_across(obs, 0.39), seg, obs) == 0.0  # within 2 cm
-    assert folder.long_fold_shift_m(_line_across(obs, 0.60), seg, obs) == pytest.approx(-0.10)  # at most 10 cm
-    from perception.types import FoldLine
-
-    assert folder.long_fold_shift_m(FoldLine((128.0, 10.0), (126.0, 180.0)), seg, obs) == 0.0  # a side fold
+    towel = _rect_seg(obs, 0.28, 0.58)  # 0.30 m deep, half fold at 0.43 m: [0.28, 0.58] fits [0.15, 0.60]
+    assert folder.long_fold_shift_m(_line_across(obs, 0.43), towel, obs) == 0.0
+    near = _rect_seg(obs, 0.35, 0.65)  # half fold at 0.50 m: the far edge at 0.65 m is beyond 0.60 m
+    assert folder.long_fold_shift_m(_line_across(obs, 0.50), near, obs) == pytest.approx(0.45 - 0.50, abs=6e-3)
+    shirt = _rect_seg(obs, 0.16, 0.66)  # 0.50 m deep: fits nowhere, its line goes to the band's middle
+    assert folder.long_fold_shift_m(_line_across(obs, 0.41), shirt, obs) == pytest.approx(0.375 - 0.41, abs=6e-3)
+    assert folder.long_fold_shift_m(_line_across(obs, 0.39), _rect_seg(obs, 0.14, 0.64), obs) == 0.0  # within 2 cm
+    far = _rect_seg(obs, 0.30, 0.80)
+    assert folder.long_fold_shift_m(_line_across(obs, 0.55), far, obs) == pytest.approx(-0.10)  # at most 10 cm
+    assert folder.long_fold_shift_m(FoldLine((128.0, 10.0), (126.0, 180.0)), shirt, obs) == 0.0  # a side fold
     off = InstructionFolder(InstructionFoldParams(long_fold_line_x_m=None))
-    assert off.long_fold_shift_m(_line_across(obs, 0.45), seg, obs) == 0.0
+    assert off.long_fold_shift_m(_line_across(obs, 0.41), shirt, obs) == 0.0
