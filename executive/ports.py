@@ -177,6 +177,10 @@ class Perception(Protocol):
                                   observation: Observation) -> ActionLike:
         ...  # primitive "move" (details["shift_px"]) bringing a side fold toward the middle; ValueError if none needed
 
+    def long_fold_move_action(self, registration: Registration, index: int, mask: np.ndarray,
+                              observation: Observation) -> ActionLike:
+        ...  # primitive "move" (details["shift_px"]) bringing a long fold's line to the reach band's middle; ValueError if none
+
     def shift_for_fold_action(self, fold_action: ActionLike, mask: np.ndarray, observation: Observation) -> ActionLike:
         ...  # primitive "move" (details["shift_px"]) that brings an unplannable fold within reach; ValueError if none
 

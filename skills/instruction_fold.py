@@ -80,16 +80,21 @@ class InstructionFoldParams:
     side_fold_cross_y_m: float | None = 0.15
     side_fold_max_shift_m: float = 0.12
     # A long fold (its line within long_fold_max_angle_deg of world y, so each hand carries its pick along x on its
-    # own side of the body: the t-shirt's third line) plans inside skills.pixels.LONG_FOLD_REACH_BOX_M (x 0.15-0.60
-    # m) rather than the side folds' band (0.22-0.57 m), where the 0.50 m shirt's half never fitted. When the
-    # fold does not fit the band where it lies, an x-only move first brings its line to where it fits, or to
-    # long_fold_line_x_m, the band's middle, when it fits nowhere (the shirt), if more than
-    # long_fold_line_tolerance_m off (at most long_fold_max_shift_m): before that line ("line") or before the first
-    # line, while the garment still lies flat ("start"; measured the same from flat). None: no move.
+    # own side of the body: the t-shirt's third line, the towel's half fold) plans inside
+    # skills.pixels.LONG_FOLD_REACH_BOX_M (x 0.15-0.60 m) rather than the side folds' band (0.22-0.57 m), where the
+    # 0.50 m shirt's half never fitted. An x-only move first brings its line to long_fold_line_x_m, the band's
+    # middle, when more than long_fold_line_tolerance_m off (at most long_fold_max_shift_m; with
+    # long_fold_move_only_unfit only when the fold does not fit the band where it lies, and then to where it fits):
+    # before that line ("line") or before the first line, while the garment still lies flat ("start"). Measured from
+    # flat (benchmarks/flat_fold.py, 12 poses): the towel turned first passes 12/12 with the move (a 2.5 cm drag
+    # toward the robot after the turn), 8/12 with it only where unfit, 8/12 with the turn itself bringing the centre
+    # to 0.375 m; lying across 9/12 either way (+5 s robot time with the move). None: no move. The tree's
+    # PlanLongFoldMove runs the same rule.
     long_fold_reach: bool = True
     long_fold_max_angle_deg: float = 30.0
     long_fold_line_x_m: float | None = 0.375
     long_fold_centre_at: str = "line"
+    long_fold_move_only_unfit: bool = False
     long_fold_line_tolerance_m: float = 0.02
     long_fold_max_shift_m: float = 0.10
     # Corner snapping (perception.folding.FoldParams.snap_px) for a long fold: off, measured on the flat t-shirt's
@@ -347,11 +352,12 @@ class InstructionFolder:
         return p.shift_step_m if min(q.x for q in places) < p.near_place_x_m else 0.0
 
     def long_fold_shift_m(self, line, seg, obs) -> float:
-        """World-x shift (m) before a long fold over ``line``, only when its fold does not fit the long band
-        (``skills.pixels.LONG_FOLD_REACH_BOX_M``): the part folded over spans d from the line (its farthest outline
-        point), so picks and places span [L - d, L + d] about the line's x L where it crosses the garment's centre.
-        Too wide for the band at any L (the 0.50 m shirt's half): L goes to ``long_fold_line_x_m``; else to the
-        nearest L where it fits. 0.0: not a long fold, it fits, within the tolerance, or the rule is off."""
+        """World-x shift (m) before a long fold over ``line`` that brings the line's x L (where it crosses the
+        garment's centre) to ``long_fold_line_x_m``. With ``long_fold_move_only_unfit``, only when the fold does not
+        fit the long band (``skills.pixels.LONG_FOLD_REACH_BOX_M``): the part folded over spans d from the line (its
+        farthest outline point), so picks and places span [L - d, L + d]; a fold that fits the band somewhere goes
+        to the nearest L where it does, one too wide for it (the 0.50 m shirt's half) to ``long_fold_line_x_m``.
+        0.0: not a long fold, within the tolerance, or the rule is off."""
         from perception.camera import pixel_to_table
         from perception.folding import split_mask
         from perception.segmentation import segmentation_from_mask
@@ -367,7 +373,8 @@ class InstructionFolder:
         X = pixel_to_table(np.asarray(part.contour, float), obs.intrinsics, obs.T_world_camera)[:, 0]
         d = float(np.max(np.abs(X - L)))
         x0, x1 = LONG_FOLD_REACH_BOX_M[0]
-        goal = p.long_fold_line_x_m if 2 * d > x1 - x0 else float(np.clip(L, x0 + d, x1 - d))
+        fits = 2 * d <= x1 - x0
+        goal = float(np.clip(L, x0 + d, x1 - d)) if fits and p.long_fold_move_only_unfit else p.long_fold_line_x_m
         dx = goal - L
         return 0.0 if abs(dx) <= p.long_fold_line_tolerance_m else float(np.clip(dx, -p.long_fold_max_shift_m,
                                                                                   p.long_fold_max_shift_m))

@@ -106,12 +106,13 @@ class FakeRegistration:
 
 
 class FakePerception:
-    def __init__(self, too_far=(), lines=2, fold_far=(), left=(), shift=(), turn=(), side=(), **_):
+    def __init__(self, too_far=(), lines=2, fold_far=(), left=(), shift=(), turn=(), side=(), long=(), **_):
         self.too_far_script, self.lines, self.calls = list(too_far), lines, 0
         self.fold_far_script, self.left_script, self.shifts = list(fold_far), list(left), []
         self.shift_script = list(shift)
         self.turn_script = list(turn)
         self.side_script = list(side)  # per line: a side move before it (truthy) or none
+        self.long_script = list(long)  # per line: a long-fold move before it (truthy) or none
         self.fold_plans = 0  # fold_action calls (one per plan of a line)
 
     def segment(self, obs):
@@ -146,6 +147,11 @@ class FakePerception:
         if not self.side_script or not self.side_script.pop(0):
             raise ValueError("no side move")
         return Action("move", (0.5, 0.1, 0.0), (0.3, -0.1, 0.0), 1.0, details={"shift_px": (25.0, 0.0)})
+
+    def long_fold_move_action(self, reg, index, mask, obs):
+        if not self.long_script or not self.long_script.pop(0):
+            raise ValueError("no long-fold move")
+        return Action("move", (0.5, 0.0, 0.0), (0.3, 0.0, 0.0), 1.0, details={"shift_px": (0.0, 8.0)})
 
     def shift_for_fold_action(self, fold_action, mask, obs):
         if not self.shift_script or not self.shift_script.pop(0):

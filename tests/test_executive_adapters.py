@@ -278,3 +278,24 @@ def test_the_shirts_long_fold_plans_in_the_long_band_with_places_kept_off_the_bo
     # the third line reaches past the side folds' band toward the shoulders, within the long band
     assert FOLD_REACH_BOX_M[0][1] < max(picks(long)) <= LONG_FOLD_REACH_BOX_M[0][1] + 0.01
     assert min(places(long)) >= 0.24 - 1e-6  # InstructionFolder.clamp_places, as in the skills' loop
+
+
+def test_the_long_fold_move_puts_the_shirts_third_line_at_the_band_middle_and_refuses_a_side_fold():
+    from skills.instruction_fold import InstructionFolder, line_x_at
+    from skills.pixels import world_centroid
+    from world.backends import make_world
+
+    w = make_world("mock", garment="tshirt", seed=0)
+    w.connect()
+    f = PerceptionFacade(w, garment="tshirt")
+    obs = w.camera.capture()
+    mask = f.segment(obs)
+    reg = f.register_instruction(mask, obs, "")
+    seg = f._seg_of(mask, obs)
+    L = line_x_at(reg.fold_lines[2], obs, world_centroid(seg, obs)[1])
+    assert L - InstructionFolder().params.long_fold_line_x_m > 0.05  # the mock lays the shirt with its line at 0.44 m
+    a = f.long_fold_move_action(reg, 2, mask, obs)
+    assert a.primitive == "move" and abs(a.details["shift_xy"][0] - (0.375 - L)) < 0.01  # toward the robot
+    assert a.details["shift_px"][1] > 0  # the image shift the lines follow: down the image, toward the robot
+    with pytest.raises(ValueError, match="does not run across"):
+        f.long_fold_move_action(reg, 0, mask, obs)

@@ -367,6 +367,21 @@ def test_a_side_fold_is_moved_toward_the_middle_first_and_its_lines_follow(enabl
     assert all(a.folding for a in moves)
 
 
+@pytest.mark.parametrize("enabled", [True, False])
+def test_a_long_fold_is_moved_along_x_first_and_its_lines_follow(enabled):
+    """Line 0 needs no long-fold move, line 1 does: one labelled move before line 1, the lines from 1 on shifted by
+    its image shift; with long_fold_move: false neither."""
+    from executive_fakes import FakePerception
+
+    perception = FakePerception(lines=2, long=(False, True))
+    ctx = make_ctx(skills=fake_skills({"move": ["ok"]}, ticks=1), perception=perception)
+    root = run_fold_lines(ctx, params={"long_fold_move": enabled})
+    assert root.status == Status.SUCCESS and ctx.metrics.folded
+    moves = [a for a in ctx.metrics.actions if a.primitive == "move"]
+    assert [a.label for a in moves] == (["long_fold_move"] if enabled else [])
+    assert perception.shifts == ([(1, (0.0, 8.0))] if enabled else [])
+
+
 @pytest.mark.parametrize("tree", ["fold_lines", "instruction_fold", "fling_to_fold"])
 def test_the_turn_before_folding_can_be_switched_off_by_a_tree_param(tree):
     from executive.loader import load_tree
@@ -375,6 +390,7 @@ def test_the_turn_before_folding_can_be_switched_off_by_a_tree_param(tree):
     assert params["turn_before_fold"] is True
     assert params["side_move_before_fold"] is False  # measured: no gain in towel episodes (docs/evaluation.md)
     assert params["centre_before_fold"] is False  # measured: 1/30 vs 4/30 in towel episodes (docs/evaluation.md)
+    assert params["long_fold_move"] is True  # measured: the turned towel from flat 12/12 vs 8/12 (docs/evaluation.md)
     if tree != "fold_lines":
         return
     from executive_fakes import FakePerception

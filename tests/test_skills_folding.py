@@ -402,12 +402,12 @@ def _rect_seg(obs, x0: float, x1: float, y: float = 0.1):
     return segmentation_from_mask(mask.astype(bool))
 
 
-def test_a_long_fold_moves_the_garment_only_when_it_does_not_fit_the_long_band():
+def test_a_long_fold_moves_the_garment_to_the_band_middle_or_only_when_it_does_not_fit():
     from perception.types import FoldLine
     from skills.instruction_fold import InstructionFoldParams
 
     obs = _blank_obs()
-    folder = InstructionFolder()
+    folder = InstructionFolder(InstructionFoldParams(long_fold_move_only_unfit=True))
     towel = _rect_seg(obs, 0.28, 0.58)  # 0.30 m deep, half fold at 0.43 m: [0.28, 0.58] fits [0.15, 0.60]
     assert folder.long_fold_shift_m(_line_across(obs, 0.43), towel, obs) == 0.0
     near = _rect_seg(obs, 0.35, 0.65)  # half fold at 0.50 m: the far edge at 0.65 m is beyond 0.60 m
@@ -420,3 +420,6 @@ def test_a_long_fold_moves_the_garment_only_when_it_does_not_fit_the_long_band()
     assert folder.long_fold_shift_m(FoldLine((128.0, 10.0), (126.0, 180.0)), shirt, obs) == 0.0  # a side fold
     off = InstructionFolder(InstructionFoldParams(long_fold_line_x_m=None))
     assert off.long_fold_shift_m(_line_across(obs, 0.41), shirt, obs) == 0.0
+    # the default moves every long fold's line to the band's middle, fitting or not (measured: the turned towel)
+    assert InstructionFolder().long_fold_shift_m(_line_across(obs, 0.43), towel, obs) == pytest.approx(-0.055,
+                                                                                                       abs=6e-3)

@@ -182,6 +182,23 @@ class PerceptionFacade:
         return Action("move", m.pose_1, m.pose_2, 1.0, details={"shift_xy": m.shift_xy,
                                                                  "shift_px": tuple(map(float, P[1] - P[0]))})
 
+    def long_fold_move_action(self, registration: FacadeRegistration, index: int, mask, obs) -> Action:
+        """Before a long fold (line ``index`` across the robot): the x-only move that brings the line to the long
+        reach band's middle (``InstructionFolder.long_fold_shift_m``); its details carry the planned image shift the
+        lines follow. ValueError saying why none is needed."""
+        from skills.instruction_fold import InstructionFolder, is_long_fold
+
+        folder = InstructionFolder()
+        line = registration.fold_lines[index]
+        if not is_long_fold(line, obs, folder.params):
+            raise ValueError(f"no long-fold move: line {index} does not run across the robot")
+        seg = self._seg_of(mask, obs)
+        dx = folder.long_fold_shift_m(line, seg, obs)
+        if dx == 0.0:
+            raise ValueError(f"no long-fold move: line {index} lies within {folder.params.long_fold_line_tolerance_m} m "
+                             f"of x = {folder.params.long_fold_line_x_m} m")
+        return self._x_move(folder, mask, obs, folder.shift_target(seg, obs, dx), f"no {dx:+.2f} m long-fold move plan")
+
     def shift_for_fold_action(self, fold_action, mask, obs) -> Action:
         """No fold candidate planned: a 5 cm x-only move of the garment, toward the robot when a pick lies beyond
         x = 0.52 m, away when a place is nearer than 0.24 m (skills.instruction_fold's shift)."""

@@ -163,6 +163,25 @@ class PlanSideMoveForFold(_NeedsPerception):
 
 
 @leaf
+class PlanLongFoldMove(_NeedsPerception):
+    """Before a long fold (its line across the robot: the t-shirt's third line, the towel's half fold): plan the
+    x-only move that brings the line to the long reach band's middle (skills.instruction_fold.long_fold_shift_m);
+    FAILURE saying why when none is needed. The action's details carry the image shift the fold lines must
+    follow."""
+
+    INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask"),
+                   "registration": port(object, "registered instruction"), "fold_index": port(int, "next line"),
+                   "enabled": port(bool, "false: never move before a long fold", default=True)}
+    OUTPUT_PORTS = {"action": port(ActionLike, "the planned move along x")}
+
+    def step(self) -> Status:
+        if not self.inp("enabled"):
+            return self.fail("no long-fold move: off (long_fold_move: false)")
+        return _planned_move(self, "move before the long fold", lambda p: p.long_fold_move_action(
+            self.inp("registration"), self.inp("fold_index"), self.inp("mask"), self.inp("observation")))
+
+
+@leaf
 class PlanShiftForFold(_NeedsPerception):
     """No fold candidate planned: plan a 5 cm x-only move of the garment, toward the robot when a pick is too far,
     away when a place is too near (the reference's fold move; FAILURE when neither applies)."""
