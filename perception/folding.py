@@ -37,9 +37,10 @@ class FoldParams:
     #                       winners to the nearest CHAIN_APPROX_SIMPLE vertex, i.e. to corners; 0 = off)
     snap_epsilon_px: float = 1.5  # cv2.approxPolyDP tolerance that defines the corners
     # Instead of the largest quadrilateral: the two picks on the fold part's far edge at these fractions of the
-    # garment's width on the line (each the outline point farthest from the line within edge_pick_window_px of its place across,
-    # moved toward the line until it and its mirror are inside reachable_quad, by at most edge_pick_max_inset_px, else
-    # the quadrilateral), so the edge is carried square to the line; () = the quadrilateral (the reference)
+    # garment's width on the line (each the outline point farthest from the line within edge_pick_window_px of its
+    # place across, moved toward the line until it and its mirror are inside reachable_quad, by at most
+    # edge_pick_max_inset_px, else the quadrilateral), so the edge is carried square to the line; () = the
+    # quadrilateral (the reference)
     edge_picks: tuple = ()
     edge_pick_window_px: float = 3.0
     edge_pick_max_inset_px: float = 20.0

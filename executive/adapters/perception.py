@@ -195,8 +195,9 @@ class PerceptionFacade:
         seg = self._seg_of(mask, obs)
         dx = folder.long_fold_shift_m(line, seg, obs)
         if dx == 0.0:
-            raise ValueError(f"no long-fold move: line {index} lies within {folder.params.long_fold_line_tolerance_m} m "
-                             f"of x = {folder.params.long_fold_line_x_m} m")
+            p = folder.params
+            raise ValueError(f"no long-fold move: line {index} lies within {p.long_fold_line_tolerance_m} m of "
+                             f"x = {p.long_fold_line_x_m} m")
         return self._x_move(folder, mask, obs, folder.shift_target(seg, obs, dx), f"no {dx:+.2f} m long-fold move plan")
 
     def shift_for_fold_action(self, fold_action, mask, obs) -> Action:
