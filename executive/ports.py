@@ -179,7 +179,7 @@ class Perception(Protocol):
 
     def long_fold_move_action(self, registration: Registration, index: int, mask: np.ndarray,
                               observation: Observation) -> ActionLike:
-        ...  # primitive "move" (details["shift_px"]) putting a long fold's line mid-band; ValueError if none needed
+        ...  # primitive "move" (details["shift_px"]) so that a long fold fits its band; ValueError if none needed
 
     def shift_for_fold_action(self, fold_action: ActionLike, mask: np.ndarray, observation: Observation) -> ActionLike:
         ...  # primitive "move" (details["shift_px"]) that brings an unplannable fold within reach; ValueError if none

@@ -94,7 +94,10 @@ class InstructionFoldParams:
     long_fold_max_angle_deg: float = 30.0
     long_fold_line_x_m: float | None = 0.375
     long_fold_centre_at: str = "line"
-    long_fold_move_only_unfit: bool = False
+    long_fold_move_only_unfit: bool = True
+    # a long fold that fits the side folds' band where it lies plans there, as before (snapping on): only a fold
+    # reaching beyond it takes the long band
+    long_fold_reach_only_unfit: bool = True
     long_fold_line_tolerance_m: float = 0.02
     long_fold_max_shift_m: float = 0.10
     # Corner snapping (perception.folding.FoldParams.snap_px) for a long fold: off, measured on the flat t-shirt's
@@ -185,14 +188,37 @@ def line_x_at(line, obs, y_m: float) -> float:
     return float(ax + (y_m - ay) / (by - ay) * (bx - ax))
 
 
-def fold_plan_params(obs, line=None, params: InstructionFoldParams = InstructionFoldParams()):
+def long_fold_span(line, seg, obs) -> tuple[float, float] | None:
+    """(L, d): the world x where ``line`` crosses the garment's centre, and how far from it the part folded over
+    reaches (its farthest outline point); picks and places of the fold span [L - d, L + d]. None: nothing to fold."""
+    from perception.camera import pixel_to_table
+    from perception.folding import split_mask
+    from perception.segmentation import segmentation_from_mask
+
+    if seg.empty:
+        return None
+    L = line_x_at(line, obs, world_centroid(seg, obs)[1])
+    part = segmentation_from_mask(split_mask(seg.mask, line)[1])
+    if part.empty:
+        return None
+    X = pixel_to_table(np.asarray(part.contour, float), obs.intrinsics, obs.T_world_camera)[:, 0]
+    return L, float(np.max(np.abs(X - L)))
+
+
+def fold_plan_params(obs, line=None, params: InstructionFoldParams = InstructionFoldParams(), seg=None):
     """Perception's fold planning with picks and places inside our arms' reach (``skills.pixels.fold_reach_quad``):
     for a long fold (``is_long_fold``, with ``params.long_fold_reach``) ``LONG_FOLD_REACH_BOX_M`` and
-    ``params.long_fold_snap_px``, else ``FOLD_REACH_BOX_M``."""
+    ``params.long_fold_snap_px`` -- with ``long_fold_reach_only_unfit`` and ``seg`` given, only when the fold does
+    not fit ``FOLD_REACH_BOX_M`` where it lies -- else ``FOLD_REACH_BOX_M``."""
     from perception.folding import FoldParams as PlanParams
     from skills.pixels import FOLD_REACH_BOX_M, LONG_FOLD_REACH_BOX_M, fold_reach_quad
 
-    if line is not None and params.long_fold_reach and is_long_fold(line, obs, params):
+    long = line is not None and params.long_fold_reach and is_long_fold(line, obs, params)
+    if long and params.long_fold_reach_only_unfit and seg is not None:
+        span = long_fold_span(line, seg, obs)
+        x0, x1 = FOLD_REACH_BOX_M[0]
+        long = span is None or not (x0 <= span[0] - span[1] and span[0] + span[1] <= x1)
+    if long:
         return PlanParams(reachable_quad=fold_reach_quad(obs, LONG_FOLD_REACH_BOX_M), snap_px=params.long_fold_snap_px,
                           edge_picks=tuple(params.long_fold_edge_picks))
     return PlanParams(reachable_quad=fold_reach_quad(obs, FOLD_REACH_BOX_M))
@@ -283,7 +309,7 @@ class InstructionFolder:
         for _ in range(self.params.rest_passes):
             Home().run(HomeAction(), ctx)
             obs, seg = _observe(ctx)
-            plan = plan_fold(seg, line, fold_plan_params(obs, line, self.params))
+            plan = plan_fold(seg, line, fold_plan_params(obs, line, self.params, seg))
             if not plan.ok or plan.extra["fold_area_px"] < self.params.rest_area_ratio * first_area_px:
                 break
             res = fold.run_first([self.clamp_places(c) for c in fold_candidates(plan, index, obs)], ctx)
@@ -358,20 +384,15 @@ class InstructionFolder:
         farthest outline point), so picks and places span [L - d, L + d]; a fold that fits the band somewhere goes
         to the nearest L where it does, one too wide for it (the 0.50 m shirt's half) to ``long_fold_line_x_m``.
         0.0: not a long fold, within the tolerance, or the rule is off."""
-        from perception.camera import pixel_to_table
-        from perception.folding import split_mask
-        from perception.segmentation import segmentation_from_mask
         from skills.pixels import LONG_FOLD_REACH_BOX_M
 
         p = self.params
         if p.long_fold_line_x_m is None or seg.empty or not is_long_fold(line, obs, p):
             return 0.0
-        L = line_x_at(line, obs, world_centroid(seg, obs)[1])
-        part = segmentation_from_mask(split_mask(seg.mask, line)[1])
-        if part.empty:
+        span = long_fold_span(line, seg, obs)
+        if span is None:
             return 0.0
-        X = pixel_to_table(np.asarray(part.contour, float), obs.intrinsics, obs.T_world_camera)[:, 0]
-        d = float(np.max(np.abs(X - L)))
+        L, d = span
         x0, x1 = LONG_FOLD_REACH_BOX_M[0]
         fits = 2 * d <= x1 - x0
         goal = float(np.clip(L, x0 + d, x1 - d)) if fits and p.long_fold_move_only_unfit else p.long_fold_line_x_m
@@ -447,7 +468,7 @@ class InstructionFolder:
                     if long:
                         obs, seg = self._centre_long_line(ctx, lines, i, seg, obs, long[0], rep)
             for attempt in range(2):
-                plan = plan_fold(seg, lines[i], fold_plan_params(obs, lines[i], p))
+                plan = plan_fold(seg, lines[i], fold_plan_params(obs, lines[i], p, seg))
                 if not plan.ok:
                     rep.message = f"no fold plan for line {i}: {plan.reason}"
                     break
@@ -463,7 +484,7 @@ class InstructionFolder:
                     obs, seg = _observe(ctx)
                     du, dv = np.asarray(seg.centroid, float) - c0  # the lines follow the garment as it moved
                     lines[i:] = [_shift_line(ln, float(du), float(dv)) for ln in lines[i:]]
-                    plan = plan_fold(seg, lines[i], fold_plan_params(obs, lines[i], p))
+                    plan = plan_fold(seg, lines[i], fold_plan_params(obs, lines[i], p, seg))
                     if not plan.ok:
                         rep.message = f"no fold plan for line {i} after the side move: {plan.reason}"
                         break

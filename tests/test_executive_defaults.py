@@ -390,7 +390,7 @@ def test_the_turn_before_folding_can_be_switched_off_by_a_tree_param(tree):
     assert params["turn_before_fold"] is True
     assert params["side_move_before_fold"] is False  # measured: no gain in towel episodes (docs/evaluation.md)
     assert params["centre_before_fold"] is False  # measured: 1/30 vs 4/30 in towel episodes (docs/evaluation.md)
-    assert params["long_fold_move"] is True  # measured: the turned towel from flat 12/12 vs 8/12 (docs/evaluation.md)
+    assert params["long_fold_move"] is True  # only where the fold does not fit (the t-shirt's half; docs/skills.md)
     if tree != "fold_lines":
         return
     from executive_fakes import FakePerception

@@ -407,7 +407,7 @@ def test_a_long_fold_moves_the_garment_to_the_band_middle_or_only_when_it_does_n
     from skills.instruction_fold import InstructionFoldParams
 
     obs = _blank_obs()
-    folder = InstructionFolder(InstructionFoldParams(long_fold_move_only_unfit=True))
+    folder = InstructionFolder()
     towel = _rect_seg(obs, 0.28, 0.58)  # 0.30 m deep, half fold at 0.43 m: [0.28, 0.58] fits [0.15, 0.60]
     assert folder.long_fold_shift_m(_line_across(obs, 0.43), towel, obs) == 0.0
     near = _rect_seg(obs, 0.35, 0.65)  # half fold at 0.50 m: the far edge at 0.65 m is beyond 0.60 m
@@ -420,6 +420,27 @@ def test_a_long_fold_moves_the_garment_to_the_band_middle_or_only_when_it_does_n
     assert folder.long_fold_shift_m(FoldLine((128.0, 10.0), (126.0, 180.0)), shirt, obs) == 0.0  # a side fold
     off = InstructionFolder(InstructionFoldParams(long_fold_line_x_m=None))
     assert off.long_fold_shift_m(_line_across(obs, 0.41), shirt, obs) == 0.0
-    # the default moves every long fold's line to the band's middle, fitting or not (measured: the turned towel)
-    assert InstructionFolder().long_fold_shift_m(_line_across(obs, 0.43), towel, obs) == pytest.approx(-0.055,
-                                                                                                       abs=6e-3)
+    # long_fold_move_only_unfit=false moves every long fold's line to the band's middle, fitting or not
+    always = InstructionFolder(InstructionFoldParams(long_fold_move_only_unfit=False))
+    assert always.long_fold_shift_m(_line_across(obs, 0.43), towel, obs) == pytest.approx(-0.055, abs=6e-3)
+    assert InstructionFolder().long_fold_shift_m(_line_across(obs, 0.43), towel, obs) == 0.0  # the default
+
+
+def test_a_long_fold_that_fits_the_side_folds_band_plans_there_as_before():
+    from perception.camera import pixel_to_table
+    from skills.instruction_fold import InstructionFoldParams, fold_plan_params
+    from skills.pixels import FOLD_REACH_BOX_M, LONG_FOLD_REACH_BOX_M
+
+    obs = _blank_obs()
+    x_band = lambda pp: sorted(set(np.round(pixel_to_table(np.array(pp.reachable_quad), obs.intrinsics,  # noqa: E731
+                                                           obs.T_world_camera)[:, 0], 3)))
+    towel, shirt = _rect_seg(obs, 0.25, 0.55), _rect_seg(obs, 0.15, 0.65)
+    assert np.allclose(x_band(fold_plan_params(obs, _line_across(obs, 0.40), seg=towel)), FOLD_REACH_BOX_M[0],
+                       atol=2e-3)  # [0.25, 0.55] fits 0.22-0.57
+    far_towel = _rect_seg(obs, 0.32, 0.62)  # its far edge beyond 0.57 m
+    for seg, line_x in ((shirt, 0.40), (far_towel, 0.47)):
+        pp = fold_plan_params(obs, _line_across(obs, line_x), seg=seg)
+        assert np.allclose(x_band(pp), LONG_FOLD_REACH_BOX_M[0], atol=2e-3) and pp.snap_px == 0.0
+    everywhere = fold_plan_params(obs, _line_across(obs, 0.40), InstructionFoldParams(long_fold_reach_only_unfit=False),
+                                  seg=towel)
+    assert np.allclose(x_band(everywhere), LONG_FOLD_REACH_BOX_M[0], atol=2e-3)

@@ -6,7 +6,7 @@ params:
   side_move_before_fold: {default: false, doc: "move a side fold (both picks on one side of the body) toward the middle first (measured: helps from flat, not in towel episodes; docs/evaluation.md)"}
   turn_before_fold: {default: true, doc: "turn the garment across the robot before folding when it lies deeper in x than the fold reach (false: fold as it lies)"}
   centre_before_fold: {default: false, doc: "bring the garment's centre to y = 0 before folding (with the turn, or a y-only move when more than 3 cm off; measured: helps from flat, not in towel episodes; docs/evaluation.md)"}
-  long_fold_move: {default: true, doc: "before a long fold (its line across the robot), move the garment along x to put the line at x 0.375 m, the long reach band's middle, when more than 2 cm off (measured from flat: the turned towel 12/12 with it, 8/12 without; docs/evaluation.md)"}
+  long_fold_move: {default: true, doc: "before a long fold (its line across the robot) that does not fit the arms' long reach band where it lies (the t-shirt's half), move the garment along x to put the line at x 0.375 m, the band's middle (docs/skills.md)"}
 root:
   type: Sequence
   name: InstructionFold

@@ -183,8 +183,8 @@ class PerceptionFacade:
                                                                  "shift_px": tuple(map(float, P[1] - P[0]))})
 
     def long_fold_move_action(self, registration: FacadeRegistration, index: int, mask, obs) -> Action:
-        """Before a long fold (line ``index`` across the robot): the x-only move that brings the line to the long
-        reach band's middle (``InstructionFolder.long_fold_shift_m``); its details carry the planned image shift the
+        """Before a long fold (line ``index`` across the robot) that does not fit the long reach band where it lies:
+        the x-only move ``InstructionFolder.long_fold_shift_m`` plans; its details carry the planned image shift the
         lines follow. ValueError saying why none is needed."""
         from skills.instruction_fold import InstructionFolder, is_long_fold
 
@@ -196,8 +196,8 @@ class PerceptionFacade:
         dx = folder.long_fold_shift_m(line, seg, obs)
         if dx == 0.0:
             p = folder.params
-            raise ValueError(f"no long-fold move: line {index} lies within {p.long_fold_line_tolerance_m} m of "
-                             f"x = {p.long_fold_line_x_m} m")
+            raise ValueError(f"no long-fold move: line {index}'s fold fits the long reach band, or its line lies "
+                             f"within {p.long_fold_line_tolerance_m} m of x = {p.long_fold_line_x_m} m")
         return self._x_move(folder, mask, obs, folder.shift_target(seg, obs, dx), f"no {dx:+.2f} m long-fold move plan")
 
     def shift_for_fold_action(self, fold_action, mask, obs) -> Action:
@@ -302,7 +302,7 @@ class PerceptionFacade:
         from skills.fold import FoldAction
         from skills.instruction_fold import InstructionFolder, fold_plan_params
 
-        plan = plan_fold(seg, line, fold_plan_params(obs, line))
+        plan = plan_fold(seg, line, fold_plan_params(obs, line, seg=seg))
         if not plan.ok:
             raise ValueError(f"no fold plan for line {index}: {plan.reason}")
         registration.fold_area_px.setdefault(index, int(plan.extra["fold_area_px"]))

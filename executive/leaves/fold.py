@@ -164,10 +164,10 @@ class PlanSideMoveForFold(_NeedsPerception):
 
 @leaf
 class PlanLongFoldMove(_NeedsPerception):
-    """Before a long fold (its line across the robot: the t-shirt's third line, the towel's half fold): plan the
-    x-only move that brings the line to the long reach band's middle (skills.instruction_fold.long_fold_shift_m);
-    FAILURE saying why when none is needed. The action's details carry the image shift the fold lines must
-    follow."""
+    """Before a long fold (its line across the robot: the t-shirt's third line, the towel's half fold) that does not
+    fit the arms' long reach band where it lies: plan the x-only move that brings it to where it fits, or its line to
+    the band's middle when it fits nowhere (skills.instruction_fold.long_fold_shift_m); FAILURE saying why when none
+    is needed. The action's details carry the image shift the fold lines must follow."""
 
     INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask"),
                    "registration": port(object, "registered instruction"), "fold_index": port(int, "next line"),
