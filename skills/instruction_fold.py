@@ -80,23 +80,21 @@ class InstructionFoldParams:
     side_fold_cross_y_m: float | None = 0.15
     side_fold_max_shift_m: float = 0.12
     # A long fold (its line within long_fold_max_angle_deg of world y, so each hand carries its pick along x on its
-    # own side of the body: the t-shirt's third line, the towel's half fold) plans inside
-    # skills.pixels.LONG_FOLD_REACH_BOX_M (x 0.15-0.60 m) rather than the side folds' band (0.22-0.57 m), where the
-    # 0.50 m shirt's half never fitted. An x-only move first brings its line to long_fold_line_x_m, the band's
-    # middle, when more than long_fold_line_tolerance_m off (at most long_fold_max_shift_m; with
-    # long_fold_move_only_unfit only when the fold does not fit the band where it lies, and then to where it fits):
-    # before that line ("line") or before the first line, while the garment still lies flat ("start"). Measured from
-    # flat (benchmarks/flat_fold.py, 12 poses): the towel turned first passes 12/12 with the move (a 2.5 cm drag
-    # toward the robot after the turn), 8/12 with it only where unfit, 8/12 with the turn itself bringing the centre
-    # to 0.375 m; lying across 9/12 either way (+5 s robot time with the move). None: no move. The tree's
-    # PlanLongFoldMove runs the same rule.
+    # own side of the body: the t-shirt's third line, the towel's half fold) that does not fit the side folds' band
+    # (0.22-0.57 m) where it lies plans inside skills.pixels.LONG_FOLD_REACH_BOX_M (x 0.15-0.60 m); the 0.50 m
+    # shirt's half fits neither. One that does not fit the long band either is first moved along x (at most
+    # long_fold_max_shift_m): to where it fits, or its line to long_fold_line_x_m, the band's middle, when it fits
+    # nowhere, if that is more than long_fold_line_tolerance_m away; before that line ("line") or before the first
+    # line, while the garment still lies flat ("start"). None: no move. long_fold_reach_only_unfit /
+    # long_fold_move_only_unfit = False give every long fold the long band / the move to long_fold_line_x_m.
+    # Measured (docs/evaluation.md, twelfth session): both False fold more flat towels (benchmarks/flat_fold.py, 12
+    # poses: 9/12 vs 7/12, turned first 12/12) but fewer in episodes (6/30 vs 8/30, seeds 30-59; 7.9 vs 11.2 FPH,
+    # the move costing ~5 s). The tree's PlanLongFoldMove runs the same rule.
     long_fold_reach: bool = True
     long_fold_max_angle_deg: float = 30.0
     long_fold_line_x_m: float | None = 0.375
     long_fold_centre_at: str = "line"
     long_fold_move_only_unfit: bool = True
-    # a long fold that fits the side folds' band where it lies plans there, as before (snapping on): only a fold
-    # reaching beyond it takes the long band
     long_fold_reach_only_unfit: bool = True
     long_fold_line_tolerance_m: float = 0.02
     long_fold_max_shift_m: float = 0.10
