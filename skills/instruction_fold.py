@@ -84,8 +84,8 @@ class InstructionFoldParams:
     # (0.22-0.57 m) where it lies plans inside skills.pixels.LONG_FOLD_REACH_BOX_M (x 0.15-0.60 m); the 0.50 m
     # shirt's half fits neither. One that does not fit the long band either is first moved along x (at most
     # long_fold_max_shift_m): to where it fits, or its line to long_fold_line_x_m, the band's middle, when it fits
-    # nowhere, if that is more than long_fold_line_tolerance_m away; before that line ("line") or before the first
-    # line, while the garment still lies flat ("start"). None: no move. long_fold_reach_only_unfit /
+    # nowhere, if that is more than long_fold_line_tolerance_m away (moving before the first line instead, while the
+    # garment still lay flat, measured the same on the flat t-shirt). None: no move. long_fold_reach_only_unfit /
     # long_fold_move_only_unfit = False give every long fold the long band / the move to long_fold_line_x_m.
     # Measured (docs/evaluation.md, twelfth session): both False fold more flat towels (benchmarks/flat_fold.py, 12
     # poses: 9/12 vs 7/12, turned first 12/12) but fewer in episodes (6/30 vs 8/30, seeds 30-59; 7.9 vs 11.2 FPH,
@@ -93,7 +93,6 @@ class InstructionFoldParams:
     long_fold_reach: bool = True
     long_fold_max_angle_deg: float = 30.0
     long_fold_line_x_m: float | None = 0.375
-    long_fold_centre_at: str = "line"
     long_fold_move_only_unfit: bool = True
     long_fold_reach_only_unfit: bool = True
     long_fold_line_tolerance_m: float = 0.02
@@ -398,14 +397,14 @@ class InstructionFolder:
         return 0.0 if abs(dx) <= p.long_fold_line_tolerance_m else float(np.clip(dx, -p.long_fold_max_shift_m,
                                                                                   p.long_fold_max_shift_m))
 
-    def _centre_long_line(self, ctx, lines: list, i: int, seg, obs, long_index: int, rep) -> tuple:
-        """The x-only move that brings ``lines[long_index]`` to ``long_fold_line_x_m``; the lines from ``i`` follow
-        the garment. Returns the fresh (obs, seg)."""
-        dx = self.long_fold_shift_m(lines[long_index], seg, obs)
+    def _long_fold_move(self, ctx, lines: list, i: int, seg, obs, rep) -> tuple:
+        """Before line ``i``: the x-only move ``long_fold_shift_m`` asks for, if any; the lines from ``i`` follow
+        the garment. Returns the (fresh, if it moved) (obs, seg)."""
+        dx = self.long_fold_shift_m(lines[i], seg, obs)
         if not dx:
             return obs, seg
         res, (du, dv) = self._move(ctx, seg, obs, self.shift_target(seg, obs, dx))
-        log.info("long fold line %d to x = %s m: shift %.3f m", long_index, self.params.long_fold_line_x_m, dx)
+        log.info("before long fold line %d: x shift %.3f m to fit the reach band", i, dx)
         if res is not None:
             rep.moves.append(res)
         lines[i:] = [_shift_line(ln, du, dv) for ln in lines[i:]]
@@ -458,13 +457,7 @@ class InstructionFolder:
                     rep.moves.append(res)
                 lines[i:] = [_shift_line(ln, du, dv) for ln in lines[i:]]
                 obs, seg = _observe(ctx)
-            if p.long_fold_line_x_m is not None:
-                if p.long_fold_centre_at == "line":
-                    obs, seg = self._centre_long_line(ctx, lines, i, seg, obs, i, rep)
-                elif p.long_fold_centre_at == "start" and i == 0:
-                    long = [k for k, ln in enumerate(lines) if is_long_fold(ln, obs, p)]
-                    if long:
-                        obs, seg = self._centre_long_line(ctx, lines, i, seg, obs, long[0], rep)
+            obs, seg = self._long_fold_move(ctx, lines, i, seg, obs, rep)
             for attempt in range(2):
                 plan = plan_fold(seg, lines[i], fold_plan_params(obs, lines[i], p, seg))
                 if not plan.ok:
