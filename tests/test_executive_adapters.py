@@ -260,9 +260,8 @@ def test_perception_facade_moves_a_side_fold_toward_the_middle_and_not_a_fold_ac
         f.side_move_for_fold_action(reg, 2, seg.mask, obs)
 
 
-def test_the_shirts_long_fold_plans_in_the_long_band_with_places_kept_off_the_body():
-    from skills import FoldAction
-    from skills.pixels import FOLD_REACH_BOX_M, LONG_FOLD_REACH_BOX_M
+def _flat_shirt():
+    """The mock world's flat t-shirt: (facade, observation, mask, registration of its instruction)."""
     from world.backends import make_world
 
     w = make_world("mock", garment="tshirt", seed=0)
@@ -270,7 +269,14 @@ def test_the_shirts_long_fold_plans_in_the_long_band_with_places_kept_off_the_bo
     f = PerceptionFacade(w, garment="tshirt")
     obs = w.camera.capture()
     mask = f.segment(obs)
-    reg = f.register_instruction(mask, obs, "")
+    return f, obs, mask, f.register_instruction(mask, obs, "")
+
+
+def test_the_shirts_long_fold_plans_in_the_long_band_with_places_kept_off_the_body():
+    from skills import FoldAction
+    from skills.pixels import FOLD_REACH_BOX_M, LONG_FOLD_REACH_BOX_M
+
+    f, obs, mask, reg = _flat_shirt()
     side, long = (FoldAction.from_generic(f.fold_action(reg, i, mask, obs)) for i in (0, 2))
     picks = lambda a: [a.pick_1.x, a.pick_2.x]  # noqa: E731
     places = lambda a: [a.place_1.x, a.place_2.x]  # noqa: E731
@@ -283,14 +289,8 @@ def test_the_shirts_long_fold_plans_in_the_long_band_with_places_kept_off_the_bo
 def test_the_long_fold_move_puts_the_shirts_third_line_at_the_band_middle_and_refuses_a_side_fold():
     from skills.instruction_fold import InstructionFolder, line_x_at
     from skills.pixels import world_centroid
-    from world.backends import make_world
 
-    w = make_world("mock", garment="tshirt", seed=0)
-    w.connect()
-    f = PerceptionFacade(w, garment="tshirt")
-    obs = w.camera.capture()
-    mask = f.segment(obs)
-    reg = f.register_instruction(mask, obs, "")
+    f, obs, mask, reg = _flat_shirt()
     seg = f._seg_of(mask, obs)
     L = line_x_at(reg.fold_lines[2], obs, world_centroid(seg, obs)[1])
     assert L - InstructionFolder().params.long_fold_line_x_m > 0.05  # the mock lays the shirt with its line at 0.44 m

@@ -352,34 +352,22 @@ def test_a_garment_too_deep_for_folding_is_turned_first_and_seen_again(turn, out
 
 
 @pytest.mark.parametrize("enabled", [True, False])
-def test_a_side_fold_is_moved_toward_the_middle_first_and_its_lines_follow(enabled):
-    """Line 0 needs no side move, line 1 does: one labelled move before line 1, the lines from 1 on shifted by its
-    image shift; with side_move_before_fold: false neither."""
+@pytest.mark.parametrize("move, param, script, shift_px", [
+    ("side_move", "side_move_before_fold", "side", (25.0, 0.0)),
+    ("long_fold_move", "long_fold_move", "long", (0.0, 8.0))])
+def test_a_move_before_a_fold_line_runs_when_asked_and_its_lines_follow(move, param, script, shift_px, enabled):
+    """Line 0 needs no such move, line 1 does: one labelled move before line 1 (a side fold toward the middle, a long
+    fold along x into reach), the lines from 1 on shifted by its image shift; with the tree param false neither."""
     from executive_fakes import FakePerception
 
-    perception = FakePerception(lines=2, side=(False, True))
+    perception = FakePerception(lines=2, **{script: (False, True)})
     ctx = make_ctx(skills=fake_skills({"move": ["ok"]}, ticks=1), perception=perception)
-    root = run_fold_lines(ctx, params={"side_move_before_fold": enabled})
+    root = run_fold_lines(ctx, params={param: enabled})
     assert root.status == Status.SUCCESS and ctx.metrics.folded
     moves = [a for a in ctx.metrics.actions if a.primitive == "move"]
-    assert [a.label for a in moves] == (["side_move"] if enabled else [])
-    assert perception.shifts == ([(1, (25.0, 0.0))] if enabled else [])
+    assert [a.label for a in moves] == ([move] if enabled else [])
+    assert perception.shifts == ([(1, shift_px)] if enabled else [])
     assert all(a.folding for a in moves)
-
-
-@pytest.mark.parametrize("enabled", [True, False])
-def test_a_long_fold_is_moved_along_x_first_and_its_lines_follow(enabled):
-    """Line 0 needs no long-fold move, line 1 does: one labelled move before line 1, the lines from 1 on shifted by
-    its image shift; with long_fold_move: false neither."""
-    from executive_fakes import FakePerception
-
-    perception = FakePerception(lines=2, long=(False, True))
-    ctx = make_ctx(skills=fake_skills({"move": ["ok"]}, ticks=1), perception=perception)
-    root = run_fold_lines(ctx, params={"long_fold_move": enabled})
-    assert root.status == Status.SUCCESS and ctx.metrics.folded
-    moves = [a for a in ctx.metrics.actions if a.primitive == "move"]
-    assert [a.label for a in moves] == (["long_fold_move"] if enabled else [])
-    assert perception.shifts == ([(1, (0.0, 8.0))] if enabled else [])
 
 
 @pytest.mark.parametrize("tree", ["fold_lines", "instruction_fold", "fling_to_fold"])
