@@ -120,17 +120,23 @@ def test_product_path_on_the_mock_runs_real_skills(mock_world):
     assert all(a.status in ("ok", "grasp_failed", "unreachable", "collision", "error") for a in m.actions)
 
 
-def test_perception_facade_plans_typed_fold_and_move_actions():
-    from skills import FoldAction, MoveAction
+def _flat(garment: str):
+    """The mock world's flat ``garment``: (facade, observation, mask, registration of its instruction)."""
     from world.backends import make_world
 
-    w = make_world("mock", garment="towel", seed=0)
-    w.connect()  # lays the towel flat
-    f = PerceptionFacade(w, garment="towel")
+    w = make_world("mock", garment=garment, seed=0)
+    w.connect()  # lays the garment flat
+    f = PerceptionFacade(w, garment=garment)
     obs = w.camera.capture()
     mask = f.segment(obs)
+    return f, obs, mask, f.register_instruction(mask, obs, "")
+
+
+def test_perception_facade_plans_typed_fold_and_move_actions():
+    from skills import FoldAction, MoveAction
+
+    f, obs, mask, reg = _flat("towel")
     assert f.coverage(mask, obs) > 0.9
-    reg = f.register_instruction(mask, obs, "")
     assert len(reg.fold_lines) >= 1 and reg.registration.iou > 0.8
     fold = FoldAction.from_generic(f.fold_action(reg, 0, mask, obs))
     assert fold.fold_index == 0 and fold.pick_2 is not None
@@ -260,23 +266,11 @@ def test_perception_facade_moves_a_side_fold_toward_the_middle_and_not_a_fold_ac
         f.side_move_for_fold_action(reg, 2, seg.mask, obs)
 
 
-def _flat_shirt():
-    """The mock world's flat t-shirt: (facade, observation, mask, registration of its instruction)."""
-    from world.backends import make_world
-
-    w = make_world("mock", garment="tshirt", seed=0)
-    w.connect()  # lays the shirt flat
-    f = PerceptionFacade(w, garment="tshirt")
-    obs = w.camera.capture()
-    mask = f.segment(obs)
-    return f, obs, mask, f.register_instruction(mask, obs, "")
-
-
 def test_the_shirts_long_fold_plans_in_the_long_band_with_places_kept_off_the_body():
     from skills import FoldAction
     from skills.pixels import FOLD_REACH_BOX_M, LONG_FOLD_REACH_BOX_M
 
-    f, obs, mask, reg = _flat_shirt()
+    f, obs, mask, reg = _flat("tshirt")
     side, long = (FoldAction.from_generic(f.fold_action(reg, i, mask, obs)) for i in (0, 2))
     picks = lambda a: [a.pick_1.x, a.pick_2.x]  # noqa: E731
     places = lambda a: [a.place_1.x, a.place_2.x]  # noqa: E731
@@ -290,7 +284,7 @@ def test_the_long_fold_move_puts_the_shirts_third_line_at_the_band_middle_and_re
     from skills.instruction_fold import InstructionFolder, line_x_at
     from skills.pixels import world_centroid
 
-    f, obs, mask, reg = _flat_shirt()
+    f, obs, mask, reg = _flat("tshirt")
     seg = f._seg_of(mask, obs)
     L = line_x_at(reg.fold_lines[2], obs, world_centroid(seg, obs)[1])
     assert L - InstructionFolder().params.long_fold_line_x_m > 0.05  # the mock lays the shirt with its line at 0.44 m
