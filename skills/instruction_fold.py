@@ -24,6 +24,7 @@ import numpy as np
 
 from skills.base import SkillContext
 from skills.fold import Fold, FoldAction, FoldParams
+from skills.fold_reach import is_long_fold, long_fold_span
 from skills.home import Home, HomeAction
 from skills.move import Move, MoveAction
 from skills.pixels import pose_from_pixel, world_centroid, xy_from_pixel
@@ -161,47 +162,6 @@ def move_action_from_plan(plan, seg, obs) -> MoveAction:
     return MoveAction(p1, p2, tuple(map(float, t - c)))
 
 
-def line_on_table(line, obs) -> np.ndarray:
-    """A fold line's end points (network px) on the mattress plane: (2, 2) world (x, y)."""
-    from perception.camera import pixel_to_table
-
-    return pixel_to_table(np.array([line.start, line.end], float), obs.intrinsics, obs.T_world_camera)[:, :2]
-
-
-def is_long_fold(line, obs, params: InstructionFoldParams = InstructionFoldParams()) -> bool:
-    """Whether ``line`` runs across the robot (within ``params.long_fold_max_angle_deg`` of world y): folding over
-    it carries each pick along x, on its own side of the body."""
-    a, b = line_on_table(line, obs)
-    d = b - a
-    n = float(np.linalg.norm(d))
-    return n > 0 and abs(float(d[1])) >= np.cos(np.radians(params.long_fold_max_angle_deg)) * n
-
-
-def line_x_at(line, obs, y_m: float) -> float:
-    """World x where ``line`` crosses world y = ``y_m`` (its mean x if it runs along x)."""
-    (ax, ay), (bx, by) = line_on_table(line, obs)
-    if abs(by - ay) < 1e-9:
-        return 0.5 * (ax + bx)
-    return float(ax + (y_m - ay) / (by - ay) * (bx - ax))
-
-
-def long_fold_span(line, seg, obs) -> tuple[float, float] | None:
-    """(L, d): the world x where ``line`` crosses the garment's centre, and how far from it the part folded over
-    reaches (its farthest outline point); picks and places of the fold span [L - d, L + d]. None: nothing to fold."""
-    from perception.camera import pixel_to_table
-    from perception.folding import split_mask
-    from perception.segmentation import segmentation_from_mask
-
-    if seg.empty:
-        return None
-    L = line_x_at(line, obs, world_centroid(seg, obs)[1])
-    part = segmentation_from_mask(split_mask(seg.mask, line)[1])
-    if part.empty:
-        return None
-    X = pixel_to_table(np.asarray(part.contour, float), obs.intrinsics, obs.T_world_camera)[:, 0]
-    return L, float(np.max(np.abs(X - L)))
-
-
 def fold_plan_params(obs, line=None, params: InstructionFoldParams = InstructionFoldParams(), seg=None):
     """Perception's fold planning with picks and places inside our arms' reach (``skills.pixels.fold_reach_quad``):
     for a long fold (``is_long_fold``, with ``params.long_fold_reach``) ``LONG_FOLD_REACH_BOX_M`` and
@@ -210,7 +170,7 @@ def fold_plan_params(obs, line=None, params: InstructionFoldParams = Instruction
     from perception.folding import FoldParams as PlanParams
     from skills.pixels import FOLD_REACH_BOX_M, LONG_FOLD_REACH_BOX_M, fold_reach_quad
 
-    long = line is not None and params.long_fold_reach and is_long_fold(line, obs, params)
+    long = line is not None and params.long_fold_reach and is_long_fold(line, obs, params.long_fold_max_angle_deg)
     if long and params.long_fold_reach_only_unfit and seg is not None:
         span = long_fold_span(line, seg, obs)
         x0, x1 = FOLD_REACH_BOX_M[0]
@@ -384,7 +344,7 @@ class InstructionFolder:
         from skills.pixels import LONG_FOLD_REACH_BOX_M
 
         p = self.params
-        if p.long_fold_line_x_m is None or seg.empty or not is_long_fold(line, obs, p):
+        if p.long_fold_line_x_m is None or seg.empty or not is_long_fold(line, obs, p.long_fold_max_angle_deg):
             return 0.0
         span = long_fold_span(line, seg, obs)
         if span is None:

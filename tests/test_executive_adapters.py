@@ -281,7 +281,8 @@ def test_the_shirts_long_fold_plans_in_the_long_band_with_places_kept_off_the_bo
 
 
 def test_the_long_fold_move_puts_the_shirts_third_line_at_the_band_middle_and_refuses_a_side_fold():
-    from skills.instruction_fold import InstructionFolder, line_x_at
+    from skills.fold_reach import line_x_at
+    from skills.instruction_fold import InstructionFolder
     from skills.pixels import world_centroid
 
     f, obs, mask, reg = _flat("tshirt")

@@ -186,11 +186,12 @@ class PerceptionFacade:
         """Before a long fold (line ``index`` across the robot) that does not fit the long reach band where it lies:
         the x-only move ``InstructionFolder.long_fold_shift_m`` plans; its details carry the planned image shift the
         lines follow. ValueError saying why none is needed."""
-        from skills.instruction_fold import InstructionFolder, is_long_fold
+        from skills.fold_reach import is_long_fold
+        from skills.instruction_fold import InstructionFolder
 
         folder = InstructionFolder()
         line = registration.fold_lines[index]
-        if not is_long_fold(line, obs, folder.params):
+        if not is_long_fold(line, obs, folder.params.long_fold_max_angle_deg):
             raise ValueError(f"no long-fold move: line {index} does not run across the robot")
         seg = self._seg_of(mask, obs)
         dx = folder.long_fold_shift_m(line, seg, obs)
