@@ -181,7 +181,7 @@ class CornerFlingPolicy:
 
     def __init__(self, params, template: np.ndarray, length_tol: float = 0.12, corner_fling_below: float = 0.8,
                  right_angles: bool = True, corner_inset_px: float = 0.0, unfolds: bool = False,
-                 done_gap_px: float | None = None, max_shape_fixes: int = 2):
+                 done_gap_px: float | None = None, max_shape_fixes: int = 2, unfold_kinds: tuple[str, ...] | None = None):
         from models.heuristic import HeuristicSmoothingPolicy
         from models.heuristic_template import TemplateSmoothingPolicy
 
@@ -189,7 +189,11 @@ class CornerFlingPolicy:
         # corner folded over: models.heuristic_template.plan_unfold), before the plain rule's pull of the most
         # folded-in side; flings are the same either way
         self.unfolds = unfolds
-        self.base = TemplateSmoothingPolicy(params, template) if unfolds else HeuristicSmoothingPolicy(params)
+        from models.heuristic_template import UNFOLD_KINDS
+
+        self.unfold_kinds = UNFOLD_KINDS if unfold_kinds is None else unfold_kinds
+        self.base = TemplateSmoothingPolicy(params, template, unfold_kinds=self.unfold_kinds) if unfolds \
+            else HeuristicSmoothingPolicy(params)
         # done_gap_px: Sufficiently Smoothed also needs the mask's outline within this many px of the rigidly placed
         # template's (models.heuristic_template.outline_gap_px); coverage alone passes a towel whose corner was
         # pulled or folded out of place. Past it, at most max_shape_fixes times an episode: the template's unfolds,
@@ -237,7 +241,8 @@ class CornerFlingPolicy:
         done.info["outline_gap_px"] = gap
         if gap <= self.done_gap_px or self.shape_fixes >= self.max_shape_fixes:
             return None
-        unfolder = self.base if self.unfolds else TemplateSmoothingPolicy(self.params, self.template)
+        unfolder = self.base if self.unfolds else TemplateSmoothingPolicy(self.params, self.template,
+                                                                          unfold_kinds=self.unfold_kinds)
         unfold = unfolder.propose(obs, reach, primitive=Primitive.PICK_AND_PLACE)
         n = int(unfold.info.get("unfolds", 0))
         cands = list(unfold)[:n]

@@ -133,11 +133,15 @@ def _nearest(points: np.ndarray, q: np.ndarray) -> np.ndarray:
     return points[int(np.argmin(np.sum((points - q) ** 2, axis=1)))]
 
 
-def plan_unfold(mask: np.ndarray, part: np.ndarray, inset_px: float = 3.0, kind: str = "mirror") -> Unfold | None:
+def plan_unfold(mask: np.ndarray, part: np.ndarray, inset_px: float = 3.0, kind: str = "mirror",
+                height_m: np.ndarray | None = None, layer_m: float = 0.007, near_px: float = 25.0) -> Unfold | None:
     """The pick-and-place that lays the flap of ``part`` (a missing component) back: place = the part's pixel
     farthest from the mask (its far end); pick = that end mirrored across the crease (the part's boundary with the
-    mask, a fitted line), snapped into the mask, or with ``kind="edge"`` the mask pixel nearest the far end. None if
-    the part does not touch the mask (nothing to mirror across)."""
+    mask, a fitted line), snapped into the mask, or with ``kind="edge"`` the mask pixel nearest the far end, or with
+    ``kind="raised"`` the highest garment pixel within ``near_px`` of the part that lies more than ``layer_m`` above
+    the mattress (``height_m``, m per pixel: a flap folded over lies on top of the garment, one layer up, and it
+    curls up rather than lying flat, so its tip is seldom where the mirror puts it). None if the part does not touch
+    the mask (nothing to mirror across), or, for "raised", when no pixel near it is raised (or no heights given)."""
     mask = np.asarray(mask, bool)
     H, W = mask.shape
     dist = cv2.distanceTransform((~mask).astype(np.uint8), cv2.DIST_L2, 5)
@@ -154,6 +158,16 @@ def plan_unfold(mask: np.ndarray, part: np.ndarray, inset_px: float = 3.0, kind:
     mpts = np.stack([mu, mv], axis=1).astype(float)
     if kind == "edge":
         pick = _nearest(np.stack([ru, rv], axis=1).astype(float), far)
+    elif kind == "raised":
+        if height_m is None:
+            return None
+        h = np.nan_to_num(np.asarray(height_m, float), nan=0.0)
+        zone = cv2.dilate(part.astype(np.uint8), cv2.getStructuringElement(
+            cv2.MORPH_ELLIPSE, (2 * int(near_px) + 1,) * 2)).astype(bool) & mask & (h > layer_m)
+        zv, zu = np.nonzero(zone)
+        if len(zu) == 0:
+            return None
+        pick = np.array([zu[int(np.argmax(h[zv, zu]))], zv[int(np.argmax(h[zv, zu]))]], float)
     else:
         crease = np.stack([ru, rv], axis=1).astype(float)
         c0 = crease.mean(axis=0)
@@ -173,6 +187,24 @@ def plan_unfold(mask: np.ndarray, part: np.ndarray, inset_px: float = 3.0, kind:
         pick_in = pick
     return Unfold((float(pick_in[0]), float(pick_in[1])), (float(place[0]), float(place[1])),
                   (float(push[0]), float(push[1])), int(part.sum()), kind)
+
+
+# The unfold pick-and-places' picks, tried in this order for each missing part (plan_unfold's kinds). "raised" first:
+# on towels laid flat with a corner folded over (10 cm along the diagonal, 3 poses x 4 corners, sim), the unfold laid
+# the corner back flat (every keypoint within 5 cm) 5 of 12 times picking the raised flap first, 3 picking the edge
+# first, 0 picking the mirrored far end first; with the corner folded 14 cm none was laid flat, but the mirror pick
+# pulled the whole towel over (coverage 0.91 -> 0.56-0.74), the raised pick much less (0.84-0.92).
+UNFOLD_KINDS = ("raised", "edge", "mirror")
+
+
+def check_unfold_kinds(kinds) -> tuple[str, ...]:
+    """``kinds`` as a tuple of plan_unfold kinds (each at most once), or a ValueError naming the valid ones."""
+    valid = ("raised", "edge", "mirror")
+    if isinstance(kinds, str) or not isinstance(kinds, (list, tuple)) or not kinds \
+            or any(k not in valid for k in kinds) or len(set(kinds)) != len(kinds):
+        raise ValueError(f"unfold_kinds must be a non-empty list of distinct kinds from {', '.join(valid)}, "
+                         f"got {kinds!r}")
+    return tuple(kinds)
 
 
 def top_points(template: np.ndarray) -> np.ndarray:
@@ -198,13 +230,17 @@ def fling_points(mask: np.ndarray, fit: RigidFit, points: np.ndarray) -> np.ndar
 class TemplateSmoothingPolicy:
     """``models.heuristic.HeuristicSmoothingPolicy`` with template-guided pick-and-places: between ``fling_below``
     and ``done_coverage`` the candidates are, best first, the unfolds of the registered template's missing parts
-    (largest first; mirror pick, then edge pick), then the plain heuristic's pulls. Image + template only."""
+    (largest first; for each, its picks in ``unfold_kinds`` order, UNFOLD_KINDS by default), then the plain heuristic's
+    pulls. Image (grey and depth) + template only."""
 
     name = "heuristic_template"
 
     def __init__(self, params, template: np.ndarray, min_missing_px: int = 120, fling_template: bool = False,
-                 min_fling_iou: float = 0.4, min_fling_spread: float = 0.9):
+                 min_fling_iou: float = 0.4, min_fling_spread: float = 0.9,
+                 unfold_kinds: tuple[str, ...] = UNFOLD_KINDS):
         from models.heuristic import HeuristicSmoothingPolicy
+
+        self.unfold_kinds = check_unfold_kinds(unfold_kinds)
 
         self.base = HeuristicSmoothingPolicy(params)
         self.params, self.template, self.min_missing_px = params, np.asarray(template, bool), min_missing_px
@@ -235,9 +271,13 @@ class TemplateSmoothingPolicy:
         if fling:
             return self._fling(seg, fit, cov, reach, prop)
         cands = []
+        height = None
+        if "raised" in self.unfold_kinds:
+            from perception.segmentation import height_above_mattress
+            height = height_above_mattress(obs.depth_m, obs.intrinsics, obs.T_world_camera)
         for part in missing_parts(seg.mask, fit, self.min_missing_px)[:3]:
-            for kind in ("mirror", "edge"):
-                u = plan_unfold(seg.mask, part, kind=kind)
+            for kind in self.unfold_kinds:
+                u = plan_unfold(seg.mask, part, kind=kind, height_m=height)
                 if u is None:
                     continue
                 h = int(angle_to_rotation_index(math.atan2(u.push[0], -u.push[1])))

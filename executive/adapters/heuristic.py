@@ -72,9 +72,11 @@ class HeuristicPolicy(ModelPolicy):
                  fling_below: float | None = None, place_px: float = 30.0, inset_px: float = 4.0,
                  use_reachability: bool = True, use_template: bool = True, recentre: bool = True,
                  corner_flings: bool = True, corner_inset_px: float = 0.0, corner_unfolds: bool = True,
-                 done_gap_px: float | None = None):
+                 done_gap_px: float | None = None, unfold_kinds: list | tuple | None = None,
+                 corner_fling_below: float = 0.8):
         super().__init__(None)
-        for name, v in (("done_coverage", done_coverage), ("fling_below", fling_below)):
+        for name, v in (("done_coverage", done_coverage), ("fling_below", fling_below),
+                        ("corner_fling_below", corner_fling_below)):
             if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0):
                 raise ValueError(f"{name} must be a coverage in [0, 1], got {v!r}")
         for name, v in (("place_px", place_px), ("inset_px", inset_px), ("corner_inset_px", corner_inset_px)):
@@ -87,6 +89,11 @@ class HeuristicPolicy(ModelPolicy):
         if done_gap_px is not None and (isinstance(done_gap_px, bool) or not isinstance(done_gap_px, (int, float))
                                         or done_gap_px <= 0):
             raise ValueError(f"done_gap_px must be a number of pixels > 0 (or null: no shape check), got {done_gap_px!r}")
+        from models.heuristic_template import UNFOLD_KINDS, check_unfold_kinds
+
+        # the unfolds' picks in the order tried (models.heuristic_template.UNFOLD_KINDS)
+        self.unfold_kinds = check_unfold_kinds(UNFOLD_KINDS if unfold_kinds is None else unfold_kinds)
+        self.corner_fling_below = corner_fling_below  # towel: a corner fling first, not a pull, below this coverage
         self.corner_flings, self.corner_inset_px, self.corner_unfolds = corner_flings, corner_inset_px, corner_unfolds
         self.done_gap_px = done_gap_px
         self.garment, self.done_coverage, self.fling_below, self.place_px = garment, done_coverage, fling_below, place_px
@@ -126,7 +133,8 @@ class HeuristicPolicy(ModelPolicy):
             from models.heuristic_corners import CornerFlingPolicy
 
             self.policy = CornerFlingPolicy(params, template, corner_inset_px=self.corner_inset_px,
-                                            unfolds=self.corner_unfolds, done_gap_px=self.done_gap_px)
+                                            corner_fling_below=self.corner_fling_below, unfolds=self.corner_unfolds,
+                                            done_gap_px=self.done_gap_px, unfold_kinds=self.unfold_kinds)
             self._cornered = True
         template = template if self.use_template and garment in TEMPLATE_GARMENTS else None
         self._templated = template is not None
@@ -134,7 +142,7 @@ class HeuristicPolicy(ModelPolicy):
             from models.heuristic_template import TemplateSmoothingPolicy
 
             self.policy = TemplateSmoothingPolicy(replace(params, fling_below=self._fling_below(FLING_BELOW_TEMPLATE)),
-                                                  template, fling_template=True)
+                                                  template, fling_template=True, unfold_kinds=self.unfold_kinds)
         self._last, self._stale = None, 0
         if self.use_reachability and self.reach is None:
             try:

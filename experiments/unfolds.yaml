@@ -1,0 +1,36 @@
+# The towel's pick-and-places (thirteenth session), seeds 30-59 as experiments/towel_default.yaml:
+#   python -m executive bench experiments/unfolds.yaml --workers 2
+# In the shipped runs a pick-and-place of a towel at coverage 0.80-0.92 gained +0.014 coverage at the median (276
+# pick-and-places over the eleventh and twelfth sessions' towel runs, 24 % of them lost coverage), and 14 of 30
+# towels ran out of the horizon. The template unfold's picks are now tried raised flap first
+# (models.heuristic_template.UNFOLD_KINDS); the mirrored far end first was the default before.
+name: unfolds
+doc: The towel's template unfolds, raised flap first vs mirrored end first; a corner fling before a pull up to 0.92.
+backend: sim
+episodes: 30
+seed: 30
+horizon: 10
+quick: {episodes: 2, garments: [towel]}
+defaults:
+  instruction: {towel: ""}
+cells:
+  - name: heuristic-towel-raised
+    method: Heuristic (image only), unfolds pick the raised flap first (the default)
+    approach: Instruction
+    tree: trees/instruction_fold.yaml
+    garment: towel
+    policy: heuristic
+  - name: heuristic-towel-raised-cornerfling092
+    method: Heuristic (image only), raised-flap unfolds, a corner fling before a pull up to coverage 0.92
+    approach: Instruction
+    tree: trees/instruction_fold.yaml
+    garment: towel
+    policy: heuristic
+    policy_params: {corner_fling_below: 0.92}
+  - name: heuristic-towel-mirror
+    method: Heuristic (image only), unfolds pick the mirrored far end first (the default until the thirteenth session)
+    approach: Instruction
+    tree: trees/instruction_fold.yaml
+    garment: towel
+    policy: heuristic
+    policy_params: {unfold_kinds: [mirror, edge]}
