@@ -47,6 +47,13 @@ def test_per_garment_policy_and_threshold():
     assert towel.policy.unfolds and not _policy("towel", corner_unfolds=False).policy.unfolds  # --policy-param
     with pytest.raises(ValueError, match="corner_unfolds must be true or false"):
         _policy("towel", corner_unfolds="yes")
+    assert _policy("towel", unfold_kinds=["mirror", "edge"]).policy.base.unfold_kinds == ("mirror", "edge")
+    for bad in ("raised", [], ["raised", "raised"], ["fold"]):
+        with pytest.raises(ValueError, match="unfold_kinds must be a non-empty list of distinct kinds from raised, edge"):
+            _policy("towel", unfold_kinds=bad)
+    assert _policy("towel", corner_fling_below=0.92).policy.corner_fling_below == 0.92
+    with pytest.raises(ValueError, match=r"corner_fling_below must be a coverage in \[0, 1\]"):
+        _policy("towel", corner_fling_below=1.5)
     assert _policy("towel", done_gap_px=9).policy.done_gap_px == 9 and towel.policy.done_gap_px is None
     with pytest.raises(ValueError, match="done_gap_px must be a number of pixels > 0"):
         _policy("towel", done_gap_px=0)

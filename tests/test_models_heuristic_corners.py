@@ -187,24 +187,29 @@ def test_corners_are_grasped_at_the_vertex_unless_an_inset_is_asked_for(template
     assert min(inside) >= 6.0 and max(inside) <= 10.0  # 8 px in along the bisector
 
 
-def test_a_corner_folded_over_is_laid_back_by_an_unfold_when_asked_for(template):
-    # the flat towel with one corner folded over onto itself along a 45 deg crease (legs of 24 px, ~7 cm): coverage
-    # ~0.97, spread beyond the corner flings; the unfold lays the flap's tip back on the corner, the plain pull does not
+def _corner_folded_over(template, legs=24.0):
+    """The flat towel with its top-left corner (on screen) folded over onto itself along a 45 deg crease (legs of
+    ``legs`` px, 24 ~ 7 cm): the mask, the template's corner pixel, the flap's triangle (it lies on top there) and
+    the template's box centre."""
     t = template.astype(np.uint8)
     box = cv2.boxPoints(cv2.minAreaRect(np.argwhere(t)[:, ::-1].astype(np.float32)))
-    c = box.mean(axis=0)
     k = int(np.argmin(box[:, 0] + box[:, 1]))  # the top-left corner on screen
     tv, tu = np.nonzero(t)
     j = int(np.argmin((tu - box[k][0]) ** 2 + (tv - box[k][1]) ** 2))
     corner = np.array([tu[j], tv[j]], float)  # the template's own corner pixel (its outline is rounded by a px or two)
-    legs = 24.0
     a = corner + legs * (box[(k + 1) % 4] - corner) / np.linalg.norm(box[(k + 1) % 4] - corner)
     b = corner + legs * (box[(k - 1) % 4] - corner) / np.linalg.norm(box[(k - 1) % 4] - corner)
     mask = t.copy()
     cv2.fillPoly(mask, [np.round([corner, a, b]).astype(np.int32)], 0)
-    mask = mask.astype(bool)
+    flap = np.round([a, b, a + b - corner]).astype(np.float32)
+    return mask.astype(bool), corner, flap, box.mean(axis=0)
+
+
+def test_a_corner_folded_over_is_laid_back_by_an_unfold_when_asked_for(template):
+    # coverage ~0.97, spread beyond the corner flings; the unfold lays the flap's tip back on the corner, the plain
+    # pull does not. The frame is flat (every garment pixel 5 mm up): no raised flap, so the edge pick comes first.
+    mask, corner, flap, c = _corner_folded_over(template)
     params = HeuristicParams(flat_area_px=float(template.sum()), done_coverage=0.995)
-    flap = np.round([a, b, a + b - corner]).astype(np.float32)  # the folded-over corner lies here, on top
 
     unfold = next(iter(CornerFlingPolicy(params, template, unfolds=True).propose(_obs(mask))))
     assert unfold.primitive == Primitive.PICK_AND_PLACE
@@ -213,6 +218,31 @@ def test_a_corner_folded_over_is_laid_back_by_an_unfold_when_asked_for(template)
     plain = next(iter(CornerFlingPolicy(params, template).propose(_obs(mask))))
     assert plain.primitive == Primitive.PICK_AND_PLACE and math.dist((plain.pose2.u, plain.pose2.v), corner) > 15.0
     assert math.dist(c, corner) > 40  # (the test's geometry: a corner, not the middle)
+
+
+def test_the_unfold_picks_the_raised_flap_first(template):
+    # the same fold, the flap one layer up and curled: 1 cm above the rest, rising to 2 cm at its tip, which stands
+    # halfway between the crease and where a flat flap's tip would lie (the mirrored corner). The raised pick is that
+    # tip, placed back on the corner; asked for the mirror first, the pick is the mirrored corner, beyond the tip
+    mask, corner, flap, _ = _corner_folded_over(template)
+    tip = 0.5 * (0.5 * (flap[0] + flap[1]) + flap[2])
+    flap_px = np.zeros(mask.shape, np.uint8)
+    cv2.fillPoly(flap_px, [np.round(flap).astype(np.int32)], 1)
+    vv, uu = np.mgrid[:mask.shape[0], :mask.shape[1]]
+    rise = np.clip(1.0 - np.hypot(uu - tip[0], vv - tip[1]) / 40.0, 0.0, 1.0)
+    height = np.where(flap_px.astype(bool) & mask, 0.015 + 0.01 * rise, 0.005)
+    obs = observation_from_mask(mask, height_m=height)
+    params = HeuristicParams(flat_area_px=float(template.sum()), done_coverage=0.995)
+
+    first = next(iter(CornerFlingPolicy(params, template, unfolds=True).propose(obs)))
+    assert first.primitive == Primitive.PICK_AND_PLACE
+    assert math.dist((first.pose1.u, first.pose1.v), tip) <= 4.5  # the flap's highest pixel, 3 px pushed in
+    assert math.dist((first.pose2.u, first.pose2.v), corner) <= 6.0
+    mirror = next(iter(CornerFlingPolicy(params, template, unfolds=True, unfold_kinds=("mirror", "edge")).propose(obs)))
+    assert math.dist((mirror.pose1.u, mirror.pose1.v), tip) > 6.0
+    # flat heights: no raised pick at all, the next kind comes first
+    flat = next(iter(CornerFlingPolicy(params, template, unfolds=True).propose(_obs(mask))))
+    assert math.dist((flat.pose1.u, flat.pose1.v), (first.pose1.u, first.pose1.v)) > 0.5
 
 
 def test_a_spread_towel_with_its_outline_off_the_template_is_not_done_until_fixed(template):
