@@ -1,16 +1,19 @@
 """How flat one fling lands a crumpled garment: coverage, and how far the landed garment is from lying flat.
 
-    python benchmarks/fling.py [--garment towel] [--seeds 10] [--first-seed 0] [--grasp oracle|heuristic]
+    python benchmarks/fling.py [--garment towel] [--seeds 10] [--first-seed 0] [--flings 1] [--grasp oracle|heuristic]
         [--fling-param NAME=VALUE ...] [--policy-param NAME=VALUE ...] [--seed-list S,S,...] [--images DIR]
 
-Each seed crumples the garment (``world.reset_scene(seed)``, as an episode starts), then flings it once, grasped
+Each seed crumples the garment (``world.reset_scene(seed)``, as an episode starts), then flings it once (``--flings
+K``: K times, each on the image the last left, the arms home between; the row is the last fling's), grasped
 either by the ground-truth pairs of ``skills.oracle.fling_candidates`` (``--grasp oracle``, the default: the
 towel's short-edge corners, a shirt's shoulders; the first pair that plans), or by the default heuristic policy's
 fling candidates on the first image (``--grasp heuristic``: ``executive.adapters.heuristic.HeuristicPolicy``, image
 only, as an episode's first fling). Each grasp is scored by how far (in the garment's rest shape) the top cloth node
 under it lies from the nearest named keypoint: a corner buried in the crumple is grasped through the layer on top of
-it, and a towel flung by two points away from its corners does not spread. After the arms go home and the cloth rests 3 s it is judged against the garment lying flat, with the fold rule's
-machinery (``executive.bench.fold_success``; the target is the flat layout, a face-down garment allowed):
+it, and a towel flung by two points away from its corners does not spread. When both grasps meet keypoints,
+``span m`` is their distance in the rest shape: for the towel 0.30 m (a short edge), 0.50 m (a long edge) or 0.58 m
+(the diagonal, which cannot spread it). After the arms go home and the cloth rests 3 s it is judged against the
+garment lying flat, with the fold rule's machinery (``executive.bench.fold_success``; the target is the flat layout, a face-down garment allowed):
 
 - coverage (seen cloth area / flat area, the paper's measure), and the IoU of the final mask with the fitted flat
   silhouette;
@@ -138,16 +141,42 @@ def keypoint_miss_m(world, pose, radius_m: float = 0.03, layer_m: float = 0.01) 
     """Rest-shape distance from the cloth node a top-down gripper at ``pose`` meets first (of the nodes within
     ``radius_m`` horizontally, those within ``layer_m`` of the highest: the top layer; of these the nearest) to the
     nearest named keypoint; inf when no cloth lies under it."""
+    return grasped_keypoint(world, pose, radius_m, layer_m)[1]
+
+
+def grasped_keypoint(world, pose, radius_m: float = 0.03, layer_m: float = 0.01) -> tuple[str, float]:
+    """The named keypoint nearest (rest shape) the cloth node a top-down gripper at ``pose`` meets first, and that
+    distance (``keypoint_miss_m``); ("", inf) when no cloth lies under it."""
     X = world.ground_truth.node_positions()
     rest = world.scene.cloth.rest_nodes
     dxy = np.linalg.norm(X[:, :2] - np.array([pose.x, pose.y]), axis=1)
     near = np.flatnonzero(dxy < radius_m)
     if not len(near):
-        return float("inf")
+        return "", float("inf")
     layer = near[X[near, 2] >= X[near, 2].max() - layer_m]
     top = layer[int(np.argmin(dxy[layer]))]
-    kps = np.array(list(world.scene.model.keypoints.values()))
-    return float(np.linalg.norm(rest[kps] - rest[top], axis=1).min())
+    names, kps = zip(*world.scene.model.keypoints.items())
+    d = np.linalg.norm(rest[np.array(kps)] - rest[top], axis=1)
+    return names[int(d.argmin())], float(d.min())
+
+
+def pair_span_m(world, a: str, b: str) -> float:
+    """Rest-shape distance between two named keypoints (the towel: 0.30 m a short edge, 0.50 m a long one, 0.58 m
+    the diagonal); nan when either is unnamed."""
+    kp = world.scene.model.keypoints
+    if a not in kp or b not in kp:
+        return float("nan")
+    rest = world.scene.cloth.rest_nodes
+    return float(np.linalg.norm(rest[kp[a]] - rest[kp[b]]))
+
+
+def grasp_row(world, grasped) -> dict:
+    """The fling's two grasps as a row's fields: the worst miss, and the rest-shape span of the keypoint pair the two
+    grasps met when both met one (within AT_KEYPOINT_M), else nan."""
+    (ka, ma), (kb, mb) = grasped
+    both = ma <= AT_KEYPOINT_M and mb <= AT_KEYPOINT_M and ka != kb
+    return {"grasp_miss_m": max(ma, mb), "grasp_keypoints": (ka, kb),
+            "pair_span_m": pair_span_m(world, ka, kb) if both else float("nan")}
 
 
 def policy_kwargs(pairs: list[str]) -> dict:
@@ -183,7 +212,10 @@ def candidates(world, garment: str, grasp: str, policy_kw: dict | None = None) -
 
 
 def run_one(garment: str, seed: int, params, motion, grasp: str = "oracle",
-            policy_kw: dict | None = None) -> tuple[dict, np.ndarray | None]:
+            policy_kw: dict | None = None, flings: int = 1) -> tuple[dict, np.ndarray | None]:
+    """The crumpled start of ``seed`` flung ``flings`` times (the arms home and the cloth at rest between), each on
+    the current image; the row is the last fling's (its grasps, the coverage before and after it, the landing)."""
+    from executive.bench.episode import SETTLE_S, retract
     from skills import SkillContext, oracle
     from skills.fling import Fling
     from world.errors import WorldError
@@ -194,20 +226,24 @@ def run_one(garment: str, seed: int, params, motion, grasp: str = "oracle",
         world.reset_scene(seed)
         ctx = SkillContext(robot=world.robot, motion=motion, rng=np.random.default_rng(seed), world=world,
                            garment=garment)
-        before = oracle.coverage(world)
         w0 = time.perf_counter()
+        path = [oracle.coverage(world)]
         try:
-            cands = candidates(world, garment, grasp, policy_kw)
-            misses = [max(keypoint_miss_m(world, a.pose_1), keypoint_miss_m(world, a.pose_2)) for a in cands]
-            res = Fling(params).run_first(cands, ctx)
-            if not res.ok:
-                return {"seed": seed, "error": f"fling {res.reason.value}: {res.message}"}, None
-            after = oracle.coverage(world)
+            for k in range(flings):
+                if k:
+                    retract(world, motion, garment)
+                    world.robot.wait(SETTLE_S)
+                cands = candidates(world, garment, grasp, policy_kw)
+                grasped = [(grasped_keypoint(world, a.pose_1), grasped_keypoint(world, a.pose_2)) for a in cands]
+                res = Fling(params).run_first(cands, ctx)
+                if not res.ok:
+                    return {"seed": seed, "error": f"fling {k + 1} {res.reason.value}: {res.message}"}, None
+                path.append(oracle.coverage(world))
             verdict, gray = flat_verdict(world, garment, motion)
         except WorldError as e:  # the cloth blew up: not judged
             return {"seed": seed, "error": f"{type(e).__name__}: {e}"}, None
-        return {"seed": seed, "coverage_before": before, "coverage": after, "robot_s": res.robot_time_s,
-                "grasp_miss_m": misses[int(res.details.get("candidate", 0))],
+        return {"seed": seed, "coverage_before": path[-2], "coverage": path[-1], "coverage_path": path,
+                "robot_s": res.robot_time_s, **grasp_row(world, grasped[int(res.details.get("candidate", 0))]),
                 "tension": bool(res.plan is not None and "stretched_y" in res.plan.notes),
                 "wall_s": time.perf_counter() - w0, **verdict}, gray
     finally:
@@ -219,6 +255,7 @@ def main() -> int:
     ap.add_argument("--garment", default="towel")
     ap.add_argument("--seeds", type=int, default=10, help="how many crumpled starts")
     ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--flings", type=int, default=1, help="fling this many times, judge the last (default 1)")
     ap.add_argument("--grasp", choices=("oracle", "heuristic"), default="oracle",
                     help="ground-truth keypoint pairs, or the default heuristic policy's fling candidates")
     ap.add_argument("--fling-param", action="append", default=[], metavar="NAME=VALUE",
@@ -234,6 +271,8 @@ def main() -> int:
         raise SystemExit(f"error: --garment {args.garment!r}: expected one of {', '.join(sorted(GARMENTS))}")
     if args.seeds < 1:
         raise SystemExit("error: --seeds must be at least 1")
+    if args.flings < 1:
+        raise SystemExit("error: --flings must be at least 1")
     params = fling_params(args.fling_param)
     if args.policy_param and args.grasp != "heuristic":
         raise SystemExit("error: --policy-param is for --grasp heuristic")
@@ -251,11 +290,11 @@ def main() -> int:
     motion = make_motion_backend()
     if args.images:
         args.images.mkdir(parents=True, exist_ok=True)
-    print(f"{'seed':>4} {'grasp cm':>8} {'cov0':>5} {'cov':>5} {'IoU':>5} {'kp cm':>6} {'worst':>20} {'high cm':>7} "
+    print(f"{'seed':>4} {'grasp cm':>8} {'span m':>6} {'cov0':>5} {'cov':>5} {'IoU':>5} {'kp cm':>6} {'worst':>20} {'high cm':>7} "
           f"{'robot s':>7} {'wall s':>6} {'seen':>5} {'tIoU':>5} {'gap px':>6}  flat")
     rows = []
     for seed in seeds:
-        r, gray = run_one(args.garment, seed, params, motion, args.grasp, policy_kw)
+        r, gray = run_one(args.garment, seed, params, motion, args.grasp, policy_kw, args.flings)
         rows.append(r)
         if r.get("error"):
             print(f"{seed:4d}  not judged: {r['error']}", flush=True)
@@ -264,7 +303,7 @@ def main() -> int:
             import cv2
 
             cv2.imwrite(str(args.images / f"{args.garment}-seed{seed}.png"), gray)
-        print(f"{seed:4d} {100 * r['grasp_miss_m']:8.1f} {r['coverage_before']:5.2f} {r['coverage']:5.2f} {r['iou']:5.2f} "
+        print(f"{seed:4d} {100 * r['grasp_miss_m']:8.1f} {r['pair_span_m']:6.2f} {r['coverage_before']:5.2f} {r['coverage']:5.2f} {r['iou']:5.2f} "
               f"{100 * r['keypoint_err_max_m']:6.1f} {r['worst_keypoint']:>20} {100 * r['height_max_m']:7.1f} "
               f"{r['robot_s']:7.1f} {r['wall_s']:6.1f} {r['seen_coverage']:5.2f} {r['template_iou']:5.2f} "
               f"{r['outline_gap_px']:6.1f}  "
@@ -272,8 +311,10 @@ def main() -> int:
     judged = [r for r in rows if not r.get("error")]
     med = (lambda k: round(statistics.median(r[k] for r in judged), 3)) if judged else (lambda k: None)
     print(json.dumps({"garment": args.garment, "seeds": len(rows), "judged": len(judged),
-                      "grasp": args.grasp, "flat": sum(r["flat"] for r in judged),
+                      "grasp": args.grasp, "flings": args.flings, "flat": sum(r["flat"] for r in judged),
                       "at_keypoints": sum(r["grasp_miss_m"] <= AT_KEYPOINT_M for r in judged),
+                      # pairs of keypoints held, by their rest-shape span (the towel: edges 0.30 / 0.50, diagonal 0.58)
+                      "pair_spans_m": sorted(round(r["pair_span_m"], 2) for r in judged if r["pair_span_m"] == r["pair_span_m"]),
                       "coverage_median": med("coverage"),
                       "iou_median": med("iou"), "keypoint_err_m_median": med("keypoint_err_max_m"),
                       "height_m_median": med("height_max_m"), "template_iou_median": med("template_iou"),

@@ -77,6 +77,7 @@ class Corner:
     angle_deg: float  # interior angle of the outline polygon at the vertex
     height_m: float  # the cloth's height above the mattress just inside the vertex
     inward: tuple[float, float]  # unit bisector into the mask (the grasp's push direction)
+    sides: tuple[tuple[float, float], tuple[float, float]] = ((0.0, 0.0), (0.0, 0.0))  # unit, along the two edges
 
 
 def right_angle_corners(mask: np.ndarray, height_m: np.ndarray, angle_tol_deg: float = 10.0,
@@ -117,15 +118,37 @@ def right_angle_corners(mask: np.ndarray, height_m: np.ndarray, angle_tol_deg: f
         win = win[np.isfinite(win)]
         if not win.size or float(np.median(win)) > max_height_m:
             continue
-        out.append(Corner((float(p[0]), float(p[1])), angle, float(np.median(win)), (float(bis[0]), float(bis[1]))))
+        sides = (tuple(map(float, e1 / n1)), tuple(map(float, e2 / n2)))
+        out.append(Corner((float(p[0]), float(p[1])), angle, float(np.median(win)), (float(bis[0]), float(bis[1])),
+                          sides))
     return sorted(out, key=lambda c: abs(c.angle_deg - 90.0))
 
 
-def right_angle_pairs(corners: list[Corner], min_dist_px: float = 30.0) -> list[tuple[Corner, Corner]]:
-    """Pairs of ``corners`` at least ``min_dist_px`` apart (two grippers need room), the straightest pair first."""
+def right_angle_pairs(corners: list[Corner], min_dist_px: float = 30.0,
+                      edge_deg: float | None = None) -> list[tuple[Corner, Corner]]:
+    """Pairs of ``corners`` at least ``min_dist_px`` apart (two grippers need room), the straightest pair first.
+
+    With ``edge_deg``, only pairs that look like the two ends of one garment edge: the line from each corner to the
+    other runs within ``edge_deg`` of one of that corner's own sides (:func:`edge_aligned`). Two right-angle corners
+    of a towel are as often diagonal as adjacent, and a fling by the diagonal cannot spread it (episodes of the
+    twelfth session: the towels that never smoothed were flung by diagonal corner pairs again and again)."""
     pairs = [(a, b) for i, a in enumerate(corners) for b in corners[i + 1:]
-             if float(np.hypot(a.uv[0] - b.uv[0], a.uv[1] - b.uv[1])) >= min_dist_px]
+             if float(np.hypot(a.uv[0] - b.uv[0], a.uv[1] - b.uv[1])) >= min_dist_px
+             and (edge_deg is None or edge_aligned(a, b, edge_deg))]
     return sorted(pairs, key=lambda ab: abs(ab[0].angle_deg - 90.0) + abs(ab[1].angle_deg - 90.0))
+
+
+def edge_aligned(a: Corner, b: Corner, tol_deg: float) -> bool:
+    """Whether the chord a -> b leaves ``a`` within ``tol_deg`` of one of a's sides, and b -> a leaves ``b`` within
+    ``tol_deg`` of one of b's: both ends of one straight edge. (A rectangle's diagonal makes atan(short / long) with
+    the sides at each end: 31 deg for the 0.50 x 0.30 m towel, 45 deg for a square.)"""
+    c = np.cos(np.radians(tol_deg))
+    for p, q in ((a, b), (b, a)):
+        chord = np.subtract(q.uv, p.uv)
+        n = float(np.linalg.norm(chord))
+        if n < 1e-9 or max(float(np.dot(chord, s)) for s in p.sides) < c * n:
+            return False
+    return True
 
 
 def edge_partner(mask: np.ndarray, corner: Corner, length_px: float, max_turn_deg: float = 20.0) -> np.ndarray | None:
@@ -164,6 +187,9 @@ def _on_border(a: np.ndarray, b: np.ndarray, H: int, W: int, border_px: int) -> 
     return any(near)
 
 
+# Two right-angle corners make a fling pair only when they look like the ends of one edge (right_angle_pairs).
+PAIR_EDGE_DEG: float | None = None
+
 # A corner's grasp pushes along its bisector, or turned by these (deg) when that does not reach (the skill tries the
 # candidates in order): a far corner's bisector often points away from the robot, where the tilted grasp has no IK.
 PUSH_TURNS_DEG = ((0.0, 0.0), (25.0, 25.0), (-25.0, -25.0), (25.0, -25.0), (-25.0, 25.0))
@@ -181,7 +207,8 @@ class CornerFlingPolicy:
 
     def __init__(self, params, template: np.ndarray, length_tol: float = 0.12, corner_fling_below: float = 0.8,
                  right_angles: bool = True, corner_inset_px: float = 0.0, unfolds: bool = False,
-                 done_gap_px: float | None = None, max_shape_fixes: int = 2, unfold_kinds: tuple[str, ...] | None = None):
+                 done_gap_px: float | None = None, max_shape_fixes: int = 2, unfold_kinds: tuple[str, ...] | None = None,
+                 pair_edge_deg: float | None = PAIR_EDGE_DEG):
         from models.heuristic import HeuristicSmoothingPolicy
         from models.heuristic_template import TemplateSmoothingPolicy
 
@@ -201,6 +228,8 @@ class CornerFlingPolicy:
         self.template, self.done_gap_px, self.max_shape_fixes = np.asarray(template, bool), done_gap_px, max_shape_fixes
         self.shape_fixes = 0
         self.right_angles = right_angles
+        # right-angle corners are paired only along an edge (right_angle_pairs' edge_deg; None: any two)
+        self.pair_edge_deg = pair_edge_deg
         # A corner is grasped at its vertex, not params.inset_px inside: the cloth a gripper holds lies around the
         # grasp point, and a corner tip left beyond it folds over on the fling's final drag (benchmarks/fling.py,
         # seeds whose grasps met two corners: worst corner 4.5-6.8 cm at 0 px vs 7.9-14.4 cm at 4 px).
@@ -273,7 +302,7 @@ class CornerFlingPolicy:
             from perception.segmentation import height_above_mattress
 
             height = height_above_mattress(obs.depth_m, obs.intrinsics, obs.T_world_camera)
-            for a, b in right_angle_pairs(right_angle_corners(seg.mask, height)):
+            for a, b in right_angle_pairs(right_angle_corners(seg.mask, height), edge_deg=self.pair_edge_deg):
                 for ta, tb in PUSH_TURNS_DEG:  # the push need not be the bisector: any way into the corner holds it
                     grasps.append(((np.asarray(a.uv), _turned(a.inward, ta)), (np.asarray(b.uv), _turned(b.inward, tb))))
         n_right = len(grasps)

@@ -39,6 +39,8 @@ def test_cells_expand_over_lists_and_share_seeds(tmp_path):
     e = load_experiment(write(tmp_path, GOOD))
     assert [c.name for c in e.cells] == ["h-towel", "h-tshirt", "h-tshirt_unseen", "b"]
     assert all(c.episodes == 3 for c in e.cells) and e.seeds(e.cells[0]) == [0, 1, 2] == e.seeds(e.cells[3])
+    moved = load_experiment(write(tmp_path, GOOD), episodes=2, seed=30)  # bench's --episodes / --seed
+    assert moved.seeds(moved.cells[0]) == [30, 31] == moved.seeds(moved.cells[3])
 
 
 def test_quick_keeps_two_trials_of_towel_and_tshirt(tmp_path):
@@ -81,6 +83,9 @@ def test_cli_bad_file_is_one_line_and_exit_1(tmp_path):
     r = subprocess.run([sys.executable, "-m", "executive", "bench", p], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 1 and "Traceback" not in r.stderr
     assert r.stderr.strip().splitlines()[-1].startswith("error: ") and "unknown garment 'sock'" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "executive", "bench", write(tmp_path, GOOD), "--seed", "-1"],
+                       capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 1 and r.stderr.strip().splitlines()[-1] == "error: --seed must be >= 0"
 
 
 def test_from_jsonl_tables_a_cut_short_run(tmp_path):

@@ -157,6 +157,34 @@ def test_corner_pairs_need_room_for_two_grippers():
     assert [(p[0].uv, p[1].uv) for p in pairs] == [(a.uv, c.uv), (b.uv, c.uv)]  # a-b only 20 px apart
 
 
+@pytest.mark.parametrize("angle", [0.0, 23.0, -40.0])
+def test_edge_pairs_leave_out_the_diagonals(angle):
+    from models.heuristic_corners import right_angle_corners, right_angle_pairs
+
+    mask, box = _rect((128, 96), 150, 90, angle)  # the towel's 5:3
+    corners = right_angle_corners(mask, _heights(_obs(mask)))
+    assert len(right_angle_pairs(corners)) == 6  # every two of four, the two diagonals among them
+    edges = right_angle_pairs(corners, edge_deg=20.0)
+    assert len(edges) == 4
+    for a, b in edges:  # each pair spans one side: 150 or 90 px, never the 175 px diagonal
+        assert min(abs(math.dist(a.uv, b.uv) - side) for side in (150.0, 90.0)) <= 4.0
+    assert len(right_angle_pairs(corners, edge_deg=35.0)) == 6  # the diagonal leaves each corner 31 / 59 deg off
+
+
+def test_a_diagonal_pair_across_a_crumple_is_not_an_edge():
+    from models.heuristic_corners import Corner, edge_aligned
+
+    # two corners whose sides run along x and y: a -> b along a's x side and b's -x side is an edge; a -> c (45 deg)
+    # is not; a side pointing away from the other corner does not count
+    a = Corner((50.0, 50.0), 90.0, 0.0, (0.7, 0.7), ((1.0, 0.0), (0.0, 1.0)))
+    b = Corner((150.0, 54.0), 90.0, 0.0, (-0.7, 0.7), ((-1.0, 0.0), (0.0, 1.0)))
+    c = Corner((150.0, 150.0), 90.0, 0.0, (-0.7, -0.7), ((-1.0, 0.0), (0.0, -1.0)))
+    d = Corner((150.0, 50.0), 90.0, 0.0, (0.7, 0.7), ((1.0, 0.0), (0.0, 1.0)))
+    assert edge_aligned(a, b, 20.0) and edge_aligned(b, a, 20.0)
+    assert not edge_aligned(a, c, 20.0)
+    assert not edge_aligned(a, d, 20.0)  # d's sides point away from a
+
+
 def test_a_folded_towel_is_flung_by_two_right_angle_corners_first(template):
     # a towel half folded over onto itself: a rectangle with right-angle corners lying flat (its short sides also
     # match the template's; the right-angle pairs come first)

@@ -19,6 +19,7 @@ def add_parser(sub) -> None:
     b.add_argument("experiment")
     b.add_argument("--quick", action="store_true", help="2 trials per cell, towel and t-shirt cells only")
     b.add_argument("--episodes", type=int, help="trials per cell (overrides the file)")
+    b.add_argument("--seed", type=int, help="the first trial's seed (overrides the file's seed:)")
     b.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="local worker processes "
                    "(default: the number of cores)")
     b.add_argument("--ray", metavar="ADDRESS", help="run the trials on this Ray cluster instead (needs ray)")
@@ -130,9 +131,11 @@ def cmd_bench(a) -> int:
 
     if a.episodes is not None and a.episodes < 1:
         raise ExecutiveError("--episodes must be >= 1")
+    if a.seed is not None and a.seed < 0:
+        raise ExecutiveError("--seed must be >= 0")
     if a.ray:
         import_ray()  # fail before any work when ray is missing
-    exp = load_experiment(a.experiment, quick=a.quick, episodes=a.episodes)
+    exp = load_experiment(a.experiment, quick=a.quick, episodes=a.episodes, seed=a.seed)
     backend = a.backend or exp.backend
     names = {c.name for c in exp.cells}  # an exact name selects that cell only, other text any cell containing it
     cells = [c for c in exp.cells if not a.cells or any(t == c.name or (t not in names and t in c.name)

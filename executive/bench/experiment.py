@@ -101,9 +101,10 @@ def _resolve_path(p: str, base: Path) -> str:
     return str(base / p)
 
 
-def load_experiment(path: str, quick: bool = False, episodes: int | None = None) -> Experiment:
+def load_experiment(path: str, quick: bool = False, episodes: int | None = None,
+                    seed: int | None = None) -> Experiment:
     """Load, validate and expand ``path``; ``quick`` applies its ``quick:`` section (default 2 episodes, towel and
-    t-shirt); ``episodes`` overrides the trials per cell."""
+    t-shirt); ``episodes`` overrides the trials per cell, ``seed`` the first trial's seed."""
     from world.backends import backend_names
     from world.garments import garment_names
 
@@ -140,7 +141,7 @@ def load_experiment(path: str, quick: bool = False, episodes: int | None = None)
     backend = raw.get("backend", "sim")
     if backend not in backend_names():
         raise err(raw, "backend", f"unknown backend {backend!r}", ", ".join(backend_names()))
-    seed, horizon = integer(raw, "seed", 0), integer(raw, "horizon", 10, 1)
+    seed, horizon = integer(raw, "seed", 0) if seed is None else seed, integer(raw, "horizon", 10, 1)
     n_default = integer(raw, "episodes", 15, 1)
     q = raw.get("quick") or _empty()
     check_keys(q, ("episodes", "garments"), "quick")
