@@ -187,9 +187,6 @@ def _on_border(a: np.ndarray, b: np.ndarray, H: int, W: int, border_px: int) -> 
     return any(near)
 
 
-# Two right-angle corners make a fling pair only when they look like the ends of one edge (right_angle_pairs).
-PAIR_EDGE_DEG: float | None = None
-
 # A corner's grasp pushes along its bisector, or turned by these (deg) when that does not reach (the skill tries the
 # candidates in order): a far corner's bisector often points away from the robot, where the tilted grasp has no IK.
 PUSH_TURNS_DEG = ((0.0, 0.0), (25.0, 25.0), (-25.0, -25.0), (25.0, -25.0), (-25.0, 25.0))
@@ -208,7 +205,7 @@ class CornerFlingPolicy:
     def __init__(self, params, template: np.ndarray, length_tol: float = 0.12, corner_fling_below: float = 0.8,
                  right_angles: bool = True, corner_inset_px: float = 0.0, unfolds: bool = False,
                  done_gap_px: float | None = None, max_shape_fixes: int = 2, unfold_kinds: tuple[str, ...] | None = None,
-                 pair_edge_deg: float | None = PAIR_EDGE_DEG):
+                 pair_edge_deg: float | None = None):
         from models.heuristic import HeuristicSmoothingPolicy
         from models.heuristic_template import TemplateSmoothingPolicy
 
@@ -228,7 +225,9 @@ class CornerFlingPolicy:
         self.template, self.done_gap_px, self.max_shape_fixes = np.asarray(template, bool), done_gap_px, max_shape_fixes
         self.shape_fixes = 0
         self.right_angles = right_angles
-        # right-angle corners are paired only along an edge (right_angle_pairs' edge_deg; None: any two)
+        # right-angle corners paired only along an edge (right_angle_pairs' edge_deg; None: any two, the default:
+        # on the second fling of 19 crumpled towels, benchmarks/fling.py --flings 2, 20 deg left the median landing
+        # at 0.566 and dropped one diagonal pair of two, passing another whose edges were bent)
         self.pair_edge_deg = pair_edge_deg
         # A corner is grasped at its vertex, not params.inset_px inside: the cloth a gripper holds lies around the
         # grasp point, and a corner tip left beyond it folds over on the fling's final drag (benchmarks/fling.py,

@@ -52,6 +52,9 @@ def test_per_garment_policy_and_threshold():
         with pytest.raises(ValueError, match="unfold_kinds must be a non-empty list of distinct kinds from raised, edge"):
             _policy("towel", unfold_kinds=bad)
     assert _policy("towel", corner_fling_below=0.92).policy.corner_fling_below == 0.92
+    assert towel.policy.pair_edge_deg is None and _policy("towel", corner_pair_edge_deg=20).policy.pair_edge_deg == 20
+    with pytest.raises(ValueError, match=r"corner_pair_edge_deg must be an angle in \(0, 90\) degrees"):
+        _policy("towel", corner_pair_edge_deg=95)
     with pytest.raises(ValueError, match=r"corner_fling_below must be a coverage in \[0, 1\]"):
         _policy("towel", corner_fling_below=1.5)
     assert _policy("towel", done_gap_px=9).policy.done_gap_px == 9 and towel.policy.done_gap_px is None
