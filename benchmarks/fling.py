@@ -1,6 +1,7 @@
 """How flat one fling lands a crumpled garment: coverage, and how far the landed garment is from lying flat.
 
     python benchmarks/fling.py [--garment towel] [--seeds 10] [--first-seed 0] [--flings 1] [--grasp oracle|heuristic]
+        [--sim NAME=VALUE ...]
         [--fling-param NAME=VALUE ...] [--policy-param NAME=VALUE ...] [--seed-list S,S,...] [--images DIR]
 
 Each seed crumples the garment (``world.reset_scene(seed)``, as an episode starts), then flings it once (``--flings
@@ -212,7 +213,7 @@ def candidates(world, garment: str, grasp: str, policy_kw: dict | None = None) -
 
 
 def run_one(garment: str, seed: int, params, motion, grasp: str = "oracle",
-            policy_kw: dict | None = None, flings: int = 1) -> tuple[dict, np.ndarray | None]:
+            policy_kw: dict | None = None, flings: int = 1, sim: dict | None = None) -> tuple[dict, np.ndarray | None]:
     """The crumpled start of ``seed`` flung ``flings`` times (the arms home and the cloth at rest between), each on
     the current image; the row is the last fling's (its grasps, the coverage before and after it, the landing)."""
     from executive.bench.episode import SETTLE_S, retract
@@ -221,7 +222,7 @@ def run_one(garment: str, seed: int, params, motion, grasp: str = "oracle",
     from world.errors import WorldError
     from world.sim import make_sim_world
 
-    world = make_sim_world(garment, seed=seed)
+    world = make_sim_world(garment, seed=seed, **(sim or {}))
     try:
         world.reset_scene(seed)
         ctx = SkillContext(robot=world.robot, motion=motion, rng=np.random.default_rng(seed), world=world,
@@ -264,6 +265,8 @@ def main() -> int:
                     help="a keyword argument of the heuristic policy (--grasp heuristic), as run's --policy-param")
     ap.add_argument("--seed-list", default="", metavar="S,S,...", help="these seeds instead of --first-seed/--seeds")
     ap.add_argument("--images", type=Path, default=None, help="write each landed garment's image here")
+    ap.add_argument("--sim", action="append", default=[], metavar="NAME=VALUE",
+                    help="a world.sim.params.SimParams field (e.g. stack_grasp_height_m=0)")
     args = ap.parse_args()
     from world.garments import GARMENTS
 
@@ -277,6 +280,11 @@ def main() -> int:
     if args.policy_param and args.grasp != "heuristic":
         raise SystemExit("error: --policy-param is for --grasp heuristic")
     policy_kw = policy_kwargs(args.policy_param)
+    from benchmarks.flat_fold import overrides
+    from world.sim.params import SimParams
+
+    sim = {k: v for k, v in dataclasses.asdict(overrides(SimParams, args.sim, "--sim")).items()
+           if v != getattr(SimParams(), k)}
     try:
         seeds = [int(v) for v in args.seed_list.split(",")] if args.seed_list else \
             list(range(args.first_seed, args.first_seed + args.seeds))
@@ -294,7 +302,7 @@ def main() -> int:
           f"{'robot s':>7} {'wall s':>6} {'seen':>5} {'tIoU':>5} {'gap px':>6}  flat")
     rows = []
     for seed in seeds:
-        r, gray = run_one(args.garment, seed, params, motion, args.grasp, policy_kw, args.flings)
+        r, gray = run_one(args.garment, seed, params, motion, args.grasp, policy_kw, args.flings, sim)
         rows.append(r)
         if r.get("error"):
             print(f"{seed:4d}  not judged: {r['error']}", flush=True)
@@ -321,7 +329,7 @@ def main() -> int:
                       "outline_gap_px_median": med("outline_gap_px"),
                       "robot_s_median": med("robot_s"),
                       "wall_s_median": med("wall_s"), "params": args.fling_param,
-                      "policy_params": args.policy_param}))
+                      "policy_params": args.policy_param, "sim": args.sim}))
     return 0
 
 

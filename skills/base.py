@@ -171,7 +171,7 @@ class Skill(abc.ABC):
                     result.details.setdefault("early_stops", []).append(s.label)
                     steps = plan.steps = self._replan(plan, steps, i, ctx, result)
             elif isinstance(s, GripperStep):
-                held = robot.set_gripper(s.arm, s.closed)
+                held = robot.set_gripper(s.arm, s.closed, all_layers=s.all_layers)
                 ph["gripper"] += robot.now() - t
                 if s.closed and s.require_hold and not held:
                     raise SkillFailure(Reason.GRASP_FAILED, f"{s.arm} gripper closed on nothing ({s.label})",

@@ -33,6 +33,9 @@ class GraspParams:
     approach_speed: Speed = FULL_SPEED  # to the approach pose
     grasp_speed: Speed = HALF_SPEED  # tilt and push-in waypoints
     close_wait_s: float = 0.0  # settle after closing (pick-and-place 0.4 s, final fling 0.2 s)
+    # the grasp takes every layer of a garment lying folded flat (fold, move: their grasps slide under a folded
+    # edge and carry it whole), not only the top layer (fling, pick-and-place, drag: smoothing acts on one layer)
+    all_layers: bool = False
 
     @property
     def total_tilt_rad(self) -> float:
@@ -41,9 +44,11 @@ class GraspParams:
 
 PAPER_GRASP = GraspParams(first_tilt_rad=0.06, push_tilt_rad=np.deg2rad(8.0) - 0.06, push_in_m=0.01)
 DRAG_GRASP = GraspParams(first_height_m=0.004, bunched_depth_offset_m=0.0)  # drag and move: no depth offset
+MOVE_GRASP = replace(DRAG_GRASP, all_layers=True)  # a move carries a folded garment whole (the long fold's move)
 PLACE_GRASP = GraspParams(approach_height_m=0.06, first_height_m=0.002, bunched_depth_offset_m=0.008,
-                          close_wait_s=0.4)  # the bimanual fold (pick_and_place)
-HOLD_PICK_GRASP = replace(PLACE_GRASP, approach_height_m=0.04, first_height_m=0.003, push_tilt_rad=0.12)
+                          close_wait_s=0.4, all_layers=True)  # the bimanual fold (pick_and_place)
+HOLD_PICK_GRASP = replace(PLACE_GRASP, approach_height_m=0.04, first_height_m=0.003, push_tilt_rad=0.12,
+                          all_layers=False)
 
 
 def gripper_yaw(push_yaw: float) -> tuple[float, float]:

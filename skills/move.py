@@ -22,7 +22,7 @@ from skills.arms import assign_to_arm, require_in_workspace
 from skills.base import Skill, SkillContext
 from skills.drag import carry
 from skills.geometry import as_planar, PlanarPose, top_down
-from skills.grasp import DRAG_GRASP, GraspParams, grasp_waypoints, held_place
+from skills.grasp import MOVE_GRASP, GraspParams, grasp_waypoints, held_place
 from skills.types import FULL_SPEED, MotionPlan, Speed
 
 
@@ -56,7 +56,7 @@ class MoveAction:
 
 @dataclass(frozen=True)
 class MoveParams:
-    grasp: GraspParams = DRAG_GRASP
+    grasp: GraspParams = MOVE_GRASP
     carry_height_m: float = 0.02
     place_min_z_m: float = 0.047  # reference clamps move places to z >= 0.047
     speed: Speed = FULL_SPEED

@@ -160,8 +160,9 @@ class PlanBuilder:
             raise SkillFailure(Reason.UNREACHABLE, f"{label}: the motion backend plans no joint paths around obstacles")
         return self._joint_step(plan_around, label, q_goal, speed)
 
-    def gripper(self, arm: str, closed: bool, require_hold: bool = False, label: str = "") -> None:
-        self.plan.steps.append(GripperStep(arm, closed, require_hold, label))
+    def gripper(self, arm: str, closed: bool, require_hold: bool = False, label: str = "",
+                all_layers: bool = False) -> None:
+        self.plan.steps.append(GripperStep(arm, closed, require_hold, label, all_layers))
 
     def check_hold(self, *arms: str, label: str = "") -> None:
         self.plan.steps.append(CheckHoldStep(tuple(arms), label))
@@ -185,7 +186,7 @@ class PlanBuilder:
         for arm, g in grasps.items():  # recorded once the grasp planned (a rejected variant leaves no pose behind)
             self.plan.grasp_poses.setdefault(arm, []).append(g.push)
         for arm in grasps:
-            self.gripper(arm, True, require_hold=True, label=label)
+            self.gripper(arm, True, require_hold=True, label=label, all_layers=p.all_layers)
         self.wait(p.close_wait_s, "after closing")
 
 

@@ -165,7 +165,7 @@ class FakeRobot(Robot):
         self.t += traj.duration_s
         return ExecutionResult(True, "", traj.duration_s, self.q.copy())
 
-    def set_gripper(self, arm: str, closed: bool) -> bool:
+    def set_gripper(self, arm: str, closed: bool, all_layers: bool = False) -> bool:
         self.t += 0.3
         s = slice(0, 3) if arm == "left" else slice(7, 10)
         self.held[arm] = bool(closed and self.cloth_at(self.q[s]))

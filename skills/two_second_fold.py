@@ -112,7 +112,7 @@ class TwoSecondFold(Skill):
         b.gripper("left", False, label="lay p1")
         b.move("2s: regrasp both layers", FULL_SPEED, free_space=True,
                left=_inside_x(tool(regrasp, x=p.regrasp_close_offset_m, b=p.regrasp_close_pitch_rad)))
-        b.gripper("left", True, require_hold=True, label="regrasp")
+        b.gripper("left", True, require_hold=True, label="regrasp", all_layers=True)
         b.wait(p.regrasp_wait_s)
         d = float(np.linalg.norm(action.p1.xy - mid))
         yl, yr = d / 2 - p.hang_half_width_inset_m + 0.0, -(d / 2 - p.hang_half_width_inset_m)

@@ -76,6 +76,7 @@ class GripperStep:
     closed: bool
     require_hold: bool = False  # closing must end with the gripper holding cloth, else grasp_failed
     label: str = ""
+    all_layers: bool = False  # a grasp meant to take every layer of a folded stack (Robot.set_gripper)
 
 
 @dataclass(frozen=True, eq=False)

@@ -20,7 +20,9 @@ class Robot(abc.ABC):
     - ``execute`` runs a *limit-checked* :class:`JointTrajectory` (``traj.is_checked``) for both arms and blocks until it
       ends or fails; an unchecked trajectory is refused with ``ExecutionResult(ok=False, reason="refused")`` and nothing
       moves. The trajectory must start within 1e-3 rad of ``joint_positions()``.
-    - ``set_gripper(arm, closed)`` closes or opens one gripper and blocks until it has settled.
+    - ``set_gripper(arm, closed, all_layers=False)`` closes or opens one gripper and blocks until it has settled;
+      ``all_layers``: the grasp means to take every layer of a garment lying folded flat (a fold's or a move's
+      grasp under a folded edge), not only the top one (a simulator's grasp model reads it; hardware ignores it).
     - ``holding(arm)`` tells whether that gripper holds something (cloth) now.
     - ``tension()`` is the pull in newtons between the two grippers along the hand-hand axis while both hold the cloth
       (0.0 otherwise); the fling's stretch phase reads it.
@@ -45,8 +47,8 @@ class Robot(abc.ABC):
         """Run ``traj``. With ``stop_on_tension_n``, stop early (at rest) once ``tension()`` exceeds it."""
 
     @abc.abstractmethod
-    def set_gripper(self, arm: str, closed: bool) -> bool:
-        """Close/open; returns ``holding(arm)`` afterwards."""
+    def set_gripper(self, arm: str, closed: bool, all_layers: bool = False) -> bool:
+        """Close/open; returns ``holding(arm)`` afterwards. ``all_layers``: see the class docstring."""
 
     @abc.abstractmethod
     def holding(self, arm: str) -> bool: ...

@@ -249,7 +249,7 @@ class MockRobot(Robot):
         self._t += dt
         return ExecutionResult(True, "", dt, self._q.copy(), {"stopped_on_tension": stopped})
 
-    def set_gripper(self, arm: str, closed: bool) -> bool:
+    def set_gripper(self, arm: str, closed: bool, all_layers: bool = False) -> bool:
         self._need()
         if arm not in ARMS:
             raise InvalidParameterError("arm", arm, f"one of {ARMS}")

@@ -58,12 +58,12 @@ class SimRobot(Robot):
         """Arms still; the cloth settles (or sleeps: frozen steps cost nothing)."""
         self._run_steps(int(round(max(0.0, duration_s) / self.scene.dt_s)))
 
-    def set_gripper(self, arm: str, closed: bool) -> bool:
+    def set_gripper(self, arm: str, closed: bool, all_layers: bool = False) -> bool:
         self._check_arm(arm)
         half = int(round(0.5 * self.scene.params.gripper_actuation_s / self.scene.dt_s))
         self._run_steps(half)
         if closed:
-            self.scene.close_gripper(arm)
+            self.scene.close_gripper(arm, all_layers=all_layers)
         else:
             self.scene.open_gripper(arm)
         self._run_steps(half)

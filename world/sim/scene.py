@@ -182,14 +182,17 @@ class Scene:
             self.step({a: (starts[a] + s * (np.asarray(g, float) - starts[a]), orn) for a, g in goals.items()})
 
     # -- grasping --------------------------------------------------------------------------------------------
-    def close_gripper(self, arm: str, pose: tuple[np.ndarray, tuple] | None = None) -> int:
-        """Anchor what lies between the fingertips at the TCP (or at ``pose``, for scripted gripper bodies)."""
+    def close_gripper(self, arm: str, pose: tuple[np.ndarray, tuple] | None = None, all_layers: bool = False) -> int:
+        """Anchor what lies between the fingertips at the TCP (or at ``pose``, for scripted gripper bodies): one layer,
+        or with ``all_layers`` every layer of a flat folded stack (``SimParams.stack_grasp_height_m``), as fingers
+        pushed under a folded edge take it; only a fold's or a move's grasp asks for that (a crumpled pile can lie
+        flat within the stack height locally, and a fling by the layers of a crumple cannot spread it)."""
         g = self.grippers[arm]
         pos, orn = self.tcp_pose(arm) if pose is None else pose
         g.pos, g.orn = np.asarray(pos, dtype=float), tuple(orn)
         p.resetBasePositionAndOrientation(g.body, g.pos.tolist(), list(g.orn), physicsClientId=self.cid)
         n = g.close(self.cloth, self.positions(), self.params.grasp_radius_m, self.params.single_layer_factor,
-                    self.params.stack_grasp_height_m)
+                    self.params.stack_grasp_height_m if all_layers else 0.0)
         if n and self.frozen:
             self.unfreeze()
         self.set_fingers(arm, 0.002 if n else 0.0)

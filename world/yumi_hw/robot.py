@@ -207,7 +207,7 @@ class YumiRobot(Robot):
             self.on_cycle(cycle, t_s, q_cmd)
 
     # -- grippers -------------------------------------------------------------------------------------------------
-    def set_gripper(self, arm: str, closed: bool) -> bool:
+    def set_gripper(self, arm: str, closed: bool, all_layers: bool = False) -> bool:  # the fingers take what they take
         if arm not in ARMS:
             raise UnknownNameError("arm", arm, ARMS)
         if self.fault is not None:
