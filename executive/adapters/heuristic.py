@@ -73,7 +73,7 @@ class HeuristicPolicy(ModelPolicy):
                  use_reachability: bool = True, use_template: bool = True, recentre: bool = True,
                  corner_flings: bool = True, corner_inset_px: float = 0.0, corner_unfolds: bool = True,
                  done_gap_px: float | None = None, unfold_kinds: list | tuple | None = None,
-                 corner_fling_below: float = 0.92, corner_pair_edge_deg: float | None = None):
+                 corner_fling_below: float = 0.8, corner_pair_edge_deg: float | None = None):
         super().__init__(None)
         for name, v in (("done_coverage", done_coverage), ("fling_below", fling_below),
                         ("corner_fling_below", corner_fling_below)):
@@ -93,9 +93,9 @@ class HeuristicPolicy(ModelPolicy):
 
         # the unfolds' picks in the order tried (models.heuristic_template.UNFOLD_KINDS)
         self.unfold_kinds = check_unfold_kinds(UNFOLD_KINDS if unfold_kinds is None else unfold_kinds)
-        # towel: a corner fling first, not a pull, below this coverage; 0.92 (the towel's done) since the thirteenth
-        # session: pulls of a spread towel (0.80-0.92) gained +0.014 coverage at the median and lost in a quarter of
-        # them, and towels pulled there again and again until the horizon (docs/evaluation.md)
+        # towel: a corner fling first, not a pull, below this coverage. 0.92 (the towel's done) was tried in the
+        # thirteenth session: pulls of a spread towel (0.80-0.92) gain +0.014 coverage at the median, but flings
+        # there also threw towels at 0.80-0.85 back to 0.5 (docs/evaluation.md), so 0.8 stays
         self.corner_fling_below = corner_fling_below
         if corner_pair_edge_deg is not None and (isinstance(corner_pair_edge_deg, bool) or not isinstance(
                 corner_pair_edge_deg, (int, float)) or not 0.0 < corner_pair_edge_deg < 90.0):
