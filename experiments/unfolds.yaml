@@ -3,9 +3,9 @@
 # In the shipped runs a pick-and-place of a towel at coverage 0.80-0.92 gained +0.014 coverage at the median (276
 # pick-and-places over the eleventh and twelfth sessions' towel runs, 24 % of them lost coverage), and 14 of 30
 # towels ran out of the horizon. The template unfold's picks are now tried raised flap first
-# (models.heuristic_template.UNFOLD_KINDS); the mirrored far end first was the default before. A corner fling before
-# a pull up to coverage 0.92 is the default since (corner_fling_below); these cells name their settings. Run at
-# commit 33334fc (seeds 30-59) and 4788d84 (--seed 0), before the smoothing grasps took one layer only.
+# (models.heuristic_template.UNFOLD_KINDS); the mirrored far end first was the default before. The cells name their
+# corner_fling_below (0.8 stays the default). Run at commit 33334fc (seeds 30-59) and 4788d84 (--seed 0), before the
+# smoothing grasps took one layer only (4600b0c).
 name: unfolds
 doc: The towel's template unfolds, raised flap first vs mirrored end first; a corner fling before a pull up to 0.92.
 backend: sim
