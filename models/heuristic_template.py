@@ -167,7 +167,8 @@ def plan_unfold(mask: np.ndarray, part: np.ndarray, inset_px: float = 3.0, kind:
         zv, zu = np.nonzero(zone)
         if len(zu) == 0:
             return None
-        pick = np.array([zu[int(np.argmax(h[zv, zu]))], zv[int(np.argmax(h[zv, zu]))]], float)
+        top = int(np.argmax(h[zv, zu]))
+        pick = np.array([zu[top], zv[top]], float)
     else:
         crease = np.stack([ru, rv], axis=1).astype(float)
         c0 = crease.mean(axis=0)
@@ -241,7 +242,6 @@ class TemplateSmoothingPolicy:
         from models.heuristic import HeuristicSmoothingPolicy
 
         self.unfold_kinds = check_unfold_kinds(unfold_kinds)
-
         self.base = HeuristicSmoothingPolicy(params)
         self.params, self.template, self.min_missing_px = params, np.asarray(template, bool), min_missing_px
         self.fling_template, self.min_fling_iou, self.min_fling_spread = fling_template, min_fling_iou, min_fling_spread
