@@ -1,20 +1,15 @@
 """benchmarks/unfold.py: one-line errors for bad flags, the ground-truth fold-over really folds a corner, and (slow)
 the policy's unfold lays a folded corner back nearer its place."""
 
-import importlib.util
+import importlib
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 
 def _bench():
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "unfold.py"
-    spec = importlib.util.spec_from_file_location("bench_unfold", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return importlib.import_module("benchmarks.unfold")  # the repository root is on the path (pyproject: pythonpath)
 
 
 @pytest.mark.parametrize("argv, words", [
