@@ -130,8 +130,8 @@ def right_angle_pairs(corners: list[Corner], min_dist_px: float = 30.0,
 
     With ``edge_deg``, only pairs that look like the two ends of one garment edge: the line from each corner to the
     other runs within ``edge_deg`` of one of that corner's own sides (:func:`edge_aligned`). Two right-angle corners
-    of a towel are as often diagonal as adjacent, and a fling by the diagonal cannot spread it (episodes of the
-    twelfth session: the towels that never smoothed were flung by diagonal corner pairs again and again)."""
+    of a towel can be diagonal as well as adjacent, and a fling by the diagonal cannot spread it (traced in two of
+    the twelfth session's towels that never smoothed, seeds 31 and 36: two of their five flings at two corners)."""
     pairs = [(a, b) for i, a in enumerate(corners) for b in corners[i + 1:]
              if float(np.hypot(a.uv[0] - b.uv[0], a.uv[1] - b.uv[1])) >= min_dist_px
              and (edge_deg is None or edge_aligned(a, b, edge_deg))]
@@ -207,14 +207,12 @@ class CornerFlingPolicy:
                  done_gap_px: float | None = None, max_shape_fixes: int = 2, unfold_kinds: tuple[str, ...] | None = None,
                  pair_edge_deg: float | None = None):
         from models.heuristic import HeuristicSmoothingPolicy
-        from models.heuristic_template import TemplateSmoothingPolicy
+        from models.heuristic_template import UNFOLD_KINDS, TemplateSmoothingPolicy
 
         # unfolds: the pick-and-places of a spread towel lay back what the rigidly placed template shows missing (a
         # corner folded over: models.heuristic_template.plan_unfold), before the plain rule's pull of the most
         # folded-in side; flings are the same either way
         self.unfolds = unfolds
-        from models.heuristic_template import UNFOLD_KINDS
-
         self.unfold_kinds = UNFOLD_KINDS if unfold_kinds is None else unfold_kinds
         self.base = TemplateSmoothingPolicy(params, template, unfold_kinds=self.unfold_kinds) if unfolds \
             else HeuristicSmoothingPolicy(params)
