@@ -37,3 +37,12 @@ cells:
     garment: towel
     policy: heuristic
     policy_params: {unfold_kinds: [mirror, edge], corner_fling_below: 0.8}
+  # with the one-layer smoothing grasps (911f618 on): corner flings of a half-spread towel (0.6-0.8) often threw it
+  # back (0.74 -> 0.49 in four of the shipped run's towels); pulls there instead
+  - name: heuristic-towel-cornerfling060
+    method: Heuristic (image only), shipped, corner flings only below coverage 0.6
+    approach: Instruction
+    tree: trees/instruction_fold.yaml
+    garment: towel
+    policy: heuristic
+    policy_params: {corner_fling_below: 0.6}
