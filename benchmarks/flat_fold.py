@@ -64,6 +64,16 @@ def overrides(cls, pairs: list[str], flag: str):
     return out
 
 
+def sim_overrides(pairs: list[str]) -> dict:
+    """``--sim NAME=VALUE`` pairs as ``make_sim_world`` keywords: only the fields that differ from ``SimParams()``
+    (checked by ``overrides``, one line naming the flag on a bad name or value)."""
+    from world.sim.params import SimParams
+
+    default = SimParams()
+    return {k: v for k, v in dataclasses.asdict(overrides(SimParams, pairs, "--sim")).items()
+            if v != getattr(default, k)}
+
+
 def _kind(v) -> str:
     """What a field's value is, for the override check ('' when anything goes, e.g. a None default)."""
     if isinstance(v, bool):
@@ -136,10 +146,7 @@ def main() -> int:
 
     params = dataclasses.replace(overrides(InstructionFoldParams, args.param, "--param"),
                                  fold=overrides(FoldParams, args.fold_param, "--fold-param"))
-    from world.sim.params import SimParams
-
-    sim = dataclasses.asdict(overrides(SimParams, args.sim, "--sim"))
-    sim = {k: v for k, v in sim.items() if v != getattr(SimParams(), k)}
+    sim = sim_overrides(args.sim)
     ranges = {}
     for key, lo, hi in args.range:
         if key not in RANGES:

@@ -36,6 +36,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import statistics
 import sys
 import time
@@ -280,11 +281,9 @@ def main() -> int:
     if args.policy_param and args.grasp != "heuristic":
         raise SystemExit("error: --policy-param is for --grasp heuristic")
     policy_kw = policy_kwargs(args.policy_param)
-    from benchmarks.flat_fold import overrides
-    from world.sim.params import SimParams
+    from benchmarks.flat_fold import sim_overrides
 
-    sim = {k: v for k, v in dataclasses.asdict(overrides(SimParams, args.sim, "--sim")).items()
-           if v != getattr(SimParams(), k)}
+    sim = sim_overrides(args.sim)
     try:
         seeds = [int(v) for v in args.seed_list.split(",")] if args.seed_list else \
             list(range(args.first_seed, args.first_seed + args.seeds))
@@ -322,7 +321,8 @@ def main() -> int:
                       "grasp": args.grasp, "flings": args.flings, "flat": sum(r["flat"] for r in judged),
                       "at_keypoints": sum(r["grasp_miss_m"] <= AT_KEYPOINT_M for r in judged),
                       # pairs of keypoints held, by their rest-shape span (the towel: edges 0.30 / 0.50, diagonal 0.58)
-                      "pair_spans_m": sorted(round(r["pair_span_m"], 2) for r in judged if r["pair_span_m"] == r["pair_span_m"]),
+                      "pair_spans_m": sorted(round(r["pair_span_m"], 2) for r in judged
+                                             if not math.isnan(r["pair_span_m"])),
                       "coverage_median": med("coverage"),
                       "iou_median": med("iou"), "keypoint_err_m_median": med("keypoint_err_max_m"),
                       "height_m_median": med("height_max_m"), "template_iou_median": med("template_iou"),
