@@ -2,8 +2,9 @@
 
 pybullet_cloth.md §4: the gripper is a mass-0 multibody without a collision shape that follows the TCP; closing
 anchors the nodes within ``grasp_radius_m`` of the TCP that also lie within ``single_layer_factor * radius`` of the
-closest node in the *rest* shape (one cloth layer, never several folds of a pile) -- except in a flat folded stack,
-where every layer between the fingers is taken; opening removes the anchors.
+closest node in the *rest* shape (one cloth layer, never several folds of a pile) -- except, for a grasp that asks
+for every layer (a fold's, a move's), in a flat folded stack, where every layer between the fingers is taken;
+opening removes the anchors.
 §5: the pull on an anchored set is the sum of the spring forces of the mesh edges that cross its boundary.
 """
 

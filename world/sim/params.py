@@ -18,8 +18,9 @@ class SimParams:
     collision_margin_m: float = 0.005  # rest height above the mattress = margin; folded-layer gap ~2x margin
     grasp_radius_m: float = 0.03  # nodes within this distance of the TCP are anchored (3-4 nodes at 2.5 cm spacing)
     single_layer_factor: float = 1.5  # keep nodes within factor*radius of the seed in the *rest* shape (one layer)
-    # ... unless the grasped nodes lie in a flat stack (height spread below this): then every layer between the
-    # fingers (a folded garment's second fold must carry both layers of the first); 0 = always one layer
+    # ... unless the grasp asks for every layer (Robot.set_gripper all_layers: a fold's, a move's) and the grasped
+    # nodes lie in a flat stack (height spread below this): then every layer between the fingers (a folded
+    # garment's second fold must carry both layers of the first); 0 = always one layer
     stack_grasp_height_m: float = 0.02
     gripper_actuation_s: float = 0.3  # robot time to close/open a gripper (reference: sleep 0.3 s, close, ...)
     freeze_at_rest: bool = True  # skip physics while the cloth rests and nothing holds it (the big speed-up)
