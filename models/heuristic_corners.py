@@ -23,6 +23,13 @@ import numpy as np
 from models.action import Action, Primitive
 
 
+# right_angle_pairs' ranking: the ends of one edge leave each corner within this angle of one of its sides (a 0.50 x
+# 0.30 m rectangle's diagonal leaves them 31 and 59 deg off), and a short edge is at most this times the flat short side
+PAIR_RANK_EDGE_DEG = 20.0
+SHORT_EDGE_TOL = 1.2
+PAIR_KINDS = ("short", "long", "other")
+
+
 @dataclass(frozen=True)
 class CornerPair:
     """Two corners (net pixels, (u, v)) at the ends of one straight mask side of ``length_px``."""
@@ -125,17 +132,41 @@ def right_angle_corners(mask: np.ndarray, height_m: np.ndarray, angle_tol_deg: f
 
 
 def right_angle_pairs(corners: list[Corner], min_dist_px: float = 30.0,
-                      edge_deg: float | None = None) -> list[tuple[Corner, Corner]]:
-    """Pairs of ``corners`` at least ``min_dist_px`` apart (two grippers need room), the straightest pair first.
+                      edge_deg: float | None = None, short_px: float | None = None,
+                      rank_edge_deg: float = PAIR_RANK_EDGE_DEG,
+                      short_tol: float = SHORT_EDGE_TOL) -> list[tuple[Corner, Corner]]:
+    """Pairs of ``corners`` at least ``min_dist_px`` apart (two grippers need room), the best first.
+
+    With ``short_px`` (the flat garment's short side in pixels) the pairs are ranked by :func:`pair_kind`: the two
+    ends of a short edge first, then of a longer edge, then the rest (a diagonal, or an edge bent out of line); the
+    straightest corners first within each. Flung from flat, the towel held by a short edge's corners lands spread
+    and centred (coverage 0.95-0.96, both flat), by a long edge's at 0.70-0.84 (none flat), by a diagonal at
+    0.39-0.54 (docs/evaluation.md, fourteenth session). Without it, the straightest pair first.
 
     With ``edge_deg``, only pairs that look like the two ends of one garment edge: the line from each corner to the
-    other runs within ``edge_deg`` of one of that corner's own sides (:func:`edge_aligned`). Two right-angle corners
-    of a towel can be diagonal as well as adjacent, and a fling by the diagonal cannot spread it (traced in two of
-    the twelfth session's towels that never smoothed, seeds 31 and 36: two of their five flings at two corners)."""
+    other runs within ``edge_deg`` of one of that corner's own sides (:func:`edge_aligned`)."""
     pairs = [(a, b) for i, a in enumerate(corners) for b in corners[i + 1:]
              if float(np.hypot(a.uv[0] - b.uv[0], a.uv[1] - b.uv[1])) >= min_dist_px
              and (edge_deg is None or edge_aligned(a, b, edge_deg))]
-    return sorted(pairs, key=lambda ab: abs(ab[0].angle_deg - 90.0) + abs(ab[1].angle_deg - 90.0))
+
+    def key(ab):
+        straight = abs(ab[0].angle_deg - 90.0) + abs(ab[1].angle_deg - 90.0)
+        if short_px is None:
+            return (0, straight)
+        return (PAIR_KINDS.index(pair_kind(*ab, short_px, rank_edge_deg, short_tol)), straight)
+
+    return sorted(pairs, key=key)
+
+
+def pair_kind(a: Corner, b: Corner, short_px: float, edge_deg: float = PAIR_RANK_EDGE_DEG,
+              short_tol: float = SHORT_EDGE_TOL) -> str:
+    """What two corners look like: ``"short"`` (the ends of one edge no longer than ``short_tol`` x the flat short
+    side ``short_px``), ``"long"`` (one edge, longer) or ``"other"`` (not one straight edge: a diagonal, or an edge
+    bent out of line by ``edge_deg`` or more at either end)."""
+    if not edge_aligned(a, b, edge_deg):
+        return "other"
+    chord = float(np.hypot(a.uv[0] - b.uv[0], a.uv[1] - b.uv[1]))
+    return "short" if chord <= short_tol * short_px else "long"
 
 
 def edge_aligned(a: Corner, b: Corner, tol_deg: float) -> bool:
@@ -205,7 +236,7 @@ class CornerFlingPolicy:
     def __init__(self, params, template: np.ndarray, length_tol: float = 0.12, corner_fling_below: float = 0.8,
                  right_angles: bool = True, corner_inset_px: float = 0.0, unfolds: bool = False,
                  done_gap_px: float | None = None, max_shape_fixes: int = 2, unfold_kinds: tuple[str, ...] | None = None,
-                 pair_edge_deg: float | None = None):
+                 pair_edge_deg: float | None = None, short_edges_first: bool = True):
         from models.heuristic import HeuristicSmoothingPolicy
         from models.heuristic_template import UNFOLD_KINDS, TemplateSmoothingPolicy
 
@@ -227,6 +258,9 @@ class CornerFlingPolicy:
         # on the second fling of 19 crumpled towels, benchmarks/fling.py --flings 2, 20 deg left the median landing
         # at 0.566 and dropped one diagonal pair of two, passing another whose edges were bent)
         self.pair_edge_deg = pair_edge_deg
+        # the corner pairs of a short edge first, then a long edge's, then the rest (right_angle_pairs' ranking; the
+        # template-length sides likewise, short sides first): held by a short edge a towel lands spread and centred
+        self.short_edges_first = short_edges_first
         # A corner is grasped at its vertex, not params.inset_px inside: the cloth a gripper holds lies around the
         # grasp point, and a corner tip left beyond it folds over on the fling's final drag (benchmarks/fling.py,
         # seeds whose grasps met two corners: worst corner 4.5-6.8 cm at 0 px vs 7.9-14.4 cm at 4 px).
@@ -285,43 +319,50 @@ class CornerFlingPolicy:
     def corner_flings(self, seg, reach=None, score: float = 1.0, obs=None) -> tuple[list[Action], int, int]:
         """The corner flings of the segmented garment whose grasps are reachable, and how many were left out as
         unreachable: first the pairs of right-angle corners lying flat (:func:`right_angle_corners`, when ``obs``
-        gives the depth), each grasped along its bisector; then the ends of straight sides as long as a template
-        side (:func:`corner_pairs`), pushed towards the centroid. The third number: how many of the reachable flings
-        are right-angle pairs."""
+        gives the depth), each grasped at its vertex pushed along its bisector; then the ends of straight sides as
+        long as a template side (:func:`corner_pairs`), pushed towards the centroid; then, when no two right-angle
+        corners make an edge, one corner and the far end of its edge (:func:`edge_partner`). With
+        ``short_edges_first``, right-angle pairs that are no one edge (a diagonal) come last, after all those. The
+        third number: how many of the reachable flings, from the first on, are right-angle pairs."""
         from models.heuristic import _arms, _pose, _reachable
         from models.policy import full_masks
 
         H, W = seg.mask.shape
         reach = full_masks(1, H, W) if reach is None else np.asarray(reach)
         c = np.asarray(seg.centroid, float)
-        grasps = []  # (point, push direction) pairs
+        edges, others, sides, partners = [], [], [], []  # (a, push a, b, push b, inset at b)
+        found = []
         if obs is not None and self.right_angles:
             from perception.segmentation import height_above_mattress
 
             height = height_above_mattress(obs.depth_m, obs.intrinsics, obs.T_world_camera)
-            for a, b in right_angle_pairs(right_angle_corners(seg.mask, height), edge_deg=self.pair_edge_deg):
+            found = right_angle_corners(seg.mask, height)
+            short_px = self.sides_px[0] if self.short_edges_first else None
+            for a, b in right_angle_pairs(found, edge_deg=self.pair_edge_deg, short_px=short_px):
+                last = short_px is not None and pair_kind(a, b, short_px) == "other"
                 for ta, tb in PUSH_TURNS_DEG:  # the push need not be the bisector: any way into the corner holds it
-                    grasps.append(((np.asarray(a.uv), _turned(a.inward, ta)), (np.asarray(b.uv), _turned(b.inward, tb))))
-        n_right = len(grasps)
-        for pair in corner_pairs(seg.mask, self.sides_px, self.length_tol):
+                    (others if last else edges).append((np.asarray(a.uv), _turned(a.inward, ta), np.asarray(b.uv),
+                                                        _turned(b.inward, tb), self.corner_inset_px))
+        pairs = corner_pairs(seg.mask, self.sides_px, self.length_tol)
+        if self.short_edges_first:  # stable: the best match first among each side's
+            pairs.sort(key=lambda p: int(abs(p.length_px / self.sides_px[0] - 1.0) > self.length_tol))
+        for pair in pairs:
             a, b = np.asarray(pair.a), np.asarray(pair.b)
-            grasps.append(((a, c - a), (b, c - b)))
-        n_edge = 0
-        if obs is not None and self.right_angles and n_right == 0:  # one corner: fling it by the edge it starts
-            for corner in right_angle_corners(seg.mask, height)[:2]:
+            sides.append((a, c - a, b, c - b, self.corner_inset_px))
+        if not edges:  # no two corners make an edge: fling a corner by the edge it starts
+            for corner in found[:2]:
                 e = edge_partner(seg.mask, corner, self.sides_px[0])
-                if e is not None:
-                    grasps.append(((np.asarray(corner.uv), np.asarray(corner.inward)), (e, c - e)))
-                    n_edge += 1
-        corners, unreachable, right = [], 0, 0
-        n_corner_pairs = len(grasps) - n_edge
-        for i, ((a, da), (b, db)) in enumerate(grasps):
-            inset_b = self.corner_inset_px if i < n_corner_pairs else self.params.inset_px  # an edge's end: no corner
-            p1, p2 = _pose(a, da, self.corner_inset_px), _pose(b, db, inset_b)
-            act = Action(Primitive.FLING, p1, p2, score, _arms(p1, p2))
-            if all(_reachable(reach, p, arm) for p, arm in zip((p1, p2), act.arms)):
-                corners.append(act)
-                right += i < n_right
-            else:
-                unreachable += 1
+                if e is not None:  # the edge's far end is no corner: grasped inside, as the plain heuristic's
+                    partners.append((np.asarray(corner.uv), np.asarray(corner.inward), e, c - e, self.params.inset_px))
+        corners, unreachable, right, leading = [], 0, 0, True
+        for group, is_right in ((edges, True), (sides, False), (partners, False), (others, True)):
+            for a, da, b, db, inset_b in group:
+                p1, p2 = _pose(a, da, self.corner_inset_px), _pose(b, db, inset_b)
+                act = Action(Primitive.FLING, p1, p2, score, _arms(p1, p2))
+                if all(_reachable(reach, p, arm) for p, arm in zip((p1, p2), act.arms)):
+                    corners.append(act)
+                    leading = leading and is_right
+                    right += leading
+                else:
+                    unreachable += 1
         return corners, unreachable, right

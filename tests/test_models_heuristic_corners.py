@@ -171,6 +171,35 @@ def test_edge_pairs_leave_out_the_diagonals(angle):
     assert len(right_angle_pairs(corners, edge_deg=35.0)) == 6  # the diagonal leaves each corner 31 / 59 deg off
 
 
+@pytest.mark.parametrize("angle", [0.0, 23.0, -40.0])
+def test_short_edge_pairs_come_first_then_long_edges_then_diagonals(angle):
+    from models.heuristic_corners import pair_kind, right_angle_corners, right_angle_pairs
+
+    mask, box = _rect((128, 96), 150, 90, angle)  # the towel's 5:3, short side 90 px
+    corners = right_angle_corners(mask, _heights(_obs(mask)))
+    ranked = right_angle_pairs(corners, short_px=90.0)
+    kinds = [pair_kind(a, b, 90.0) for a, b in ranked]
+    assert kinds == ["short", "short", "long", "long", "other", "other"]
+    spans = [math.dist(a.uv, b.uv) for a, b in ranked]
+    assert all(abs(s - 90.0) <= 4.0 for s in spans[:2]) and all(abs(s - 150.0) <= 4.0 for s in spans[2:4])
+    assert all(abs(s - math.hypot(150.0, 90.0)) <= 5.0 for s in spans[4:])
+    # the flat short side decides: taken as 150 px, both edges count as short and only the diagonals are last
+    assert [pair_kind(a, b, 150.0) for a, b in right_angle_pairs(corners, short_px=150.0)][-2:] == ["other"] * 2
+    # without the short side: the same pairs, the straightest corners first, whatever they span
+    assert sorted((a.uv, b.uv) for a, b in right_angle_pairs(corners)) == sorted((a.uv, b.uv) for a, b in ranked)
+
+
+def test_the_policy_flings_a_towel_by_its_short_edge_first(template):
+    short, long_ = template_sides_px(template)
+    mask, box = _rect((128, 100), long_ * 0.9, short * 0.9, 90.0 + 12.0)  # nearly flat, long side across the view
+    params = HeuristicParams(flat_area_px=float(template.sum()), done_coverage=0.95)
+    first = next(iter(CornerFlingPolicy(params, template, corner_fling_below=0.9).propose(_obs(mask))))
+    assert math.dist((first.pose1.u, first.pose1.v), (first.pose2.u, first.pose2.v)) == pytest.approx(short * 0.9, abs=6)
+    old = next(iter(CornerFlingPolicy(params, template, corner_fling_below=0.9, short_edges_first=False)
+                    .propose(_obs(mask))))
+    assert math.dist((old.pose1.u, old.pose1.v), (old.pose2.u, old.pose2.v)) > short * 1.2  # it was not
+
+
 def test_a_diagonal_pair_across_a_crumple_is_not_an_edge():
     from models.heuristic_corners import Corner, edge_aligned
 

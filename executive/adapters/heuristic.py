@@ -73,7 +73,8 @@ class HeuristicPolicy(ModelPolicy):
                  use_reachability: bool = True, use_template: bool = True, recentre: bool = True,
                  corner_flings: bool = True, corner_inset_px: float = 0.0, corner_unfolds: bool = True,
                  done_gap_px: float | None = None, unfold_kinds: list | tuple | None = None,
-                 corner_fling_below: float = 0.8, corner_pair_edge_deg: float | None = None):
+                 corner_fling_below: float = 0.8, corner_pair_edge_deg: float | None = None,
+                 corner_short_edges_first: bool = True):
         super().__init__(None)
         for name, v in (("done_coverage", done_coverage), ("fling_below", fling_below),
                         ("corner_fling_below", corner_fling_below)):
@@ -83,7 +84,8 @@ class HeuristicPolicy(ModelPolicy):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0:
                 raise ValueError(f"{name} must be a number of pixels >= 0, got {v!r}")
         for name, v in (("use_reachability", use_reachability), ("use_template", use_template),
-                        ("recentre", recentre), ("corner_flings", corner_flings), ("corner_unfolds", corner_unfolds)):
+                        ("recentre", recentre), ("corner_flings", corner_flings), ("corner_unfolds", corner_unfolds),
+                        ("corner_short_edges_first", corner_short_edges_first)):
             if not isinstance(v, bool):
                 raise ValueError(f"{name} must be true or false, got {v!r}")
         if done_gap_px is not None and (isinstance(done_gap_px, bool) or not isinstance(done_gap_px, (int, float))
@@ -102,6 +104,7 @@ class HeuristicPolicy(ModelPolicy):
             raise ValueError(f"corner_pair_edge_deg must be an angle in (0, 90) degrees (or null: any two corners), "
                              f"got {corner_pair_edge_deg!r}")
         self.corner_pair_edge_deg = corner_pair_edge_deg  # towel: right-angle corners paired only along an edge
+        self.corner_short_edges_first = corner_short_edges_first  # towel: a short edge's corner pairs flung first
         self.corner_flings, self.corner_inset_px, self.corner_unfolds = corner_flings, corner_inset_px, corner_unfolds
         self.done_gap_px = done_gap_px
         self.garment, self.done_coverage, self.fling_below, self.place_px = garment, done_coverage, fling_below, place_px
@@ -143,7 +146,8 @@ class HeuristicPolicy(ModelPolicy):
             self.policy = CornerFlingPolicy(params, template, corner_inset_px=self.corner_inset_px,
                                             corner_fling_below=self.corner_fling_below, unfolds=self.corner_unfolds,
                                             done_gap_px=self.done_gap_px, unfold_kinds=self.unfold_kinds,
-                                            pair_edge_deg=self.corner_pair_edge_deg)
+                                            pair_edge_deg=self.corner_pair_edge_deg,
+                                            short_edges_first=self.corner_short_edges_first)
             self._cornered = True
         template = template if self.use_template and garment in TEMPLATE_GARMENTS else None
         self._templated = template is not None
