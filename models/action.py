@@ -63,3 +63,4 @@ class Action:
     score: float  # pair value Q in [0, 1]; for DONE the head's probability
     arms: tuple[str, str] = ("left", "right")  # arm of pose1, arm of pose2
     rank: int = 0  # 0 = the policy's first choice, 1 = next best, ...
+    source: str = ""  # what proposed it, for logs and recordings (e.g. "corners:short", a short edge's two corners)

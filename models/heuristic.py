@@ -83,7 +83,7 @@ class HeuristicSmoothingPolicy(Policy):
             ends = [np.flatnonzero(t <= t.min() + 2.0), np.flatnonzero(t >= t.max() - 2.0)]
             a, b = (pts[e[int(np.argmin(off[e]))]] for e in ends)  # the extreme points nearest the axis
             p1, p2 = _pose(a, c - a, self.params.inset_px), _pose(b, c - b, self.params.inset_px)
-            cands.append(Action(Primitive.FLING, p1, p2, 1.0 - cov, _arms(p1, p2)))
+            cands.append(Action(Primitive.FLING, p1, p2, 1.0 - cov, _arms(p1, p2), source="principal_axis"))
         else:
             t = (pts - c) @ minor
             for side in (1.0, -1.0):  # the nearer side first, then the other

@@ -16,6 +16,7 @@ garment closer instead), then the plain heuristic's.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import cv2
 import numpy as np
@@ -182,34 +183,58 @@ def edge_aligned(a: Corner, b: Corner, tol_deg: float) -> bool:
     return True
 
 
-def edge_partner(mask: np.ndarray, corner: Corner, length_px: float, max_turn_deg: float = 20.0) -> np.ndarray | None:
+LOCAL_PX = 6  # edge_partner: the outline's way here is the chord from this many contour points back ...
+CORNER_TURN_DEG = 45.0  # ... and turning more than this from the edge's way is a corner
+
+
+class EdgeEnd(NamedTuple):
+    uv: np.ndarray  # (u, v), net pixels
+    whole: bool  # the outline turned there after about a whole edge: the edge's far corner
+
+
+def edge_partner(mask: np.ndarray, corner: Corner, length_px: float, max_turn_deg: float = 20.0,
+                 whole_tol: float = 0.15) -> EdgeEnd | None:
     """The point (u, v) a garment edge leads to from ``corner``: walking the mask outline away from the corner, each
     way, until ``length_px`` of outline or until the outline turns more than ``max_turn_deg`` from the way it left
-    the corner (the edge runs into the crumple); the longer walk's end. A fling by a corner and this point holds one
-    edge of the garment (on 27 once-corner-only towel looks: the end was itself a corner in 10). None if the walks
-    are shorter than a third of ``length_px``."""
+    the corner. A walk that turned after at least (1 - ``whole_tol``) x ``length_px`` ran along a whole edge that
+    long and ends at its far corner: that one (``whole``); else the longer walk's end (an edge running into the
+    crumple). A fling by a corner and this point holds one edge of the garment. With ``length_px`` the flat short
+    side, a short edge is preferred to the first ``length_px`` of a long one, which both walks reach (traced
+    episodes, fourteenth session: held there, a towel landed at 0.39-0.75 coverage). None if the walks are shorter
+    than a third of ``length_px``."""
     cs, _ = cv2.findContours(np.asarray(mask, np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     if not cs:
         return None
     C = max(cs, key=cv2.contourArea)[:, 0, :].astype(float)
     i0 = int(np.argmin(np.hypot(*(C - np.asarray(corner.uv)).T)))
-    best, best_len = None, 0.0
+    walks = []  # (whole, walked, end)
     for step in (1, -1):
-        j, walked, way = i0, 0.0, None
-        for _ in range(len(C) - 1):
+        j, walked, way, at_length = i0, 0.0, None, None
+        whole = False
+        for _ in range(len(C) - 1):  # on to (1 + whole_tol) x length_px: a turn just past it ends a whole edge
             k = (j + step) % len(C)
-            walked += float(np.hypot(*(C[k] - C[j])))
-            j = k
-            v = C[j] - C[i0]
-            if way is None and walked > 6.0:
+            d = float(np.hypot(*(C[k] - C[j])))
+            v = C[k] - C[i0]
+            if way is None and walked + d > 6.0:
                 way = v / max(float(np.hypot(*v)), 1e-9)
-            elif way is not None and float(v @ way) < np.cos(np.radians(max_turn_deg)) * float(np.hypot(*v)):
+            elif way is not None:
+                back = C[(k - step * LOCAL_PX) % len(C)]
+                local = C[k] - back
+                if float(local @ way) < np.cos(np.radians(CORNER_TURN_DEG)) * float(np.hypot(*local)):
+                    whole = walked >= (1.0 - whole_tol) * length_px  # a corner: the edge ends here
+                    break
+                if float(v @ way) < np.cos(np.radians(max_turn_deg)) * float(np.hypot(*v)):
+                    break
+            walked, j = walked + d, k
+            if at_length is None and walked >= length_px:
+                at_length = (walked, j)
+            if walked >= (1.0 + whole_tol) * length_px:
                 break
-            if walked >= length_px:
-                break
-        if walked > best_len:
-            best, best_len = C[j], walked
-    return best if best_len >= length_px / 3.0 else None
+        if not whole and at_length is not None:
+            walked, j = at_length
+        walks.append((whole, walked, C[j]))
+    whole, walked, end = max(walks, key=lambda w: (w[0], w[1]))
+    return EdgeEnd(end, bool(whole)) if walked >= length_px / 3.0 else None
 
 
 def _on_border(a: np.ndarray, b: np.ndarray, H: int, W: int, border_px: int) -> bool:
@@ -330,7 +355,7 @@ class CornerFlingPolicy:
         H, W = seg.mask.shape
         reach = full_masks(1, H, W) if reach is None else np.asarray(reach)
         c = np.asarray(seg.centroid, float)
-        edges, others, sides, partners = [], [], [], []  # (a, push a, b, push b, inset at b)
+        edges, others, sides, partners = [], [], [], []  # (a, push a, b, push b, inset at b, source)
         found = []
         if obs is not None and self.right_angles:
             from perception.segmentation import height_above_mattress
@@ -339,26 +364,29 @@ class CornerFlingPolicy:
             found = right_angle_corners(seg.mask, height)
             short_px = self.sides_px[0] if self.short_edges_first else None
             for a, b in right_angle_pairs(found, edge_deg=self.pair_edge_deg, short_px=short_px):
-                last = short_px is not None and pair_kind(a, b, short_px) == "other"
+                kind = pair_kind(a, b, short_px if short_px is not None else self.sides_px[0])
+                last = short_px is not None and kind == "other"
                 for ta, tb in PUSH_TURNS_DEG:  # the push need not be the bisector: any way into the corner holds it
                     (others if last else edges).append((np.asarray(a.uv), _turned(a.inward, ta), np.asarray(b.uv),
-                                                        _turned(b.inward, tb), self.corner_inset_px))
+                                                        _turned(b.inward, tb), self.corner_inset_px, f"corners:{kind}"))
         pairs = corner_pairs(seg.mask, self.sides_px, self.length_tol)
         if self.short_edges_first:  # stable: the best match first among each side's
             pairs.sort(key=lambda p: int(abs(p.length_px / self.sides_px[0] - 1.0) > self.length_tol))
         for pair in pairs:
             a, b = np.asarray(pair.a), np.asarray(pair.b)
-            sides.append((a, c - a, b, c - b, self.corner_inset_px))
+            sides.append((a, c - a, b, c - b, self.corner_inset_px, "template_side"))
         if not edges:  # no two corners make an edge: fling a corner by the edge it starts
             for corner in found[:2]:
                 e = edge_partner(seg.mask, corner, self.sides_px[0])
-                if e is not None:  # the edge's far end is no corner: grasped inside, as the plain heuristic's
-                    partners.append((np.asarray(corner.uv), np.asarray(corner.inward), e, c - e, self.params.inset_px))
+                if e is not None:  # a whole edge's far end is a corner, grasped at the vertex; else inside
+                    partners.append((np.asarray(corner.uv), np.asarray(corner.inward), e.uv, c - e.uv,
+                                     self.corner_inset_px if e.whole else self.params.inset_px,
+                                     "corner_and_edge:whole" if e.whole else "corner_and_edge"))
         corners, unreachable, right, leading = [], 0, 0, True
         for group, is_right in ((edges, True), (sides, False), (partners, False), (others, True)):
-            for a, da, b, db, inset_b in group:
+            for a, da, b, db, inset_b, source in group:
                 p1, p2 = _pose(a, da, self.corner_inset_px), _pose(b, db, inset_b)
-                act = Action(Primitive.FLING, p1, p2, score, _arms(p1, p2))
+                act = Action(Primitive.FLING, p1, p2, score, _arms(p1, p2), source=source)
                 if all(_reachable(reach, p, arm) for p, arm in zip((p1, p2), act.arms)):
                     corners.append(act)
                     leading = leading and is_right

@@ -306,7 +306,7 @@ class TemplateSmoothingPolicy:
             a, b = fling_points(seg.mask, fit, self._top)
             if np.hypot(*(a - b)) >= self.min_fling_spread * np.hypot(*(self._top[0] - self._top[1])):
                 p1, p2 = _pose(a, c - a, self.params.inset_px), _pose(b, c - b, self.params.inset_px)
-                act = Action(Primitive.FLING, p1, p2, 1.0 - cov, _arms(p1, p2))
+                act = Action(Primitive.FLING, p1, p2, 1.0 - cov, _arms(p1, p2), source="template_top")
                 if all(_reachable(reach, p, m) for p, m in zip((p1, p2), act.arms)):
                     cands.append(act)
         allc = [replace(x, rank=i) for i, x in enumerate(cands + list(prop))]

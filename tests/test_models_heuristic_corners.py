@@ -30,6 +30,12 @@ def _obs(mask):
     return observation_from_mask(mask)
 
 
+def _seg(mask):
+    from perception.segmentation import segment_observation
+
+    return segment_observation(_obs(mask))
+
+
 def _near_any(p, pts, tol):
     return min(math.hypot(p[0] - q[0], p[1] - q[1]) for q in pts) <= tol
 
@@ -198,6 +204,53 @@ def test_the_policy_flings_a_towel_by_its_short_edge_first(template):
     old = next(iter(CornerFlingPolicy(params, template, corner_fling_below=0.9, short_edges_first=False)
                     .propose(_obs(mask))))
     assert math.dist((old.pose1.u, old.pose1.v), (old.pose2.u, old.pose2.v)) > short * 1.2  # it was not
+
+
+def test_a_diagonal_corner_pair_is_flung_only_after_the_edges(template):
+    from models.heuristic_corners import right_angle_corners
+
+    short, long_ = template_sides_px(template)
+    mask, box = _rect((128, 100), long_ * 0.9, short * 0.9, 0.0)
+    # cut two opposite corners off: right angles are left only at the two ends of one diagonal
+    (u0, v0), (u1, v1) = box.min(axis=0), box.max(axis=0)
+    cut = 0.3 * short
+    for (cu, cv), (du, dv) in (((u0, v0), (1, 1)), ((u1, v1), (-1, -1))):
+        tri = np.array([[cu, cv], [cu + du * cut, cv], [cu, cv + dv * cut]], np.int32)
+        m = mask.astype(np.uint8)
+        cv2.fillPoly(m, [tri], 0)
+        mask = m.astype(bool)
+    corners = right_angle_corners(mask, _heights(_obs(mask)))
+    assert len(corners) == 2 and math.dist(*(c.uv for c in corners)) > long_ * 0.9  # the diagonal's two ends
+    params = HeuristicParams(flat_area_px=float(template.sum()), done_coverage=0.95)
+    flings = CornerFlingPolicy(params, template, corner_fling_below=0.9).corner_flings(
+        _seg(mask), score=0.5, obs=_obs(mask))[0]
+    spans = [math.dist((a.pose1.u, a.pose1.v), (a.pose2.u, a.pose2.v)) for a in flings]
+    diagonal = [i for i, d in enumerate(spans) if d > long_ * 0.95]
+    assert diagonal and min(diagonal) > 0 and max(spans[:min(diagonal)]) < long_ * 0.95  # edges first
+    old = CornerFlingPolicy(params, template, corner_fling_below=0.9, short_edges_first=False).corner_flings(
+        _seg(mask), score=0.5, obs=_obs(mask))[0]
+    assert math.dist((old[0].pose1.u, old[0].pose1.v), (old[0].pose2.u, old[0].pose2.v)) > long_ * 0.95
+
+
+@pytest.mark.parametrize("angle", [0.0, 17.0, -35.0])
+def test_a_corner_is_paired_with_the_far_corner_of_its_short_edge(angle):
+    from models.heuristic_corners import edge_partner, right_angle_corners
+
+    mask, box = _rect((128, 96), 150, 90, angle)  # short side 90 px
+    for corner in right_angle_corners(mask, _heights(_obs(mask))):
+        e = edge_partner(mask, corner, 90.0)
+        # the short edge's other corner, not the point 90 px along the long edge that the walk also reaches
+        assert e.whole and _near_any(e.uv, box, 4.0)
+        assert min(abs(math.dist(e.uv, corner.uv) - 90.0), 99.0) <= 5.0
+
+
+def test_an_edge_that_runs_into_the_crumple_gives_its_longer_walk():
+    from models.heuristic_corners import Corner, edge_partner
+
+    mask = np.zeros((192, 256), bool)
+    mask[50:110, 40:200] = True  # a 160 x 60 px strip: from its corner, 60 px down is short of a 90 px edge
+    e = edge_partner(mask, Corner((40.0, 50.0), 90.0, 0.0, (0.7, 0.7)), 90.0)
+    assert not e.whole and abs(e.uv[1] - 50.0) <= 1.0 and e.uv[0] == pytest.approx(130.0, abs=3.0)  # along the top
 
 
 def test_a_diagonal_pair_across_a_crumple_is_not_an_edge():

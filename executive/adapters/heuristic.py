@@ -336,7 +336,8 @@ class HeuristicPolicy(ModelPolicy):
                                            zip((p1, p2), ("left", "right") if p1.u <= p2.u else ("right", "left")))
             out.append((not ok, len(out), Action("fling", pose_from_pixel_pose(p1, observation),
                                                  pose_from_pixel_pose(p2, observation), first.score * 0.9,
-                                                 pixel_poses=px, details={"axis_deg": deg, "reachable": ok})))
+                                                 pixel_poses=px, details={"axis_deg": deg, "reachable": ok,
+                                                                           "source": "turned_axis"})))
         return [a for _, _, a in sorted(out, key=lambda x: (x[0], x[1]))]
 
 

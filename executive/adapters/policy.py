@@ -49,7 +49,8 @@ class ModelPolicy:
             px = tuple(tuple(p) for p in (c.pose1, c.pose2) if p is not None)
             actions.append(Action(_name(c.primitive), p1, p2, float(c.score), pixel_poses=px,
                                   value_maps=(getattr(prop, "info", None) or {}).get("value_maps"),
-                                  details={"arms": getattr(c, "arms", None), "rank": getattr(c, "rank", 0)}))
+                                  details={"arms": getattr(c, "arms", None), "rank": getattr(c, "rank", 0),
+                                           **({"source": c.source} if getattr(c, "source", "") else {})}))
         first = actions[0]
         return Action(first.primitive, first.pose_1, first.pose_2, first.score, first.pixel_poses, first.value_maps,
                       tuple(actions[1:]), first.details)
