@@ -1,7 +1,7 @@
 """How flat one fling lands a crumpled garment: coverage, and how far the landed garment is from lying flat.
 
     python benchmarks/fling.py [--garment towel] [--seeds 10] [--first-seed 0] [--flings 1] [--grasp oracle|heuristic]
-        [--sim NAME=VALUE ...]
+        [--start crumpled|flat] [--oracle-pair short|long|diagonal] [--sim NAME=VALUE ...]
         [--fling-param NAME=VALUE ...] [--policy-param NAME=VALUE ...] [--seed-list S,S,...] [--images DIR]
 
 Each seed crumples the garment (``world.reset_scene(seed)``, as an episode starts), then flings it once (``--flings
@@ -26,6 +26,12 @@ garment lying flat, with the fold rule's machinery (``executive.bench.fold_succe
   template unfold's registration), and ``gap px``, how far the two outlines lie apart at worst
   (``outline_gap_px``): how well an image-only measure of shape tells a flat landing from a corner off.
 
+``--start flat`` lays the garment flat instead (at the seed-th of ``benchmarks/flat_fold.py``'s poses) and
+flings it from there: what a fling does to a spread garment. ``--oracle-pair`` (the towel, ``--grasp oracle``) holds
+it by the corners of a short edge, a long edge or the diagonal (both pairs of the kind, the first that plans):
+which two corners a fling holds decides how the towel lands. With ``--grasp heuristic`` each row names the source of
+the candidate flung (``models.action.Action.source``, e.g. ``corners:short``).
+
 ``--fling-param`` overrides a ``skills.fling.FlingParams`` field (values read as YAML); ``fling`` takes the
 stroke waypoints as ``[[x, z, pitch, speed], ...]`` with speed one of fling, drag, full, half, stretch or a number
 in m/s. Prints a row per seed, and as the LAST line one JSON object of the medians and counts.
@@ -49,6 +55,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 FLAT_IOU, FLAT_KEYPOINT_M = 0.85, 0.05
 AT_KEYPOINT_M = 0.04  # a grasp whose top node lies this close to a keypoint (rest shape) holds that keypoint
+TOWEL_PAIRS = {  # --oracle-pair: the towel's corner pairs by kind (world.garments: x 0.50 m wide, y 0.30 m long)
+    "short": (("corner_bottom_left", "corner_top_left"), ("corner_bottom_right", "corner_top_right")),
+    "long": (("corner_bottom_left", "corner_bottom_right"), ("corner_top_left", "corner_top_right")),
+    "diagonal": (("corner_bottom_left", "corner_top_right"), ("corner_bottom_right", "corner_top_left")),
+}
 
 
 def speed(v):
@@ -199,24 +210,34 @@ def policy_kwargs(pairs: list[str]) -> dict:
     return kw
 
 
-def candidates(world, garment: str, grasp: str, policy_kw: dict | None = None) -> list:
+def candidates(world, garment: str, grasp: str, policy_kw: dict | None = None,
+               oracle_pair: str = "") -> tuple[list, list[str]]:
+    """The fling candidates, best first, and the source of each (the oracle's pair names, the policy's sources)."""
     from skills import oracle
     from skills.fling import FlingAction
 
+    if grasp == "oracle" and oracle_pair:
+        kp = world.ground_truth.keypoints()
+        pairs = TOWEL_PAIRS[oracle_pair]
+        return ([FlingAction(*(oracle.grasp_at(kp[k], oracle._inward(world, kp[k])) for k in pair)) for pair in pairs],
+                [f"{oracle_pair}:{a}+{b}" for a, b in pairs])
     if grasp == "oracle":
-        return oracle.fling_candidates(world)
+        return oracle.fling_candidates(world), []
     from executive.adapters.heuristic import HeuristicPolicy
     from executive.adapters.perception import PerceptionFacade
 
     ctx = type("PolicyContext", (), {"garment": garment, "perception": PerceptionFacade(world, garment=garment)})()
     a = HeuristicPolicy(world, garment=garment, **(policy_kw or {})).act(world.camera.capture(), ctx, primitive="fling")
-    return [FlingAction(c.pose_1, c.pose_2) for c in (a, *a.alternatives) if c.primitive == "fling"]
+    flings = [c for c in (a, *a.alternatives) if c.primitive == "fling"]
+    return [FlingAction(c.pose_1, c.pose_2) for c in flings], [str(c.details.get("source", "")) for c in flings]
 
 
 def run_one(garment: str, seed: int, params, motion, grasp: str = "oracle",
-            policy_kw: dict | None = None, flings: int = 1, sim: dict | None = None) -> tuple[dict, np.ndarray | None]:
-    """The crumpled start of ``seed`` flung ``flings`` times (the arms home and the cloth at rest between), each on
-    the current image; the row is the last fling's (its grasps, the coverage before and after it, the landing)."""
+            policy_kw: dict | None = None, flings: int = 1, sim: dict | None = None, start: str = "crumpled",
+            oracle_pair: str = "") -> tuple[dict, np.ndarray | None]:
+    """The crumpled start of ``seed`` (``start="flat"``: laid flat at ``benchmarks/flat_fold.py``'s seed-th pose) flung
+    ``flings`` times (the arms home and the cloth at rest between), each on the current image; the row is the last
+    fling's (its grasps and source, the coverage before and after it, the landing)."""
     from executive.bench.episode import SETTLE_S, retract
     from skills import SkillContext, oracle
     from skills.fling import Fling
@@ -225,7 +246,13 @@ def run_one(garment: str, seed: int, params, motion, grasp: str = "oracle",
 
     world = make_sim_world(garment, seed=seed, **(sim or {}))
     try:
-        world.reset_scene(seed)
+        if start == "flat":
+            from benchmarks.flat_fold import poses
+            from world.garments import FlatPose
+
+            world.lay_flat(FlatPose(*poses(seed + 1, 0)[seed]))  # flat_fold.py's seed-th pose (its --seed 0)
+        else:
+            world.reset_scene(seed)
         ctx = SkillContext(robot=world.robot, motion=motion, rng=np.random.default_rng(seed), world=world,
                            garment=garment)
         w0 = time.perf_counter()
@@ -235,17 +262,20 @@ def run_one(garment: str, seed: int, params, motion, grasp: str = "oracle",
                 if k:
                     retract(world, motion, garment)
                     world.robot.wait(SETTLE_S)
-                cands = candidates(world, garment, grasp, policy_kw)
+                cands, sources = candidates(world, garment, grasp, policy_kw, oracle_pair)
                 grasped = [(grasped_keypoint(world, a.pose_1), grasped_keypoint(world, a.pose_2)) for a in cands]
                 res = Fling(params).run_first(cands, ctx)
                 if not res.ok:
                     return {"seed": seed, "error": f"fling {k + 1} {res.reason.value}: {res.message}"}, None
                 path.append(oracle.coverage(world))
             verdict, gray = flat_verdict(world, garment, motion)
+            landed_x = float(world.ground_truth.node_positions()[:, 0].mean())  # the robot's base is at x = 0
         except WorldError as e:  # the cloth blew up: not judged
             return {"seed": seed, "error": f"{type(e).__name__}: {e}"}, None
+        k = int(res.details.get("candidate", 0))
         return {"seed": seed, "coverage_before": path[-2], "coverage": path[-1], "coverage_path": path,
-                "robot_s": res.robot_time_s, **grasp_row(world, grasped[int(res.details.get("candidate", 0))]),
+                "source": sources[k] if k < len(sources) else "", "landed_x_m": landed_x,
+                "robot_s": res.robot_time_s, **grasp_row(world, grasped[k]),
                 "tension": bool(res.plan is not None and "stretched_y" in res.plan.notes),
                 "wall_s": time.perf_counter() - w0, **verdict}, gray
     finally:
@@ -260,6 +290,10 @@ def main() -> int:
     ap.add_argument("--flings", type=int, default=1, help="fling this many times, judge the last (default 1)")
     ap.add_argument("--grasp", choices=("oracle", "heuristic"), default="oracle",
                     help="ground-truth keypoint pairs, or the default heuristic policy's fling candidates")
+    ap.add_argument("--start", choices=("crumpled", "flat"), default="crumpled",
+                    help="crumpled as an episode starts (default), or laid flat at flat_fold.py's seed-th pose")
+    ap.add_argument("--oracle-pair", choices=tuple(TOWEL_PAIRS), default="",
+                    help="the towel held by two corners of this kind (--grasp oracle)")
     ap.add_argument("--fling-param", action="append", default=[], metavar="NAME=VALUE",
                     help="a skills.fling.FlingParams field")
     ap.add_argument("--policy-param", action="append", default=[], metavar="NAME=VALUE",
@@ -278,6 +312,8 @@ def main() -> int:
     if args.flings < 1:
         raise SystemExit("error: --flings must be at least 1")
     params = fling_params(args.fling_param)
+    if args.oracle_pair and (args.grasp != "oracle" or args.garment != "towel"):
+        raise SystemExit("error: --oracle-pair is for --grasp oracle on the towel")
     if args.policy_param and args.grasp != "heuristic":
         raise SystemExit("error: --policy-param is for --grasp heuristic")
     policy_kw = policy_kwargs(args.policy_param)
@@ -298,10 +334,11 @@ def main() -> int:
     if args.images:
         args.images.mkdir(parents=True, exist_ok=True)
     print(f"{'seed':>4} {'grasp cm':>8} {'span m':>6} {'cov0':>5} {'cov':>5} {'IoU':>5} {'kp cm':>6} {'worst':>20} {'high cm':>7} "
-          f"{'robot s':>7} {'wall s':>6} {'seen':>5} {'tIoU':>5} {'gap px':>6}  flat")
+          f"{'robot s':>7} {'wall s':>6} {'seen':>5} {'tIoU':>5} {'gap px':>6} {'x m':>5}  flat  source")
     rows = []
     for seed in seeds:
-        r, gray = run_one(args.garment, seed, params, motion, args.grasp, policy_kw, args.flings, sim)
+        r, gray = run_one(args.garment, seed, params, motion, args.grasp, policy_kw, args.flings, sim, args.start,
+                          args.oracle_pair)
         rows.append(r)
         if r.get("error"):
             print(f"{seed:4d}  not judged: {r['error']}", flush=True)
@@ -313,21 +350,23 @@ def main() -> int:
         print(f"{seed:4d} {100 * r['grasp_miss_m']:8.1f} {r['pair_span_m']:6.2f} {r['coverage_before']:5.2f} {r['coverage']:5.2f} {r['iou']:5.2f} "
               f"{100 * r['keypoint_err_max_m']:6.1f} {r['worst_keypoint']:>20} {100 * r['height_max_m']:7.1f} "
               f"{r['robot_s']:7.1f} {r['wall_s']:6.1f} {r['seen_coverage']:5.2f} {r['template_iou']:5.2f} "
-              f"{r['outline_gap_px']:6.1f}  "
-              f"{'FLAT' if r['flat'] else '-'}", flush=True)
+              f"{r['outline_gap_px']:6.1f} {r['landed_x_m']:5.2f}  "
+              f"{'FLAT' if r['flat'] else '-':4}  {r['source']}", flush=True)
     judged = [r for r in rows if not r.get("error")]
     med = (lambda k: round(statistics.median(r[k] for r in judged), 3)) if judged else (lambda k: None)
     print(json.dumps({"garment": args.garment, "seeds": len(rows), "judged": len(judged),
-                      "grasp": args.grasp, "flings": args.flings, "flat": sum(r["flat"] for r in judged),
+                      "grasp": args.grasp, "start": args.start, "oracle_pair": args.oracle_pair,
+                      "flings": args.flings, "flat": sum(r["flat"] for r in judged),
                       "at_keypoints": sum(r["grasp_miss_m"] <= AT_KEYPOINT_M for r in judged),
                       # pairs of keypoints held, by their rest-shape span (the towel: edges 0.30 / 0.50, diagonal 0.58)
                       "pair_spans_m": sorted(round(r["pair_span_m"], 2) for r in judged
                                              if not math.isnan(r["pair_span_m"])),
+                      "sources": sorted({r["source"] for r in judged} - {""}),
                       "coverage_median": med("coverage"),
                       "iou_median": med("iou"), "keypoint_err_m_median": med("keypoint_err_max_m"),
                       "height_m_median": med("height_max_m"), "template_iou_median": med("template_iou"),
                       "outline_gap_px_median": med("outline_gap_px"),
-                      "robot_s_median": med("robot_s"),
+                      "robot_s_median": med("robot_s"), "landed_x_m_median": med("landed_x_m"),
                       "wall_s_median": med("wall_s"), "params": args.fling_param,
                       "policy_params": args.policy_param, "sim": args.sim}))
     return 0

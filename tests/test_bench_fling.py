@@ -83,6 +83,31 @@ def test_a_corner_fling_of_a_crumpled_towel_lands_it_spread():
     assert r["grasp_miss_m"] < 0.01 and r["coverage"] > 0.85 and r["iou"] > 0.85 and gray is not None
 
 
+@pytest.mark.slow
+def test_a_flat_towel_flung_by_a_short_edge_lands_flat_and_by_the_diagonal_does_not():
+    from skills.planning import make_motion_backend
+
+    bench, motion = _bench(), make_motion_backend()
+    short, _ = bench.run_one("towel", 1, bench.fling_params([]), motion, "oracle", start="flat", oracle_pair="short")
+    diag, _ = bench.run_one("towel", 1, bench.fling_params([]), motion, "oracle", start="flat",
+                            oracle_pair="diagonal")
+    # measured 2026-12-24 (pose 1 of benchmarks/flat_fold.py): short edge 0.99 -> 0.96, flat, landed at x 0.37 m;
+    # the diagonal 0.99 -> 0.54, worst corner 26.7 cm off, landed at x 0.27 m
+    assert not short.get("error") and not diag.get("error"), (short, diag)
+    assert short["source"].startswith("short:") and diag["source"].startswith("diagonal:")
+    assert short["flat"] and short["coverage"] > 0.9 and 0.33 < short["landed_x_m"] < 0.42
+    assert not diag["flat"] and diag["coverage"] < 0.7 and diag["landed_x_m"] < short["landed_x_m"] - 0.05
+
+
+def test_oracle_pair_needs_the_oracle_on_the_towel(monkeypatch, capsys):
+    bench = _bench()
+    for argv in (["--oracle-pair", "short", "--grasp", "heuristic"], ["--oracle-pair", "long", "--garment", "tshirt"]):
+        monkeypatch.setattr("sys.argv", ["fling.py", *argv])
+        with pytest.raises(SystemExit) as e:
+            bench.main()
+        assert str(e.value) == "error: --oracle-pair is for --grasp oracle on the towel"
+
+
 def test_seen_shape_tells_a_flat_towel_from_one_with_a_corner_off():
     import cv2
 
