@@ -104,7 +104,9 @@ class RerunRecorder(Recorder):
 
         rr = self.rr
         prim = str(getattr(action.primitive, "value", action.primitive))
-        self.rec.log("events", rr.TextLog(f"{label}: {prim} score {float(action.score):.3f}"))
+        source = (getattr(action, "details", None) or {}).get("source", "")
+        self.rec.log("events", rr.TextLog(f"{label}: {prim} score {float(action.score):.3f}"
+                                          + (f" ({source})" if source else "")))
         px = [p for p in (getattr(action, "pixel_poses", None) or (getattr(action, "pose1", None),
                                                                     getattr(action, "pose2", None))) if p is not None]
         if px:

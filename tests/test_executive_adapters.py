@@ -294,3 +294,16 @@ def test_the_long_fold_move_puts_the_shirts_third_line_at_the_band_middle_and_re
     assert a.details["shift_px"][1] > 0  # the image shift the lines follow: down the image, toward the robot
     with pytest.raises(ValueError, match="does not run across"):
         f.long_fold_move_action(reg, 0, mask, obs)
+
+
+def test_the_recording_names_where_an_action_came_from(tmp_path):
+    from executive.ports import Action
+    from executive.recording import RerunRecorder
+
+    rec = RerunRecorder(str(tmp_path / "a.rrd"))
+    logged = []
+    rec.rec.log = lambda path, obj, **kw: logged.append((path, obj))
+    for details in ({"source": "corners:short", "rank": 0}, {}):
+        rec.log_action(Action("fling", (0.4, 0.1, 0.0), (0.4, -0.1, 0.0), 0.5, details=details), "act")
+    texts = [o.text.as_arrow_array().to_pylist()[0] for p, o in logged if p == "events"]
+    assert texts == ["act: fling score 0.500 (corners:short)", "act: fling score 0.500"]

@@ -131,6 +131,7 @@ def test_a_half_spread_towel_is_flung_by_its_corners():
     assert a.primitive == "fling"
     for u, v, _ in a.pixel_poses:
         assert min(math.hypot(u - q[0], v - q[1]) for q in box) < 6  # at two corners of a short side
+    assert a.details["source"].startswith("corners:")  # what proposed it, for logs and recordings
     plain = _policy("towel", done_coverage=0.8, corner_flings=False).act(_obs(mask), None)
     assert plain.primitive == "pick_and_place"  # what the plain heuristic does at this coverage
 
