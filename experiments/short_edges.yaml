@@ -6,6 +6,8 @@
 # flung long edges and diagonals again and again and landed near the robot's base. The ranking
 # (models.heuristic_corners.right_angle_pairs' short_px, pair_kind) is the default; corner_short_edges_first: false
 # is the order before (the straightest pair first, whatever it spans: the thirteenth session's 7/30 at 911f618).
+# Run at commit 48cb1b1 (seeds 30-59, both cells; --seed 0 --cells heuristic-towel-short-edges-cornerfling092), when
+# corner_fling_below defaulted to 0.8; the second cell's 0.92 is the default since (both cells name theirs).
 name: short_edges
 doc: The towel's corner flings, a short edge's corners first; with corner flings up to the done coverage.
 backend: sim
@@ -17,13 +19,14 @@ defaults:
   instruction: {towel: ""}
 cells:
   - name: heuristic-towel-short-edges
-    method: Heuristic (image only), a short edge's corners flung first (the default)
+    method: Heuristic (image only), a short edge's corners flung first, corner flings below coverage 0.8
     approach: Instruction
     tree: trees/instruction_fold.yaml
     garment: towel
     policy: heuristic
+    policy_params: {corner_fling_below: 0.8}
   - name: heuristic-towel-short-edges-cornerfling092
-    method: Heuristic (image only), short edges first, a corner fling before a pull up to coverage 0.92
+    method: Heuristic (image only), short edges first, a corner fling before a pull up to coverage 0.92 (the default)
     approach: Instruction
     tree: trees/instruction_fold.yaml
     garment: towel

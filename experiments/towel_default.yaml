@@ -1,7 +1,9 @@
 # The heuristic's towel instruction fold as it ships (eleventh session: right-angle corner flings grasped at the
 # vertex, smoothed on to coverage 0.92, template unfolds), on seeds 30-59, which no tuning run used:
 #   python -m executive bench experiments/towel_default.yaml --workers 2
-# experiments/corner_flings.yaml holds the runs on seeds 0-29 that chose these settings.
+# experiments/corner_flings.yaml holds the runs on seeds 0-29 that chose these settings; since the fourteenth session
+# the corner flings hold a short edge's corners first and are proposed up to coverage 0.92
+# (experiments/short_edges.yaml).
 name: towel_default
 doc: The heuristic towel instruction fold as it ships, on fresh seeds 30-59.
 backend: sim

@@ -258,7 +258,7 @@ class CornerFlingPolicy:
 
     name = "heuristic_corners"
 
-    def __init__(self, params, template: np.ndarray, length_tol: float = 0.12, corner_fling_below: float = 0.8,
+    def __init__(self, params, template: np.ndarray, length_tol: float = 0.12, corner_fling_below: float = 0.92,
                  right_angles: bool = True, corner_inset_px: float = 0.0, unfolds: bool = False,
                  done_gap_px: float | None = None, max_shape_fixes: int = 2, unfold_kinds: tuple[str, ...] | None = None,
                  pair_edge_deg: float | None = None, short_edges_first: bool = True):

@@ -51,7 +51,11 @@ def test_per_garment_policy_and_threshold():
     for bad in ("raised", [], ["raised", "raised"], ["fold"]):
         with pytest.raises(ValueError, match="unfold_kinds must be a non-empty list of distinct kinds from raised, edge"):
             _policy("towel", unfold_kinds=bad)
-    assert _policy("towel", corner_fling_below=0.92).policy.corner_fling_below == 0.92
+    assert towel.policy.corner_fling_below == 0.92  # the towel's done coverage: corner flings, not pulls, up to it
+    assert _policy("towel", corner_fling_below=0.8).policy.corner_fling_below == 0.8
+    assert towel.policy.short_edges_first and not _policy("towel", corner_short_edges_first=False).policy.short_edges_first
+    with pytest.raises(ValueError, match="corner_short_edges_first must be true or false"):
+        _policy("towel", corner_short_edges_first="yes")
     assert towel.policy.pair_edge_deg is None and _policy("towel", corner_pair_edge_deg=20).policy.pair_edge_deg == 20
     with pytest.raises(ValueError, match=r"corner_pair_edge_deg must be an angle in \(0, 90\) degrees"):
         _policy("towel", corner_pair_edge_deg=95)

@@ -73,7 +73,7 @@ class HeuristicPolicy(ModelPolicy):
                  use_reachability: bool = True, use_template: bool = True, recentre: bool = True,
                  corner_flings: bool = True, corner_inset_px: float = 0.0, corner_unfolds: bool = True,
                  done_gap_px: float | None = None, unfold_kinds: list | tuple | None = None,
-                 corner_fling_below: float = 0.8, corner_pair_edge_deg: float | None = None,
+                 corner_fling_below: float = 0.92, corner_pair_edge_deg: float | None = None,
                  corner_short_edges_first: bool = True):
         super().__init__(None)
         for name, v in (("done_coverage", done_coverage), ("fling_below", fling_below),
@@ -95,9 +95,11 @@ class HeuristicPolicy(ModelPolicy):
 
         # the unfolds' picks in the order tried (models.heuristic_template.UNFOLD_KINDS)
         self.unfold_kinds = check_unfold_kinds(UNFOLD_KINDS if unfold_kinds is None else unfold_kinds)
-        # towel: a corner fling first, not a pull, below this coverage. 0.92 (the towel's done) was tried in the
-        # thirteenth session: pulls of a spread towel (0.80-0.92) gain +0.014 coverage at the median, but flings
-        # there also threw towels at 0.80-0.85 back to 0.5 (docs/evaluation.md), so 0.8 stays
+        # towel: a corner fling first, not a pull, below this coverage (its done coverage, 0.92, since the
+        # fourteenth session; 0.8 before). Pulls of a spread towel (0.80-0.92) gain +0.014 coverage at the median;
+        # flings there threw towels back to 0.5 while diagonals and long edges were flung as often as short edges,
+        # but with short edges first (CornerFlingPolicy.short_edges_first) towels passed 10/30 (seeds 30-59) and
+        # 11/30 (seeds 0-29) against 6/30 at 0.8 (docs/evaluation.md)
         self.corner_fling_below = corner_fling_below
         if corner_pair_edge_deg is not None and (isinstance(corner_pair_edge_deg, bool) or not isinstance(
                 corner_pair_edge_deg, (int, float)) or not 0.0 < corner_pair_edge_deg < 90.0):
