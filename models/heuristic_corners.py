@@ -6,7 +6,9 @@ a short edge lands at coverage 0.74 +- 0.07, by two random points at 0.34). In a
 is usually visible: a folded-over rectangle keeps at least one of its sides, straight and at full length. The mask
 outline is simplified to a polygon (``cv2.approxPolyDP``), and every polygon side whose length is within
 ``length_tol`` of a side of the flat template (same camera, so the same size in pixels) gives a corner pair; the
-pairs closest to a template side come first.
+pairs closest to a template side come first. Right-angle corners lying flat (:func:`right_angle_corners`) come before
+those, a short edge's two corners first: held by a long edge or the diagonal the towel lands against the robot and
+less spread (:func:`right_angle_pairs`).
 
 :class:`CornerFlingPolicy` is ``models.heuristic.HeuristicSmoothingPolicy`` with those pairs as its first fling
 candidates (only the reachable ones; ``info["corner_pairs_unreachable"]`` counts the others, so a caller can move the
@@ -141,8 +143,9 @@ def right_angle_pairs(corners: list[Corner], min_dist_px: float = 30.0,
     With ``short_px`` (the flat garment's short side in pixels) the pairs are ranked by :func:`pair_kind`: the two
     ends of a short edge first, then of a longer edge, then the rest (a diagonal, or an edge bent out of line); the
     straightest corners first within each. Flung from flat, the towel held by a short edge's corners lands spread
-    and centred (coverage 0.95-0.96, both flat), by a long edge's at 0.70-0.84 (none flat), by a diagonal at
-    0.39-0.54 (docs/evaluation.md, fourteenth session). Without it, the straightest pair first.
+    and centred (coverage 0.94-0.96, both flat), by a long edge's at 0.70-0.84 (none flat), by a diagonal at
+    0.38-0.54 (``benchmarks/fling.py --start flat --oracle-pair``, docs/evaluation.md, fourteenth session). Without
+    it, the straightest pair first.
 
     With ``edge_deg``, only pairs that look like the two ends of one garment edge: the line from each corner to the
     other runs within ``edge_deg`` of one of that corner's own sides (:func:`edge_aligned`)."""
@@ -195,8 +198,8 @@ class EdgeEnd(NamedTuple):
 def edge_partner(mask: np.ndarray, corner: Corner, length_px: float, max_turn_deg: float = 20.0,
                  whole_tol: float = 0.15) -> EdgeEnd | None:
     """The point (u, v) a garment edge leads to from ``corner``: walking the mask outline away from the corner, each
-    way, until ``length_px`` of outline or until the outline turns more than ``max_turn_deg`` from the way it left
-    the corner. A walk that turned after at least (1 - ``whole_tol``) x ``length_px`` ran along a whole edge that
+    way, until ``length_px`` of outline, until the outline turns more than ``max_turn_deg`` from the way it left the
+    corner, or until it turns a corner (its local way ``CORNER_TURN_DEG`` off). A walk that turned a corner after at least (1 - ``whole_tol``) x ``length_px`` ran along a whole edge that
     long and ends at its far corner: that one (``whole``); else the longer walk's end (an edge running into the
     crumple). A fling by a corner and this point holds one edge of the garment. With ``length_px`` the flat short
     side, a short edge is preferred to the first ``length_px`` of a long one, which both walks reach (traced
