@@ -33,7 +33,8 @@ cells:
     policy: heuristic
     policy_params: {corner_fling_below: 0.92}
   # the fold passes two thirds of the towels handed over at coverage >= 0.98 (23 of 35 in the two runs above) and a
-  # fifth at 0.92-0.98 (4 of 21): smoothing on to 0.96 with the better flings
+  # fifth at 0.92-0.98 (4 of 21): smoothing on to 0.96 with the better flings. Run at 9d45746: 6/30, 17 out of the
+# horizon, 4 of 9 handed over at >= 0.98 passed; left off
   - name: heuristic-towel-short-edges-done096
     method: Heuristic (image only), short edges first, corner flings up to 0.92, done at coverage 0.96
     approach: Instruction
