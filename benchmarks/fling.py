@@ -217,10 +217,8 @@ def candidates(world, garment: str, grasp: str, policy_kw: dict | None = None,
     from skills.fling import FlingAction
 
     if grasp == "oracle" and oracle_pair:
-        kp = world.ground_truth.keypoints()
         pairs = TOWEL_PAIRS[oracle_pair]
-        return ([FlingAction(*(oracle.grasp_at(kp[k], oracle._inward(world, kp[k])) for k in pair)) for pair in pairs],
-                [f"{oracle_pair}:{a}+{b}" for a, b in pairs])
+        return [oracle.fling_at(world, a, b) for a, b in pairs], [f"{oracle_pair}:{a}+{b}" for a, b in pairs]
     if grasp == "oracle":
         return oracle.fling_candidates(world), []
     from executive.adapters.heuristic import HeuristicPolicy

@@ -90,20 +90,22 @@ def _kind(world) -> str:
     return world.scene.model.spec.kind
 
 
+def fling_at(world, a: str, b: str) -> FlingAction:
+    """A fling grasping the named keypoints ``a`` and ``b``, each pushed in along the cloth's inward direction."""
+    kp = world.ground_truth.keypoints()
+    return FlingAction(*(grasp_at(kp[k], _inward(world, kp[k])) for k in (a, b)))
+
+
 def fling_candidates(world) -> list[FlingAction]:
     """Keypoint pairs (best first) inside the workspace; run them with ``Skill.run_first``."""
     kp = world.ground_truth.keypoints()
-    out = []
-    for a, b in FLING_KEYPOINTS[_kind(world)]:
-        if all(0.14 < kp[k][0] < 0.66 and abs(kp[k][1]) < 0.48 for k in (a, b)):
-            out.append(FlingAction(*(grasp_at(kp[k], _inward(world, kp[k])) for k in (a, b))))
-    return out
+    return [fling_at(world, a, b) for a, b in FLING_KEYPOINTS[_kind(world)]
+            if all(0.14 < kp[k][0] < 0.66 and abs(kp[k][1]) < 0.48 for k in (a, b))]
 
 
 def fling(world) -> FlingAction:
     c = fling_candidates(world)
-    return c[0] if c else FlingAction(*(grasp_at(kp, _inward(world, kp)) for kp in
-                                        [world.ground_truth.keypoints()[k] for k in FLING_KEYPOINTS[_kind(world)][0]]))
+    return c[0] if c else fling_at(world, *FLING_KEYPOINTS[_kind(world)][0])
 
 
 def fling_to_fold_candidates(world) -> list[FlingToFoldAction]:
