@@ -1,7 +1,7 @@
 """Folding a garment that already lies flat, judged by the bench's fold-success rule: the ceiling of the fold alone.
 
     python benchmarks/flat_fold.py [--garment towel] [--poses 12] [--seed 7] [--yaw-offset RAD] [--range KEY LO HI]
-        [--fold-param NAME=VALUE ...] [--param NAME=VALUE ...] [--sim NAME=VALUE ...]
+        [--fold-param NAME=VALUE ...] [--param NAME=VALUE ...] [--sim NAME=VALUE ...] [--per-line]
 
 The garment is laid flat at ``--poses`` poses drawn from ``--seed`` (x 0.40-0.48 m, y -0.05-0.05 m, yaw -0.08-0.08
 rad: what a smoothing policy hands over at its best; ``--yaw-offset`` turns every pose, e.g. by pi/2 so that the
@@ -10,8 +10,10 @@ move before a line and the single-arm fallbacks included, as in the trees) and `
 applies the rule (IoU >= 0.70 with the ideal fold, every keypoint within 6 cm, no node above 6 cm). ``--fold-param``
 / ``--param`` / ``--sim`` override a ``skills.fold.FoldParams`` / ``InstructionFoldParams`` /
 ``world.sim.params.SimParams`` field for a comparison (``--sim self_collision=true``: folded layers rest on each
-other). Prints a row per pose, and as the LAST line one JSON object: pass count, the medians of IoU, worst keypoint
-and highest node, how many poses fail each criterion, robot and wall time.
+other). ``--per-line`` also measures the cloth after each line: the worst named keypoint's distance from where the
+lines so far put it (the rule's keypoint criterion, line by line: which line went wrong). Prints a row per pose,
+and as the LAST line one JSON object: pass count, the medians of IoU, worst keypoint and highest node, how many
+poses fail each criterion, robot and wall time (with ``--per-line``, ``line_kp_m_median``: one per line).
 """
 
 from __future__ import annotations
@@ -89,9 +91,13 @@ def _kind(v) -> str:
     return ""
 
 
-def run_one(garment: str, pose, params, motion, sim: dict | None = None) -> dict:
+def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_line: bool = False) -> dict:
+    """Lay ``garment`` flat at ``pose``, fold its instruction, judge it. With ``per_line``, ``line_kp`` lists after
+    each line the worst named keypoint's distance (m) from where the lines so far put it, and its name
+    (``executive.bench.fold_success.partial_fold_errors``)."""
     from executive.adapters.perception import PerceptionFacade
     from executive.bench.episode import judge
+    from executive.bench.fold_success import fold_target, partial_fold_errors
     from skills import SkillContext
     from skills.instruction_fold import fold_instruction
     from world.errors import WorldError
@@ -103,8 +109,16 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None) -> dict
         world.lay_flat(FlatPose(*pose))
         ctx = SkillContext(robot=world.robot, motion=motion, world=world, garment=garment)
         w0 = time.perf_counter()
+        line_kp = []
+
+        def after_line(i, alternative, _rep):
+            err = partial_fold_errors(fold_target(garment, garment), alternative, i + 1,
+                                      world.ground_truth.node_positions())
+            worst = max(err, key=err.get)
+            line_kp.append((round(err[worst], 4), worst))
+
         try:
-            rep = fold_instruction(ctx, garment, params)
+            rep = fold_instruction(ctx, garment, params, after_line if per_line else None)
             verdict, _ = judge(world, PerceptionFacade(world, garment=garment), garment, garment, motion)
         except WorldError as e:  # the cloth blew up (seen with --sim self_collision=true): this pose is not judged
             return {"pose": pose, "error": f"{type(e).__name__}: {e}", "wall_s": time.perf_counter() - w0}
@@ -116,7 +130,7 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None) -> dict
                 "wall_s": time.perf_counter() - w0, **{k: verdict.get(k) for k in ("success", "iou",
                                                                                    "keypoint_err_max_m",
                                                                                    "height_max_m", "error")},
-                "reasons": verdict.get("reasons", [])}
+                "reasons": verdict.get("reasons", []), **({"line_kp": line_kp} if per_line else {})}
     finally:
         world.close()
 
@@ -136,6 +150,8 @@ def main() -> int:
                     help="a skills.instruction_fold.InstructionFoldParams field")
     ap.add_argument("--sim", action="append", default=[], metavar="NAME=VALUE",
                     help="a world.sim.params.SimParams field (e.g. self_collision=true)")
+    ap.add_argument("--per-line", action="store_true",
+                    help="after each line, the worst keypoint's distance from where the lines so far put it")
     args = ap.parse_args()
     import torch
 
@@ -160,7 +176,7 @@ def main() -> int:
           f"{'robot s':>7} {'wall s':>6}  verdict")
     rows = []
     for pose in poses(args.poses, args.seed, args.yaw_offset, ranges):
-        r = run_one(args.garment, pose, params, motion, sim)
+        r = run_one(args.garment, pose, params, motion, sim, args.per_line)
         rows.append(r)
         if r.get("error"):
             print(f"{pose[0]:5.2f} {pose[1]:6.3f} {pose[2]:6.3f}  not judged: {r['error']}", flush=True)
@@ -169,6 +185,9 @@ def main() -> int:
               f"{r['single_arm_lines']:5d} {r['iou']:5.2f} {100 * r['keypoint_err_max_m']:6.1f} "
               f"{100 * r['height_max_m']:7.1f} {r['robot_s']:7.1f} {r['wall_s']:6.1f}  "
               + ("PASS" if r["success"] else "fail: " + "; ".join(r["reasons"])), flush=True)
+        if args.per_line:
+            print("      after each line, worst keypoint: " + ", ".join(
+                f"{i + 1}: {100 * e:.1f} cm {name}" for i, (e, name) in enumerate(r["line_kp"])), flush=True)
     judged = [r for r in rows if not r.get("error")]
     med = (lambda k: round(statistics.median(r[k] for r in judged), 3)) if judged else (lambda k: None)
     fails = lambda word: sum(any(word in s for s in r["reasons"]) for r in judged)  # noqa: E731
@@ -180,6 +199,10 @@ def main() -> int:
                       "fail_keypoint": fails("keypoint"), "fail_height": fails("resting"),
                       "robot_s_median": med("robot_s"), "wall_s_median": med("wall_s"),
                       "moves_median": med("moves"),
+                      **({"line_kp_m_median": [round(statistics.median(r["line_kp"][i][0] for r in judged
+                                                                       if len(r["line_kp"]) > i), 3)
+                                               for i in range(max(len(r["line_kp"]) for r in judged))]}
+                         if args.per_line and judged else {}),
                       "yaw_offset": args.yaw_offset, "ranges": dict(RANGES, **ranges),
                       "params": dict(kv.split("=", 1) for kv in args.param + args.fold_param + args.sim)}))
     return 0

@@ -211,8 +211,11 @@ def fold_candidates(plan, index: int, obs) -> list[FoldAction]:
 class InstructionFolder:
     """Runs an instruction's lines on ``ctx`` (needs ``ctx.world.camera``); see the module docstring."""
 
-    def __init__(self, params: InstructionFoldParams = InstructionFoldParams()):
+    def __init__(self, params: InstructionFoldParams = InstructionFoldParams(), after_line=None):
         self.params = params
+        # called as after_line(index, alternative, LineReport) once each line is done and the arms are home (e.g.
+        # benchmarks/flat_fold.py --per-line measures the cloth there)
+        self.after_line = after_line
 
     def plan_x_move(self, seg, obs, target_net) -> tuple[MoveAction | None, tuple[float, float], str]:
         """The move that drags the garment's centroid to ``target_net`` along image v only (world x), picks inside
@@ -461,6 +464,8 @@ class InstructionFolder:
             obs, seg = _observe(ctx)
             areas.append(int(seg.area_px))
             frames.append(obs.gray)
+            if self.after_line is not None:
+                self.after_line(i, alt_index, rep)
             if not rep.ok:
                 break
         return InstructionFoldReport(inst.name, alt_index, reports, areas, ctx.robot.now() - t0, frames, turn,
@@ -468,5 +473,5 @@ class InstructionFolder:
 
 
 def fold_instruction(ctx: SkillContext, instruction: str = "tshirt",
-                     params: InstructionFoldParams = InstructionFoldParams()) -> InstructionFoldReport:
-    return InstructionFolder(params).run(ctx, instruction)
+                     params: InstructionFoldParams = InstructionFoldParams(), after_line=None) -> InstructionFoldReport:
+    return InstructionFolder(params, after_line).run(ctx, instruction)

@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from executive.bench.fold_success import (FoldRule, FoldRuleError, fold_layout, fold_target, judge_fold,
+                                          partial_fold_errors,
                                           reflect_xy, rigid_fit, silhouette)
 from world.types import MATTRESS_TOP_Z_M, PHOXI_T_WORLD_CAMERA, network_intrinsics
 
@@ -97,3 +98,35 @@ def test_unknown_instruction_is_a_clear_error():
     with pytest.raises(FoldRuleError, match="expected"):
         judge_fold(fold_target("towel", "experiments/instruction_towel_sim.yaml"), np.zeros((3, 3)),
                    np.zeros((192, 256), bool))
+
+
+def _lifted(xy, angle=0.4, shift=(0.05, -0.03)):
+    R = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    return np.c_[xy @ R.T + shift, np.full(len(xy), MATTRESS_TOP_Z_M)]
+
+
+def test_partial_fold_errors_name_the_line_that_went_wrong():
+    tg = fold_target("tshirt", "tshirt")
+    lines = tg.lines_px[0]
+    one = _lifted(fold_layout(tg.flat_xy, lines[:1], K, T))  # the first side fold done ideally, moved and turned
+    err = partial_fold_errors(tg, 0, 1, one)
+    assert max(err.values()) < 1e-6 and set(err) == set(tg.keypoints)
+    # the first line folds the garment's left side: against no line its left sleeve is the worst keypoint, against
+    # two lines (the right side not folded yet) the right sleeve (0.30 m: 2 x its distance from the line)
+    none, two = partial_fold_errors(tg, 0, 0, one), partial_fold_errors(tg, 0, 2, one)
+    assert max(none, key=none.get) == "sleeve_left" and max(two, key=two.get) == "sleeve_right"
+    assert min(none["sleeve_left"], two["sleeve_right"]) > 0.25
+    assert max(partial_fold_errors(tg, 0, 0, _lifted(tg.flat_xy)).values()) < 1e-6
+    # a face-down garment: the mirror image of the ideal layout fits too
+    mirrored = one.copy()
+    mirrored[:, 1] *= -1
+    assert max(partial_fold_errors(tg, 0, 1, mirrored).values()) < 1e-6
+
+
+def test_partial_fold_errors_reject_a_line_count_or_alternative_the_instruction_lacks():
+    tg = fold_target("tshirt", "tshirt")
+    nodes = _lifted(tg.flat_xy)
+    with pytest.raises(FoldRuleError, match="has 3 lines, not 4"):
+        partial_fold_errors(tg, 0, 4, nodes)
+    with pytest.raises(FoldRuleError, match="no alternative 9"):
+        partial_fold_errors(tg, 9, 1, nodes)

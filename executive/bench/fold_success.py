@@ -145,6 +145,32 @@ def silhouette(xy: np.ndarray, triangles: np.ndarray, K: CameraIntrinsics, T_wor
     return img.astype(bool)
 
 
+def partial_fold_errors(target: FoldTarget, alternative: int, n_lines: int, nodes_world: np.ndarray,
+                        K: CameraIntrinsics | None = None, T_world_camera: np.ndarray | None = None) -> dict[str, float]:
+    """How far each named keypoint lies (m) from where the first ``n_lines`` lines of ``alternative`` put it
+    (``fold_layout`` of the flat target, fitted rigidly onto ``nodes_world`` (N, 3) as the rule fits, a mirror
+    allowed): the rule's keypoint criterion line by line, to see which line of a fold went wrong."""
+    K = K or network_intrinsics()
+    T = PHOXI_T_WORLD_CAMERA if T_world_camera is None else T_world_camera
+    if not 0 <= alternative < len(target.lines_px):
+        raise FoldRuleError(target.garment, target.instruction, f"no alternative {alternative} (it has "
+                            f"{len(target.lines_px)})")
+    lines = target.lines_px[alternative]
+    if not 0 <= n_lines <= len(lines):
+        raise FoldRuleError(target.garment, target.instruction, f"alternative {alternative} has {len(lines)} lines, "
+                            f"not {n_lines}")
+    cur = np.asarray(nodes_world, float)[:, :2]
+    ideal = fold_layout(target.flat_xy, lines[:n_lines], K, T)
+    best = None
+    for mirror in (False, True):
+        R, t = rigid_fit(ideal, cur, mirror)
+        err = np.linalg.norm(ideal @ R.T + t - cur, axis=1)
+        rms = float(np.sqrt(np.mean(err ** 2)))
+        if best is None or rms < best[0]:
+            best = (rms, err)
+    return {k: float(best[1][j]) for k, j in sorted(target.keypoints.items())}
+
+
 def judge_fold(target: FoldTarget, nodes_world: np.ndarray, final_mask: np.ndarray, K: CameraIntrinsics | None = None,
                T_world_camera: np.ndarray | None = None, rule: FoldRule = FoldRule()) -> FoldVerdict:
     """Apply the rule to the final cloth nodes (N, 3) and the final garment mask (H, W) of the net view."""
