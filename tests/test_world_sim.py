@@ -286,3 +286,13 @@ def test_stack_grasp_takes_every_layer_of_a_flat_fold_but_one_layer_of_a_pile(to
     assert far not in select_grasp_nodes(X, rest, X[seed] + [0, 0, 0.002], 0.03, 1.5, stack_height_m=0.0)
     X[far] = X[seed] + [0.003, 0, 0.025]  # 2.5 cm above: a pile, not a flat stack
     assert far not in select_grasp_nodes(X, rest, X[seed] + [0, 0, 0.012], 0.03, 1.5, stack_height_m=0.02)
+
+
+def test_lay_nodes_puts_the_garment_in_a_saved_state_and_rejects_another_garments(towel):
+    X = towel.ground_truth.node_positions() + np.array([0.04, -0.03, 0.0])  # the flat towel, moved
+    towel.lay_nodes(X)
+    assert np.abs(towel.ground_truth.node_positions() - X).max() < 0.003
+    with pytest.raises(InvalidParameterError, match=f"N = {len(X)}"):
+        towel.lay_nodes(X[:-1])
+    with pytest.raises(InvalidParameterError, match="finite"):
+        towel.lay_nodes(np.full_like(X, np.nan))

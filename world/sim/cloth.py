@@ -58,6 +58,11 @@ class Cloth:
             self._X, self._X_step = X, step
         return X
 
+    def set_positions(self, X: np.ndarray) -> None:
+        """Move every node to ``X`` (N, 3) world metres (the simulation mesh; velocities are not kept)."""
+        p.resetMeshData(self.body, vertices=np.asarray(X, dtype=float).tolist(), physicsClientId=self.cid)
+        self._X, self._X_step = None, -1
+
     def strain(self, X: np.ndarray) -> np.ndarray:  # (E,) L/L0 - 1
         L = np.linalg.norm(X[self.edges[:, 0]] - X[self.edges[:, 1]], axis=1)
         return L / self.rest_len - 1.0

@@ -7,7 +7,7 @@ import logging
 import numpy as np
 
 from world import render
-from world.errors import ClothUnstableError
+from world.errors import ClothUnstableError, InvalidParameterError
 from world.garments import FlatPose, GarmentModel
 from world.interfaces import World
 from world.sim.camera import SimCamera
@@ -49,6 +49,20 @@ class SimWorld(World):
     def lay_flat(self, pose: FlatPose = FlatPose()) -> None:
         """Rebuild the scene with the garment flat at ``pose`` (the template pose by default)."""
         self.scene.build(pose)
+
+    def lay_nodes(self, nodes: np.ndarray) -> None:
+        """Rebuild the scene (robot home, nothing held) with the garment's nodes at ``nodes`` (N, 3) world metres --
+        a state saved from another run, e.g. an episode's hand-over to the fold (``python -m executive bench
+        --save-handover``) -- then let it settle. The nodes' velocities start at zero."""
+        X = np.asarray(nodes, dtype=float)
+        n = self.model.n_nodes
+        if X.shape != (n, 3) or not np.all(np.isfinite(X)):
+            raise InvalidParameterError("nodes", f"array of shape {X.shape}",
+                                        f"finite (N, 3) positions with N = {n}, the {self.model.spec.name}'s nodes")
+        self.scene.build(FlatPose())
+        self.scene.cloth.set_positions(X)
+        self.scene.unfreeze()
+        self.scene.settle()
 
     def coverage(self) -> float:
         return self.ground_truth.coverage(self.camera)
