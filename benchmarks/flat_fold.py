@@ -2,6 +2,7 @@
 
     python benchmarks/flat_fold.py [--garment towel] [--poses 12] [--seed 7] [--yaw-offset RAD] [--range KEY LO HI]
         [--fold-param NAME=VALUE ...] [--param NAME=VALUE ...] [--sim NAME=VALUE ...] [--per-line]
+        [--states FILE ...]
 
 The garment is laid flat at ``--poses`` poses drawn from ``--seed`` (x 0.40-0.48 m, y -0.05-0.05 m, yaw -0.08-0.08
 rad: what a smoothing policy hands over at its best; ``--yaw-offset`` turns every pose, e.g. by pi/2 so that the
@@ -11,7 +12,10 @@ applies the rule (IoU >= 0.70 with the ideal fold, every keypoint within 6 cm, n
 / ``--param`` / ``--sim`` override a ``skills.fold.FoldParams`` / ``InstructionFoldParams`` /
 ``world.sim.params.SimParams`` field for a comparison (``--sim self_collision=true``: folded layers rest on each
 other). ``--per-line`` also measures the cloth after each line: the worst named keypoint's distance from where the
-lines so far put it (the rule's keypoint criterion, line by line: which line went wrong). Prints a row per pose,
+lines so far put it (the rule's keypoint criterion, line by line: which line went wrong). ``--states`` starts
+from saved cloth states instead of flat poses (``python -m executive bench --save-handover DIR`` keeps each
+episode's hand-over to the fold as DIR/<cell>-seed<S>.npz): the skills' fold loop on what smoothing left (the
+bench's ``--start-states DIR`` runs the tree's fold on them instead). Prints a row per pose,
 and as the LAST line one JSON object: pass count, the medians of IoU, worst keypoint and highest node, how many
 poses fail each criterion, robot and wall time (with ``--per-line``, ``line_kp_m_median``: one per line).
 """
@@ -91,10 +95,25 @@ def _kind(v) -> str:
     return ""
 
 
-def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_line: bool = False) -> dict:
-    """Lay ``garment`` flat at ``pose``, fold its instruction, judge it. With ``per_line``, ``line_kp`` lists after
-    each line the worst named keypoint's distance (m) from where the lines so far put it, and its name
-    (``executive.bench.fold_success.partial_fold_errors``)."""
+def load_state(path: Path, garment: str | None) -> tuple[str, str, None, np.ndarray]:
+    """A saved cloth state (``--save-handover``'s npz) as a start: (row label, garment, None, nodes (N, 3)); one line
+    naming the file on a missing file, a file of another kind or another garment than ``--garment``."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            nodes, g = np.asarray(z["nodes"], float), str(z["garment"])
+            cov = float(z["coverage"]) if "coverage" in z else float("nan")
+    except (OSError, ValueError, KeyError) as e:
+        raise SystemExit(f"error: --states {path}: not a saved cloth state (npz with 'nodes' and 'garment'): {e}")
+    if garment and g != garment:
+        raise SystemExit(f"error: --states {path}: a {g} state, not {garment} (--garment)")
+    return f"{path.stem[-12:]} c{cov:4.2f}", g, None, nodes
+
+
+def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_line: bool = False,
+            nodes: np.ndarray | None = None) -> dict:
+    """Lay ``garment`` flat at ``pose`` (or, with ``nodes``, its cloth nodes there: a saved state), fold its
+    instruction, judge it. With ``per_line``, ``line_kp`` lists after each line the worst named keypoint's distance
+    (m) from where the lines so far put it, and its name (``executive.bench.fold_success.partial_fold_errors``)."""
     from executive.adapters.perception import PerceptionFacade
     from executive.bench.episode import judge
     from executive.bench.fold_success import fold_target, partial_fold_errors
@@ -106,7 +125,10 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_lin
 
     world = make_sim_world(garment, seed=0, **(sim or {}))
     try:
-        world.lay_flat(FlatPose(*pose))
+        if nodes is not None:
+            world.lay_nodes(nodes)
+        else:
+            world.lay_flat(FlatPose(*pose))
         ctx = SkillContext(robot=world.robot, motion=motion, world=world, garment=garment)
         w0 = time.perf_counter()
         line_kp = []
@@ -137,7 +159,7 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_lin
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--garment", default="towel")
+    ap.add_argument("--garment", default=None, help="towel (default) or tshirt; with --states, the files' garment")
     ap.add_argument("--poses", type=int, default=12)
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--yaw-offset", type=float, default=0.0, metavar="RAD",
@@ -150,6 +172,9 @@ def main() -> int:
                     help="a skills.instruction_fold.InstructionFoldParams field")
     ap.add_argument("--sim", action="append", default=[], metavar="NAME=VALUE",
                     help="a world.sim.params.SimParams field (e.g. self_collision=true)")
+    ap.add_argument("--states", nargs="+", type=Path, default=[], metavar="FILE",
+                    help="fold from these saved cloth states (python -m executive bench --save-handover DIR: "
+                         "DIR/*.npz, an episode's hand-over to the fold) instead of flat poses")
     ap.add_argument("--per-line", action="store_true",
                     help="after each line, the worst keypoint's distance from where the lines so far put it")
     args = ap.parse_args()
@@ -171,17 +196,21 @@ def main() -> int:
             ranges[key] = (float(lo), float(hi))
         except ValueError:
             raise SystemExit(f"error: --range {key} {lo} {hi}: LO and HI must be numbers") from None
+    starts = [(f"{x:5.2f} {y:6.3f} {yaw:6.3f}", args.garment or "towel", (x, y, yaw), None)
+              for x, y, yaw in poses(args.poses, args.seed, args.yaw_offset, ranges)] if not args.states else \
+        [load_state(f, args.garment) for f in args.states]
+    garment = starts[0][1] if starts else (args.garment or "towel")
     motion = make_motion_backend()
-    print(f"{'x':>5} {'y':>6} {'yaw':>6} {'lines':>6} {'1-arm':>5} {'IoU':>5} {'kp cm':>6} {'high cm':>7} "
-          f"{'robot s':>7} {'wall s':>6}  verdict")
+    print(f"{'start' if args.states else '    x      y    yaw':<19} {'lines':>6} {'1-arm':>5} {'IoU':>5} {'kp cm':>6} "
+          f"{'high cm':>7} {'robot s':>7} {'wall s':>6}  verdict")
     rows = []
-    for pose in poses(args.poses, args.seed, args.yaw_offset, ranges):
-        r = run_one(args.garment, pose, params, motion, sim, args.per_line)
+    for label, g, pose, nodes in starts:
+        r = run_one(g, pose, params, motion, sim, args.per_line, nodes)
         rows.append(r)
         if r.get("error"):
-            print(f"{pose[0]:5.2f} {pose[1]:6.3f} {pose[2]:6.3f}  not judged: {r['error']}", flush=True)
+            print(f"{label:<19}  not judged: {r['error']}", flush=True)
             continue
-        print(f"{pose[0]:5.2f} {pose[1]:6.3f} {pose[2]:6.3f} {r['lines_ok']:>3}/{r['lines']:<2} "
+        print(f"{label:<19} {r['lines_ok']:>3}/{r['lines']:<2} "
               f"{r['single_arm_lines']:5d} {r['iou']:5.2f} {100 * r['keypoint_err_max_m']:6.1f} "
               f"{100 * r['height_max_m']:7.1f} {r['robot_s']:7.1f} {r['wall_s']:6.1f}  "
               + ("PASS" if r["success"] else "fail: " + "; ".join(r["reasons"])), flush=True)
@@ -191,7 +220,7 @@ def main() -> int:
     judged = [r for r in rows if not r.get("error")]
     med = (lambda k: round(statistics.median(r[k] for r in judged), 3)) if judged else (lambda k: None)
     fails = lambda word: sum(any(word in s for s in r["reasons"]) for r in judged)  # noqa: E731
-    print(json.dumps({"garment": args.garment, "poses": len(rows), "judged": len(judged),
+    print(json.dumps({"garment": garment, "poses": len(rows), "judged": len(judged),
                       "passed": sum(bool(r["success"]) for r in judged),
                       "all_lines_folded": sum(r["lines_ok"] == r["lines"] for r in judged),
                       "iou_median": med("iou"), "keypoint_err_m_median": med("keypoint_err_max_m"),

@@ -6,7 +6,7 @@ Every time is robot time from the world's clock. Leaves write into the episode's
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 SMOOTHING_PRIMITIVES = ("fling", "pick_and_place", "drag", "fling_to_fold", "move")
 
@@ -49,6 +49,16 @@ class EpisodeMetrics:
     reset_s: float = 0.0  # robot time of the scene reset before the episode (part of the cycle time)
     folding: bool = False  # the fold phase has begun (set when an instruction is registered)
     _pending_coverage: bool = False
+    # called once, with no arguments, when the fold phase begins (begin_folding), before anything of it moves: the
+    # hand-over from smoothing to folding (the bench's --save-handover keeps the cloth's state there)
+    on_fold_start: object = field(default=None, repr=False, compare=False)
+
+    def begin_folding(self) -> None:
+        """The fold phase begins (an instruction registered, or the turn before it planned): later actions belong
+        to the fold; ``on_fold_start`` runs the first time."""
+        if not self.folding and callable(self.on_fold_start):
+            self.on_fold_start()
+        self.folding = True
 
     def _smoothing(self, rec: ActionRecord) -> bool:
         return rec.primitive in SMOOTHING_PRIMITIVES and rec.executed and not rec.folding
@@ -89,8 +99,9 @@ class EpisodeMetrics:
         return self.duration_s + self.reset_s
 
     def to_dict(self) -> dict:
-        d = asdict(self)
+        d = asdict(replace(self, on_fold_start=None))  # the hook may hold the world: not copied, not written
         d.pop("_pending_coverage", None)
+        d.pop("on_fold_start", None)
         d.update(smoothing_actions=self.smoothing_actions, duration_s=self.duration_s, cycle_time_s=self.cycle_time_s,
                  grasp_failures=self.grasp_failures, refused_attempts=self.refused_attempts)
         return d

@@ -58,6 +58,9 @@ class RunConfig:
     progress: Callable[[str], None] | None = None
     events: Callable[[str], None] | None = None  # one line per finished primitive (CLI: stderr unless --quiet)
     params: dict = field(default_factory=dict)
+    # called with the episode's context when its fold phase begins (EpisodeMetrics.begin_folding), before the
+    # fold moves anything: e.g. the bench's --save-handover keeps the cloth's state there
+    on_fold_start: Callable[[EpisodeContext], None] | None = None
 
 
 def failure_reason(root: py_trees.behaviour.Behaviour) -> str:
@@ -88,6 +91,8 @@ def run_episode(tree_spec: TreeSpec, ctx: EpisodeContext, cfg: RunConfig) -> Epi
     tree.setup(timeout=py_trees.common.Duration.INFINITE, context=ctx)
     m = ctx.metrics
     m.start_s = ctx.now()
+    if cfg.on_fold_start is not None:
+        m.on_fold_start = lambda: cfg.on_fold_start(ctx)
     n_seen = 0
     try:
         for tick in range(cfg.max_ticks):

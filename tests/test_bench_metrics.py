@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 import pytest
 
 from executive.bench.report import table_md, timing_md
@@ -115,3 +117,52 @@ def test_markdown_table_has_the_paper_columns_and_rows():
     assert "4.8 ± 1.8" in md and "75% (3/4)" in md and "176.7 ± 30.5" in md and "20.4 ± 3.5" in md
     assert "*3.0 ± 0.4*" in md and "*93%*" in md and "skipped: no checkpoint" in md
     assert "| fling | pick_and_place | fold | home |" in timing_md(cells)
+
+
+def test_the_fold_start_hook_runs_once_when_the_fold_phase_begins_and_is_not_written():
+    from executive.metrics import EpisodeMetrics
+
+    calls = []
+    m = EpisodeMetrics(on_fold_start=lambda: calls.append(len(m.actions)))
+    m.begin_folding()  # e.g. the turn before folding was planned ...
+    m.begin_folding()  # ... then the instruction registered: the hand-over happened once
+    assert m.folding and calls == [0]
+    assert "on_fold_start" not in m.to_dict() and m.to_dict()["folding"] is True
+
+
+def test_save_handover_keeps_the_cloth_nodes_where_the_fold_begins(tmp_path):
+    from types import SimpleNamespace
+
+    from executive.bench.episode import Trial, handover_path, save_handover
+    from executive.metrics import EpisodeMetrics
+
+    nodes = np.random.default_rng(0).normal(size=(240, 3))
+    world = SimpleNamespace(ground_truth=SimpleNamespace(node_positions=lambda: nodes))
+    metrics = EpisodeMetrics(coverage=[0.5, 0.93], steps=4)
+    trial = Trial("heuristic-towel", "trees/instruction_fold.yaml", "towel", "heuristic", "sim", 7, 0,
+                  save_handover=str(tmp_path / "h"))
+    save_handover(trial, SimpleNamespace(world=world, metrics=metrics))
+    path = handover_path(trial)
+    assert path == tmp_path / "h" / "heuristic-towel-seed7.npz"
+    with np.load(path) as z:
+        assert np.array_equal(z["nodes"], nodes) and str(z["garment"]) == "towel" and int(z["seed"]) == 7
+        assert float(z["coverage"]) == pytest.approx(0.93) and int(z["steps"]) == 4
+    assert sorted(p.name for p in path.parent.iterdir()) == [path.name]  # no temporary file left
+    save_handover(trial, SimpleNamespace(world=SimpleNamespace(), metrics=metrics))  # no ground truth: nothing
+
+
+def test_start_states_are_found_by_cell_then_by_seed_and_garment(tmp_path):
+    from executive.bench.cli import start_state
+
+    def save(name, garment):
+        np.savez(tmp_path / name, nodes=np.zeros((4, 3)), garment=garment)
+
+    save("cell-a-seed3.npz", "towel")
+    save("cell-b-seed3.npz", "towel")
+    save("cell-c-seed4.npz", "tshirt")
+    (tmp_path / "cell-d-seed5.npz").write_text("not an npz")
+    assert start_state(str(tmp_path), "cell-b", "towel", 3).endswith("cell-b-seed3.npz")  # its own cell's first
+    assert start_state(str(tmp_path), "other", "towel", 3).endswith("cell-a-seed3.npz")  # else the seed's
+    assert start_state(str(tmp_path), "other", "towel", 4) == ""  # a t-shirt's state does not start a towel
+    assert start_state(str(tmp_path), "other", "towel", 5) == ""  # nor does a broken file
+    assert start_state(str(tmp_path / "missing"), "cell-a", "towel", 3) == ""

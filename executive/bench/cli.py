@@ -10,6 +10,8 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+import numpy as np
+
 
 def add_parser(sub) -> None:
     b = sub.add_parser("bench", help="run an experiment file (cells x trials) and write a results folder",
@@ -32,7 +34,31 @@ def add_parser(sub) -> None:
     b.add_argument("--from-jsonl", metavar="FILE", help="run nothing: write the results of the trials in FILE (the "
                    "episodes.jsonl of an earlier, possibly cut-short run of EXPERIMENT) into --out (default: FILE's "
                    "folder)")
+    b.add_argument("--save-handover", metavar="DIR", default="",
+                   help="simulation: keep each trial's cloth state where the fold begins as DIR/<cell>-seed<S>.npz "
+                        "(benchmarks/flat_fold.py --states folds from there again)")
+    b.add_argument("--start-states", metavar="DIR", default="",
+                   help="simulation: start each trial from DIR's saved state of its seed (--save-handover's "
+                        "<cell>-seed<S>.npz, that cell's or, if none, any of the garment's) instead of the seed's "
+                        "crumpled reset: the fold again on what smoothing handed over")
     b.set_defaults(fn=cmd_bench)
+
+
+def start_state(folder: str, cell: str, garment: str, seed: int) -> str:
+    """The saved state a trial starts from (``--start-states``): ``<cell>-seed<seed>.npz`` in ``folder``, else
+    another cell's state of that seed and garment; '' when there is none (an episode that never handed over)."""
+    d = Path(folder)
+    own = d / f"{cell}-seed{seed}.npz"
+    if own.is_file():
+        return str(own)
+    for f in sorted(d.glob(f"*-seed{seed}.npz")):
+        try:
+            with np.load(f, allow_pickle=False) as z:
+                if str(z["garment"]) == garment:
+                    return str(f)
+        except (OSError, ValueError, KeyError):
+            continue
+    return ""
 
 
 def read_trials(path: Path, names: set[str]) -> list[dict]:
@@ -160,12 +186,23 @@ def cmd_bench(a) -> int:
                                      f"{exp.seeds(c)[0]}..{exp.seeds(c)[-1]}"), file=sys.stderr)
     by_name = {r["name"]: r for r in records}
     n_max = max(c.episodes for c in cells)
+    no_state = {}
     for i in range(n_max):  # trial-major: a partial run still covers every cell
         for c in cells:
             if i < c.episodes and not by_name[c.name]["skipped"]:
+                state = start_state(a.start_states, c.name, c.garment, exp.seed + i) if a.start_states else ""
+                if a.start_states and not state:  # that seed's episode never handed over to the fold
+                    no_state.setdefault(c.name, []).append(exp.seed + i)
+                    continue
                 trials.append(Trial(c.name, c.tree, c.garment, c.policy, backend, exp.seed + i, i, exp.horizon,
                                     c.checkpoint, c.instruction, c.judge_with, dict(c.params), a.max_ticks,
-                                    dict(c.policy_params)))
+                                    dict(c.policy_params), a.save_handover, state))
+    for name, seeds in no_state.items():
+        print(f"cell {name}: no saved state in {a.start_states} for seeds {', '.join(map(str, seeds))}: skipped",
+              file=sys.stderr)
+    if a.start_states and not trials:
+        raise ExecutiveError(f"--start-states {a.start_states}: no saved state of any trial's seed and garment (it "
+                             f"holds {len(list(Path(a.start_states).glob('*.npz')))} .npz files)")
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "episodes.jsonl"
     if a.from_jsonl:

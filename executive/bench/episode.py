@@ -14,6 +14,10 @@ import os
 import time
 import traceback
 from dataclasses import dataclass, field
+from functools import partial
+from pathlib import Path
+
+import numpy as np
 
 log = logging.getLogger(__name__)
 _WORLDS: dict = {}
@@ -35,6 +39,8 @@ class Trial:
     params: dict = field(default_factory=dict)
     max_ticks: int = 20000
     policy_params: dict = field(default_factory=dict)
+    save_handover: str = ""  # a folder: the cloth's nodes where the fold begins go to <cell>-seed<seed>.npz there
+    start_state: str = ""  # a saved cloth state (save_handover's npz) to start from instead of the seed's reset
 
 
 def init_worker(silence_stdout: bool = True) -> None:
@@ -131,6 +137,25 @@ def judge(world, perception, garment: str, instruction: str, motion=None) -> tup
     return out, cv2.imencode(".png", img)[1].tobytes()
 
 
+def handover_path(trial: Trial) -> Path:
+    return Path(trial.save_handover) / f"{trial.cell}-seed{trial.seed}.npz"
+
+
+def save_handover(trial: Trial, ctx) -> None:
+    """Keep the cloth's state where smoothing hands the garment to the fold (sim only: ground-truth nodes), for
+    ``benchmarks/flat_fold.py --states``, which folds from there again: the fold alone, on what smoothing left."""
+    gt = getattr(ctx.world, "ground_truth", None)
+    if gt is None:
+        return
+    path = handover_path(trial)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez_compressed(tmp, nodes=gt.node_positions(), garment=trial.garment, seed=trial.seed, cell=trial.cell,
+                        coverage=ctx.metrics.coverage[-1] if ctx.metrics.coverage else np.nan,
+                        steps=ctx.metrics.steps)
+    os.replace(tmp, path)
+
+
 def run_trial(trial: Trial) -> dict:
     """Run ``trial``; never raises (an exception of ours becomes status ERROR with its traceback's last line)."""
     from executive import components
@@ -153,7 +178,12 @@ def run_trial(trial: Trial) -> dict:
             motion = components.resolve("motion", "default", world=world)
         except ComponentUnavailableError:
             motion = None
-        cfg = RunConfig(episodes=1, seed=trial.seed, garment=trial.garment, max_ticks=trial.max_ticks)
+        if trial.start_state:
+            with np.load(trial.start_state, allow_pickle=False) as z:
+                world.lay_nodes(z["nodes"])
+        cfg = RunConfig(episodes=1, seed=trial.seed, garment=trial.garment, max_ticks=trial.max_ticks,
+                        on_fold_start=partial(save_handover, trial) if trial.save_handover else None,
+                        reset_before_episode=not trial.start_state)
         m = run_episodes(spec, world, policy, perception, cfg, motion=motion)[0]
         m.episode = trial.index
         rec.update(m.to_dict())

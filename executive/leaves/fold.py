@@ -24,7 +24,7 @@ class RegisterInstruction(_NeedsPerception):
     def step(self) -> Status:
         name = self.inp("instruction") or self.ctx.garment
         reg = self.ctx.perception.register_instruction(self.inp("mask"), self.inp("observation"), name)
-        self.ctx.metrics.folding = True  # moves from here on belong to the fold, not to smoothing
+        self.ctx.metrics.begin_folding()  # moves from here on belong to the fold, not to smoothing
         self.out("registration", reg)
         self.out("fold_index", 0)
         self.feedback_message = f"instruction {name!r}: {len(reg.fold_lines)} lines"
@@ -135,7 +135,7 @@ class PlanTurnForFolding(_NeedsPerception):
                                                                  centre=self.inp("centre"))
         except ValueError as e:
             return self.fail(str(e))
-        self.ctx.metrics.folding = True  # the turn prepares the fold: not a smoothing action
+        self.ctx.metrics.begin_folding()  # the turn prepares the fold: not a smoothing action
         self.out("action", action)
         self.recorder.log_action(action, "move")
         turn, (_, dy) = action.details["turn_rad"], action.details["shift_xy"]
