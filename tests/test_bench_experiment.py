@@ -65,6 +65,12 @@ def test_paper_experiment_loads():
     ("backend: mock", "backend: moon", r"exp.yaml:2: backend: unknown backend 'moon' \(valid: mock"),
     ("episodes: 3", "episodes: -1", r"exp.yaml:3: episodes: expected an integer >= 1"),
     ("    policy: bimama\n", "    policy: bimama\n    colour: red\n", r"exp.yaml:13: colour: unknown key in cells\[1\]"),
+    ("    policy: bimama\n", "    policy: bimama\n    skill_params: {fold: {nope: 1}}\n",
+     r"exp.yaml:13: skill_params: fold.nope: no such field of FoldParams; valid: .*approach_height_step_m"),
+    ("    policy: bimama\n", "    policy: bimama\n    skill_params: {fold: {arc_apex_ratio: high}}\n",
+     r"exp.yaml:13: skill_params: fold.arc_apex_ratio: takes a number \(default 0.3\), got 'high'"),
+    ("    policy: bimama\n", "    policy: bimama\n    skill_params: {flying: {}}\n",
+     r"exp.yaml:13: skill_params: unknown primitive 'flying' \(valid: .*fold"),
 ])
 def test_mistakes_name_file_line_key_and_choices(tmp_path, old, new, match):
     assert old in GOOD
@@ -164,3 +170,20 @@ def test_policy_params_reach_the_policy_and_a_wrong_one_is_a_mistake_not_a_skip(
     with pytest.raises(BenchConfigError, match=r"exp.yaml:9: policy_params: expected a mapping NAME: VALUE"):
         load_experiment(write(tmp_path, GOOD.replace("    policy: heuristic\n",
                                                      "    policy: heuristic\n    policy_params: [1, 2]\n", 1)))
+
+
+def test_skill_params_reach_the_trials_primitives(tmp_path):
+    from executive.bench.episode import Trial, _skills
+
+    e = load_experiment(write(tmp_path, GOOD.replace("    policy: heuristic\n", "    policy: heuristic\n"
+                                                     "    skill_params: {fold: {approach_height_step_m: 0.0, "
+                                                     "fallback_apex_ratios: [0.15], grasp: {push_in_m: 0.02}}}\n")))
+    cell = e.cells[0]
+    assert cell.skill_params == {"fold": {"approach_height_step_m": 0.0, "fallback_apex_ratios": [0.15],
+                                          "grasp": {"push_in_m": 0.02}}}
+    trial = Trial(cell.name, cell.tree, cell.garment, cell.policy, "mock", 0, 0, skill_params=cell.skill_params)
+    fold = _skills(None, trial)["fold"].skill.params
+    assert fold.approach_height_step_m == 0.0 and fold.fallback_apex_ratios == (0.15,)
+    assert fold.grasp.push_in_m == 0.02 and fold.grasp.approach_height_m == 0.06  # the rest of the grasp kept
+    assert _skills(None, Trial(cell.name, cell.tree, cell.garment, cell.policy, "mock", 0, 0))["fold"].skill.params \
+        .approach_height_step_m == 0.015  # no skill_params: the defaults

@@ -41,6 +41,7 @@ class Trial:
     policy_params: dict = field(default_factory=dict)
     save_handover: str = ""  # a folder: the cloth's nodes where the fold begins go to <cell>-seed<seed>.npz there
     start_state: str = ""  # a saved cloth state (save_handover's npz) to start from instead of the seed's reset
+    skill_params: dict = field(default_factory=dict)  # primitive -> {field: value} (the cell's skill_params)
 
 
 def init_worker(silence_stdout: bool = True) -> None:
@@ -137,6 +138,21 @@ def judge(world, perception, garment: str, instruction: str, motion=None) -> tup
     return out, cv2.imencode(".png", img)[1].tobytes()
 
 
+def _skills(world, trial: Trial):
+    """The episode's primitives, those in ``trial.skill_params`` built with their params overridden."""
+    from executive import components
+    from executive.adapters.skills import wrap
+    from executive.runner import LazySkills
+    from skills.params import with_overrides
+
+    over = {}
+    for prim, fields in trial.skill_params.items():
+        default = components.resolve("skill", prim, world=world)
+        over[prim] = wrap(components.resolve("skill", prim, world=world,
+                                             params=with_overrides(default.params, fields, prim)))
+    return LazySkills(world, over)
+
+
 def handover_path(trial: Trial) -> Path:
     return Path(trial.save_handover) / f"{trial.cell}-seed{trial.seed}.npz"
 
@@ -184,7 +200,7 @@ def run_trial(trial: Trial) -> dict:
         cfg = RunConfig(episodes=1, seed=trial.seed, garment=trial.garment, max_ticks=trial.max_ticks,
                         on_fold_start=partial(save_handover, trial) if trial.save_handover else None,
                         reset_before_episode=not trial.start_state)
-        m = run_episodes(spec, world, policy, perception, cfg, motion=motion)[0]
+        m = run_episodes(spec, world, policy, perception, cfg, motion=motion, skills=_skills(world, trial))[0]
         m.episode = trial.index
         rec.update(m.to_dict())
         rec["fold_rule"], rec["final_png"] = judge(world, perception, trial.garment,

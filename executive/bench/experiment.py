@@ -19,6 +19,7 @@ cells:
     instruction: tests/data/instructions/tshirt-sim.yaml   # or {garment: instruction}; '' = the garment's name
     params: {}                             # more tree params
     policy_params: {}                      # keyword arguments of the policy (as run's --policy-param NAME=VALUE)
+    skill_params: {fold: {approach_height_step_m: 0.0}}   # fields of a primitive's params dataclass
     table: true                            # a Table I row (false: curves only)
     paper: {smoothing_actions: [3.0, 0.4], duration_s: [108.7, 7.3], success: 0.93, cycle_s: [116.9, 7.9],
             fph: [30.8, 2.1]}
@@ -37,7 +38,7 @@ from executive.yaml_lines import LDict, LList, load_yaml
 
 TOP_KEYS = ("name", "doc", "backend", "episodes", "seed", "horizon", "quick", "defaults", "cells")
 CELL_KEYS = ("name", "method", "approach", "tree", "garment", "policy", "checkpoint", "instruction", "judge_with",
-             "params", "policy_params", "table", "curves", "paper", "episodes")
+             "params", "policy_params", "skill_params", "table", "curves", "paper", "episodes")
 PAPER_KEYS = ("smoothing_actions", "duration_s", "success", "cycle_s", "fph")
 
 
@@ -65,6 +66,7 @@ class Cell:
     paper: dict = field(default_factory=dict)
     episodes: int = 15
     policy_params: dict = field(default_factory=dict)  # keyword arguments of the policy's factory
+    skill_params: dict = field(default_factory=dict)  # primitive -> {field: value} of its params dataclass
 
 
 @dataclass(frozen=True)
@@ -93,6 +95,24 @@ def _empty() -> LDict:
     d = LDict()
     d.line, d.key_lines = 0, {}
     return d
+
+
+def check_skill_params(skill_params, error) -> None:
+    """``skill_params`` must map primitive names to overrides of their params dataclasses
+    (``skills.params.with_overrides``); ``error(why)`` builds the exception to raise."""
+    from executive import components
+    from skills.params import BadParamsError, with_overrides
+
+    if not isinstance(skill_params, dict):
+        raise error("expected a mapping primitive: {field: value}")
+    prims = components.names("skill")
+    for prim, over in skill_params.items():
+        if prim not in prims:
+            raise error(f"unknown primitive {prim!r} (valid: {', '.join(prims)})")
+        try:
+            with_overrides(components.resolve("skill", prim).params, over, prim)
+        except BadParamsError as e:
+            raise error(str(e)) from None
 
 
 def _resolve_path(p: str, base: Path) -> str:
@@ -173,6 +193,8 @@ def load_experiment(path: str, quick: bool = False, episodes: int | None = None,
         policy_params = c2.get("policy_params", {})
         if not isinstance(policy_params, dict) or not all(isinstance(k, str) for k in policy_params):
             raise err(c2, "policy_params", "expected a mapping NAME: VALUE of the policy's keyword arguments")
+        skill_params = c2.get("skill_params", {})
+        check_skill_params(skill_params, lambda why: err(c2, "skill_params", why))
         trees = []
         for t in lists["tree"]:
             tp = _resolve_path(str(t), base)
@@ -210,6 +232,7 @@ def load_experiment(path: str, quick: bool = False, episodes: int | None = None,
             cells.append(Cell(name, t, g, pol, str(c2.get("method", pol)), str(c2.get("approach", Path(t).stem)),
                               _resolve_path(ck, base) if ck else "", _resolve_path(str(gi), base) if gi else "",
                               _resolve_path(str(jw), base) if jw else "", dict(params), bool(c2.get("table", True)), bool(c2.get("curves", True)), dict(paper),
-                              episodes if episodes else (q_eps if quick else n), dict(policy_params)))
+                              episodes if episodes else (q_eps if quick else n), dict(policy_params),
+                              dict(skill_params)))
     return Experiment(str(raw.get("name", p.stem)), str(p), backend, seed, horizon, tuple(cells),
                       str(raw.get("doc", "")))
