@@ -1,0 +1,29 @@
+# The towel's fold alone, on what smoothing handed over: every trial starts from its seed's saved hand-over state
+# (the cloth where the fold began in a full episode), so the cells differ only in how they fold.
+#   python -m executive bench experiments/short_edges.yaml --cells cornerfling092 --seed 0 --episodes 30 \
+#       --save-handover results/handover-states-towel      # once: 30 full episodes, 23 hand-overs
+#   python -m executive bench experiments/handover_fold.yaml --start-states results/handover-states-towel
+# Seeds whose episode never handed over (it ran out of the horizon) are skipped.
+name: handover_fold
+doc: The towel's instruction fold from saved hand-over states (the fold alone), default and variants.
+backend: sim
+episodes: 30
+seed: 0
+horizon: 10
+quick: {episodes: 2, garments: [towel]}
+defaults:
+  instruction: {towel: ""}
+cells:
+  - name: handover-default
+    method: Heuristic (image only), the default fold, from the hand-over states
+    approach: Instruction
+    tree: trees/instruction_fold.yaml
+    garment: towel
+    policy: heuristic
+  - name: handover-height-step0
+    method: the same, every fold carried and released at the first fold's height (approach_height_step_m 0)
+    approach: Instruction
+    tree: trees/instruction_fold.yaml
+    garment: towel
+    policy: heuristic
+    skill_params: {fold: {approach_height_step_m: 0.0}}
