@@ -1,7 +1,7 @@
 # The towel's fold alone, on what smoothing handed over: every trial starts from its seed's saved hand-over state
 # (the cloth where the fold began in a full episode), so the cells differ only in how they fold.
 #   python -m executive bench experiments/short_edges.yaml --cells cornerfling092 --seed 0 --episodes 30 \
-#       --save-handover results/handover-states-towel      # once: 30 full episodes, 23 hand-overs
+#       --save-handover results/handover-states-towel      # once (committed): 30 full episodes, 23 hand-overs
 #   python -m executive bench experiments/handover_fold.yaml --start-states results/handover-states-towel
 # Seeds whose episode never handed over (it ran out of the horizon) are skipped.
 name: handover_fold
@@ -27,3 +27,10 @@ cells:
     garment: towel
     policy: heuristic
     skill_params: {fold: {approach_height_step_m: 0.0}}
+  - name: handover-height-003
+    method: the same, every fold at 0.03 m (approach_height_m 0.03, step 0)
+    approach: Instruction
+    tree: trees/instruction_fold.yaml
+    garment: towel
+    policy: heuristic
+    skill_params: {fold: {approach_height_m: 0.03, approach_height_step_m: 0.0}}

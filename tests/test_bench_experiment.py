@@ -187,3 +187,13 @@ def test_skill_params_reach_the_trials_primitives(tmp_path):
     assert fold.grasp.push_in_m == 0.02 and fold.grasp.approach_height_m == 0.06  # the rest of the grasp kept
     assert _skills(None, Trial(cell.name, cell.tree, cell.garment, cell.policy, "mock", 0, 0))["fold"].skill.params \
         .approach_height_step_m == 0.015  # no skill_params: the defaults
+
+
+def test_cli_start_states_without_any_state_is_one_line_and_exit_1(tmp_path):
+    (tmp_path / "states").mkdir()
+    r = subprocess.run([sys.executable, "-m", "executive", "bench", write(tmp_path, GOOD), "--start-states",
+                        str(tmp_path / "states"), "--out", str(tmp_path / "out")],
+                       capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert "no saved state of any trial's seed and garment (it holds 0 .npz files)" in r.stderr.splitlines()[-1]
+    assert "no saved state in" in r.stderr  # each cell's skipped seeds are named

@@ -203,6 +203,9 @@ def cmd_bench(a) -> int:
     if a.start_states and not trials:
         raise ExecutiveError(f"--start-states {a.start_states}: no saved state of any trial's seed and garment (it "
                              f"holds {len(list(Path(a.start_states).glob('*.npz')))} .npz files)")
+    if a.start_states:
+        skipped = sum(len(v) for v in no_state.values())
+        mode = f"{mode}, from the saved states in {a.start_states} ({skipped} trials without one skipped)"
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "episodes.jsonl"
     if a.from_jsonl:
