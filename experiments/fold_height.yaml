@@ -21,3 +21,12 @@ cells:
     tree: trees/instruction_fold.yaml
     garment: towel
     policy: heuristic
+  # fifteenth session: every fold carried and released at 0.03 m (h = 0.03 for every line, released at 0.015 m):
+  # from the 23 saved hand-overs (experiments/handover_fold.yaml) 14/23 against 10/23 at the defaults
+  - name: heuristic-towel-fold-h003
+    method: Heuristic (image only), every fold at 0.03 m
+    approach: Instruction
+    tree: trees/instruction_fold.yaml
+    garment: towel
+    policy: heuristic
+    skill_params: {fold: {approach_height_m: 0.03, approach_height_step_m: 0.0}}
