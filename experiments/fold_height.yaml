@@ -22,7 +22,9 @@ cells:
     garment: towel
     policy: heuristic
   # fifteenth session: every fold carried and released at 0.03 m (h = 0.03 for every line, released at 0.015 m):
-  # from the 23 saved hand-overs (experiments/handover_fold.yaml) 14/23 against 10/23 at the defaults
+  # from the 23 saved hand-overs (experiments/handover_fold.yaml) 14/23 against 10/23 at the defaults, but in full
+  # episodes on seeds 30-59 (--seed 30, commit bf5b95a) 8/30 against 10/30: 11 towels gained and 9 lost over both,
+  # the defaults stay (docs/evaluation.md, fifteenth session)
   - name: heuristic-towel-fold-h003
     method: Heuristic (image only), every fold at 0.03 m
     approach: Instruction

@@ -3,7 +3,10 @@
 #   python -m executive bench experiments/short_edges.yaml --cells cornerfling092 --seed 0 --episodes 30 \
 #       --save-handover results/handover-states-towel      # once (committed): 30 full episodes, 23 hand-overs
 #   python -m executive bench experiments/handover_fold.yaml --start-states results/handover-states-towel
-# Seeds whose episode never handed over (it ran out of the horizon) are skipped.
+# Seeds whose episode never handed over (it ran out of the horizon) are skipped. Measured (fifteenth session, 23
+# states): default 10/23 (the episodes themselves: 11 of these 23, 7 the same), heights flat 12/23, all at 0.03 m
+# 14/23 -- which in full episodes on seeds 30-59 read 8/30 against 10/30 (experiments/fold_height.yaml): a
+# hand-over replayed keeps its verdict only 16 times in 23, so fold variants need both.
 name: handover_fold
 doc: The towel's instruction fold from saved hand-over states (the fold alone), default and variants.
 backend: sim
