@@ -130,3 +130,17 @@ def test_partial_fold_errors_reject_a_line_count_or_alternative_the_instruction_
         partial_fold_errors(tg, 0, 4, nodes)
     with pytest.raises(FoldRuleError, match="no alternative 9"):
         partial_fold_errors(tg, 9, 1, nodes)
+
+
+def test_partial_fold_errors_read_a_half_turned_towel_either_way_round():
+    from executive.bench.fold_success import half_turned_lines
+
+    tg = fold_target("towel", "towel")
+    turned = half_turned_lines(tg, tg.lines_px[0], K, T)
+    assert turned is not None and half_turned_lines(fold_target("tshirt", "tshirt"), [], K, T) is None
+    # registered the other way round: the half fold and the first gate fold the other half and the other quarter
+    two = fold_layout(tg.flat_xy, turned[:2], K, T)
+    plain = fold_layout(tg.flat_xy, tg.lines_px[0][:2], K, T)
+    R, t = rigid_fit(plain, two, False)
+    assert np.abs(plain @ R.T + t - two).max() > 0.1  # not the plain reading's layout ...
+    assert max(partial_fold_errors(tg, 0, 2, _lifted(two)).values()) < 1e-6  # ... but read as it was folded

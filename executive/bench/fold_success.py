@@ -160,15 +160,42 @@ def partial_fold_errors(target: FoldTarget, alternative: int, n_lines: int, node
         raise FoldRuleError(target.garment, target.instruction, f"alternative {alternative} has {len(lines)} lines, "
                             f"not {n_lines}")
     cur = np.asarray(nodes_world, float)[:, :2]
-    ideal = fold_layout(target.flat_xy, lines[:n_lines], K, T)
+    # a garment that looks the same turned by half a turn (the towel) may have been registered either way round;
+    # the full fold ends the same, the lines so far do not: both readings are tried
+    readings = [lines[:n_lines]]
+    turned = half_turned_lines(target, lines[:n_lines], K, T)
+    if turned is not None:
+        readings.append(turned)
     best = None
-    for mirror in (False, True):
-        R, t = rigid_fit(ideal, cur, mirror)
-        err = np.linalg.norm(ideal @ R.T + t - cur, axis=1)
-        rms = float(np.sqrt(np.mean(err ** 2)))
-        if best is None or rms < best[0]:
-            best = (rms, err)
+    for ls in readings:
+        ideal = fold_layout(target.flat_xy, ls, K, T)
+        for mirror in (False, True):
+            R, t = rigid_fit(ideal, cur, mirror)
+            err = np.linalg.norm(ideal @ R.T + t - cur, axis=1)
+            rms = float(np.sqrt(np.mean(err ** 2)))
+            if best is None or rms < best[0]:
+                best = (rms, err)
     return {k: float(best[1][j]) for k, j in sorted(target.keypoints.items())}
+
+
+def half_turned_lines(target: FoldTarget, lines_px, K: CameraIntrinsics, T_world_camera: np.ndarray,
+                      tol_m: float = 0.005):
+    """``lines_px`` turned by half a turn about the flat garment's centre (world), when the flat layout looks the
+    same turned so (every node within ``tol_m`` of a node: the towel); None for a garment that does not (a shirt)."""
+    from perception.camera import pixel_to_table, world_to_pixel
+    from perception.types import FoldLine
+
+    xy = np.asarray(target.flat_xy, float)
+    c = xy.mean(axis=0)
+    d = np.linalg.norm((2 * c - xy)[:, None, :] - xy[None, :, :], axis=2).min(axis=1)
+    if d.max() > tol_m:
+        return None
+    out = []
+    for ln in lines_px:
+        ends = pixel_to_table(np.array([ln.start, ln.end], float), K, T_world_camera)[:, :2]
+        uv = world_to_pixel(np.c_[2 * c - ends, np.full(2, MATTRESS_TOP_Z_M)], K, T_world_camera)
+        out.append(FoldLine(tuple(map(float, uv[0])), tuple(map(float, uv[1]))))
+    return out
 
 
 def judge_fold(target: FoldTarget, nodes_world: np.ndarray, final_mask: np.ndarray, K: CameraIntrinsics | None = None,
