@@ -46,20 +46,20 @@ def poses(n: int, seed: int, yaw_offset: float = 0.0, ranges: dict | None = None
 
 
 def overrides(cls, pairs: list[str], flag: str):
-    """``cls()`` with NAME=VALUE fields replaced (values read as YAML)."""
-    names = {f.name for f in dataclasses.fields(cls)}
+    """``cls()`` with NAME=VALUE fields replaced (values read as YAML, checked by ``skills.params.with_overrides``);
+    one line naming the flag on a bad pair."""
+    from skills.params import BadParamsError, with_overrides
+
     kw = {}
     for p in pairs:
         k, sep, v = p.partition("=")
-        if not sep or k not in names:
-            raise SystemExit(f"error: {flag} {p!r}: expected NAME=VALUE with NAME one of {', '.join(sorted(names))}")
-        kw[k] = value = yaml.safe_load(v)
-        default = getattr(cls(), k)
-        expected = _kind(default)
-        if value is not None and expected and _kind(value) != expected \
-                and not (expected == "a number" and _kind(value) == "an integer"):
-            raise SystemExit(f"error: {flag} {p!r}: {k} takes {expected} (default {default!r})")
-    out = dataclasses.replace(cls(), **kw)
+        if not sep or not k:
+            raise SystemExit(f"error: {flag} {p!r}: expected NAME=VALUE")
+        kw[k] = yaml.safe_load(v)
+    try:
+        out = with_overrides(cls(), kw, cls.__name__)
+    except BadParamsError as e:
+        raise SystemExit(f"error: {flag}: {e}") from None
     if hasattr(out, "validate"):  # SimParams checks its own ranges
         from world.errors import WorldError
 
@@ -78,21 +78,6 @@ def sim_overrides(pairs: list[str]) -> dict:
     default = SimParams()
     return {k: v for k, v in dataclasses.asdict(overrides(SimParams, pairs, "--sim")).items()
             if v != getattr(default, k)}
-
-
-def _kind(v) -> str:
-    """What a field's value is, for the override check ('' when anything goes, e.g. a None default)."""
-    if isinstance(v, bool):
-        return "true or false"
-    if isinstance(v, int):
-        return "an integer"
-    if isinstance(v, float):
-        return "a number"
-    if isinstance(v, (tuple, list)):
-        return "a list"
-    if isinstance(v, str):
-        return "a string"
-    return ""
 
 
 def load_state(path: Path, garment: str | None) -> tuple[str, str, None, np.ndarray]:

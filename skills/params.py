@@ -21,9 +21,12 @@ class BadParamsError(SkillError, ValueError):
 
 
 def _kind(v: Any) -> str:
+    """What a value is, for the override check ('' when anything goes: a None default)."""
     if isinstance(v, bool):
         return "true or false"
-    if isinstance(v, (int, float)):
+    if isinstance(v, int):
+        return "an integer"
+    if isinstance(v, float):
         return "a number"
     if isinstance(v, (tuple, list)):
         return "a list"
@@ -49,7 +52,7 @@ def with_overrides(params: Any, overrides: Mapping, where: str) -> Any:
             kw[key] = with_overrides(default, value, path)
             continue
         expected, got = _kind(default), _kind(value)
-        if value is not None and expected and got != expected:
+        if value is not None and expected and got != expected and not (expected, got) == ("a number", "an integer"):
             raise BadParamsError(path, f"takes {expected} (default {default!r}), got {value!r}")
         if default is None and value is not None and not got:
             raise BadParamsError(path, f"takes a number, a list, a string or true/false, got {value!r}")

@@ -20,6 +20,7 @@ def test_overrides_replace_fields_nested_and_lists_as_tuples():
     ({"one_arm_in_turn": 1}, r"fold\.one_arm_in_turn: takes true or false \(default False\), got 1"),
     ({"grasp": 0.02}, r"fold\.grasp: expected a mapping of GraspParams fields, got 0.02"),
     ({"fallback_apex_ratios": 0.2}, r"fold\.fallback_apex_ratios: takes a list"),
+    ({"arc_points": 2.5}, r"fold\.arc_points: takes an integer \(default 3\), got 2.5"),
 ])
 def test_mistakes_name_the_key_and_what_is_valid(over, match):
     with pytest.raises(BadParamsError, match=match):
@@ -30,4 +31,4 @@ def test_a_none_default_takes_plain_values_only():
     assert with_overrides(FoldParams(), {"fallback_approach_height_m": None}, "fold").fallback_approach_height_m is None
     with pytest.raises(BadParamsError, match="near_body_ceiling: takes"):
         with_overrides(FoldParams(), {"near_body_ceiling": {"x": 1}}, "fold")
-    assert with_overrides(FlingParams(), {"tension_threshold_n": 1}, "fling").tension_threshold_n == 1
+    assert with_overrides(FlingParams(), {"tension_threshold_n": 1}, "fling").tension_threshold_n == 1  # int for float
