@@ -83,15 +83,15 @@ def sim_overrides(pairs: list[str]) -> dict:
 def load_state(path: Path, garment: str | None) -> tuple[str, str, None, np.ndarray]:
     """A saved cloth state (``--save-handover``'s npz) as a start: (row label, garment, None, nodes (N, 3)); one line
     naming the file on a missing file, a file of another kind or another garment than ``--garment``."""
+    from executive.bench.episode import load_handover
+
     try:
-        with np.load(path, allow_pickle=False) as z:
-            nodes, g = np.asarray(z["nodes"], float), str(z["garment"])
-            cov = float(z["coverage"]) if "coverage" in z else float("nan")
-    except (OSError, ValueError, KeyError) as e:
-        raise SystemExit(f"error: --states {path}: not a saved cloth state (npz with 'nodes' and 'garment'): {e}")
-    if garment and g != garment:
-        raise SystemExit(f"error: --states {path}: a {g} state, not {garment} (--garment)")
-    return f"{path.stem[-12:]} c{cov:4.2f}", g, None, nodes
+        st = load_handover(path)
+    except ValueError as e:
+        raise SystemExit(f"error: --states {e}") from None
+    if garment and st["garment"] != garment:
+        raise SystemExit(f"error: --states {path}: a {st['garment']} state, not {garment} (--garment)")
+    return f"{path.stem[-12:]} c{st['coverage']:4.2f}", st["garment"], None, st["nodes"]
 
 
 def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_line: bool = False,

@@ -10,8 +10,6 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-import numpy as np
-
 
 def add_parser(sub) -> None:
     b = sub.add_parser("bench", help="run an experiment file (cells x trials) and write a results folder",
@@ -51,12 +49,13 @@ def start_state(folder: str, cell: str, garment: str, seed: int) -> str:
     own = d / f"{cell}-seed{seed}.npz"
     if own.is_file():
         return str(own)
+    from executive.bench.episode import load_handover
+
     for f in sorted(d.glob(f"*-seed{seed}.npz")):
         try:
-            with np.load(f, allow_pickle=False) as z:
-                if str(z["garment"]) == garment:
-                    return str(f)
-        except (OSError, ValueError, KeyError):
+            if load_handover(f)["garment"] == garment:
+                return str(f)
+        except ValueError:  # not a saved state: not this trial's
             continue
     return ""
 

@@ -147,9 +147,9 @@ def _skills(world, trial: Trial):
 
     over = {}
     for prim, fields in trial.skill_params.items():
-        default = components.resolve("skill", prim, world=world)
-        over[prim] = wrap(components.resolve("skill", prim, world=world,
-                                             params=with_overrides(default.params, fields, prim)))
+        skill = components.resolve("skill", prim, world=world)
+        skill.params = with_overrides(skill.params, fields, prim)
+        over[prim] = wrap(skill)
     return LazySkills(world, over)
 
 
@@ -170,6 +170,17 @@ def save_handover(trial: Trial, ctx) -> None:
                         coverage=ctx.metrics.coverage[-1] if ctx.metrics.coverage else np.nan,
                         steps=ctx.metrics.steps)
     os.replace(tmp, path)
+
+
+def load_handover(path) -> dict:
+    """A state ``save_handover`` wrote: {"nodes": (N, 3), "garment": str, "coverage": float (nan if unknown)}.
+    Raises ValueError naming the file when it is missing or not such a state."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {"nodes": np.asarray(z["nodes"], float), "garment": str(z["garment"]),
+                    "coverage": float(z["coverage"]) if "coverage" in z else float("nan")}
+    except (OSError, ValueError, KeyError) as e:
+        raise ValueError(f"{path}: not a saved cloth state (npz with 'nodes' and 'garment'): {e}") from None
 
 
 def run_trial(trial: Trial) -> dict:
@@ -195,8 +206,7 @@ def run_trial(trial: Trial) -> dict:
         except ComponentUnavailableError:
             motion = None
         if trial.start_state:
-            with np.load(trial.start_state, allow_pickle=False) as z:
-                world.lay_nodes(z["nodes"])
+            world.lay_nodes(load_handover(trial.start_state)["nodes"])
         cfg = RunConfig(episodes=1, seed=trial.seed, garment=trial.garment, max_ticks=trial.max_ticks,
                         on_fold_start=partial(save_handover, trial) if trial.save_handover else None,
                         reset_before_episode=not trial.start_state)
