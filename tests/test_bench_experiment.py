@@ -191,9 +191,16 @@ def test_skill_params_reach_the_trials_primitives(tmp_path):
 
 def test_cli_start_states_without_any_state_is_one_line_and_exit_1(tmp_path):
     (tmp_path / "states").mkdir()
-    r = subprocess.run([sys.executable, "-m", "executive", "bench", write(tmp_path, GOOD), "--start-states",
-                        str(tmp_path / "states"), "--out", str(tmp_path / "out")],
+    r = subprocess.run([sys.executable, "-m", "executive", "bench", write(tmp_path, GOOD.replace("backend: mock",
+                                                                                              "backend: sim")),
+                        "--start-states", str(tmp_path / "states"), "--out", str(tmp_path / "out")],
                        capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert r.returncode == 1 and "Traceback" not in r.stderr
     assert "no saved state of any trial's seed and garment (it holds 0 .npz files)" in r.stderr.splitlines()[-1]
     assert "no saved state in" in r.stderr  # each cell's skipped seeds are named
+    # cloth states are the simulator's: another backend is refused before anything runs
+    r = subprocess.run([sys.executable, "-m", "executive", "bench", write(tmp_path, GOOD), "--save-handover",
+                        str(tmp_path / "states"), "--out", str(tmp_path / "out")],
+                       capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert r.stderr.splitlines()[-1] == "error: --save-handover needs the sim backend (this run's backend: mock)"

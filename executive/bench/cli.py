@@ -162,6 +162,9 @@ def cmd_bench(a) -> int:
         import_ray()  # fail before any work when ray is missing
     exp = load_experiment(a.experiment, quick=a.quick, episodes=a.episodes, seed=a.seed)
     backend = a.backend or exp.backend
+    for flag, value in (("--save-handover", a.save_handover), ("--start-states", a.start_states)):
+        if value and backend != "sim":  # cloth states are the simulator's: another world has none to save or lay
+            raise ExecutiveError(f"{flag} needs the sim backend (this run's backend: {backend})")
     names = {c.name for c in exp.cells}  # an exact name selects that cell only, other text any cell containing it
     cells = [c for c in exp.cells if not a.cells or any(t == c.name or (t not in names and t in c.name)
                                                           for t in a.cells)]
@@ -178,7 +181,8 @@ def cmd_bench(a) -> int:
         why = preflight(c, backend)
         records.append({"name": c.name, "method": c.method, "approach": c.approach, "tree": c.tree,
                         "garment": c.garment, "policy": c.policy, "checkpoint": c.checkpoint,
-                        "instruction": c.instruction, "judge_with": c.judge_with, "policy_params": c.policy_params, "skill_params": c.skill_params,
+                        "instruction": c.instruction, "judge_with": c.judge_with, "policy_params": c.policy_params,
+                        "skill_params": c.skill_params,
                         "table": c.table, "curves": c.curves, "paper": c.paper,
                         "seeds": exp.seeds(c), "skipped": why, "episodes": []})
         print(f"cell {c.name}: " + (f"SKIPPED -- {why}" if why else f"{c.episodes} trials, seeds "
