@@ -1,22 +1,13 @@
 """benchmarks/flat_fold.py: saved cloth states as starts (one-line errors naming the file)."""
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-
-def _bench():
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "flat_fold.py"
-    spec = importlib.util.spec_from_file_location("bench_flat_fold", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+from benchmarks.flat_fold import load_state  # the repository root is on the path (pyproject: pythonpath)
 
 
 def test_a_saved_state_loads_as_a_start_and_bad_files_name_themselves(tmp_path):
-    load = _bench().load_state
+    load = load_state
     f = tmp_path / "cell-seed7.npz"
     np.savez(f, nodes=np.ones((240, 3)), garment="towel", coverage=0.97)
     label, garment, pose, nodes = load(f, None)
