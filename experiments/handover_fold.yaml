@@ -6,7 +6,8 @@
 # Seeds whose episode never handed over (it ran out of the horizon) are skipped. Measured (fifteenth session, 23
 # states): default 10/23 (the episodes themselves: 11 of these 23, 7 the same), heights flat 12/23, all at 0.03 m
 # 14/23 -- which in full episodes on seeds 30-59 read 8/30 against 10/30 (experiments/fold_height.yaml): a
-# hand-over replayed keeps its verdict only 16 times in 23, so fold variants need both.
+# hand-over replayed keeps its verdict only 16 times in 23, so fold variants need both. Sixteenth session: the
+# crossing arm rolled for the gates 7/23, the side move before them 5/23 (both left off).
 name: handover_fold
 doc: The towel's instruction fold from saved hand-over states (the fold alone), default and variants.
 backend: sim
@@ -37,3 +38,17 @@ cells:
     garment: towel
     policy: heuristic
     skill_params: {fold: {approach_height_m: 0.03, approach_height_step_m: 0.0}}
+  - name: handover-cross-roll
+    method: the same, a gate the arms cannot fold together unrolled tried with the crossing arm rolled (cross_roll_rad)
+    approach: Instruction
+    tree: trees/instruction_fold.yaml
+    garment: towel
+    policy: heuristic
+    skill_params: {fold: {cross_roll_rad: [0.25, -0.25, 0.45, -0.45]}}
+  - name: handover-side-move
+    method: the same, a side fold (the gates) first moved toward the middle (side_move_before_fold)
+    approach: Instruction
+    tree: trees/instruction_fold.yaml
+    garment: towel
+    policy: heuristic
+    params: {side_move_before_fold: true}
