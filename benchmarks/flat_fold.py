@@ -2,7 +2,7 @@
 
     python benchmarks/flat_fold.py [--garment towel] [--poses 12] [--seed 7] [--yaw-offset RAD] [--range KEY LO HI]
         [--fold-param NAME=VALUE ...] [--param NAME=VALUE ...] [--sim NAME=VALUE ...] [--per-line]
-        [--states FILE ...]
+        [--states FILE ...] [--instruction NAME_OR_FILE]
 
 The garment is laid flat at ``--poses`` poses drawn from ``--seed`` (x 0.40-0.48 m, y -0.05-0.05 m, yaw -0.08-0.08
 rad: what a smoothing policy hands over at its best; ``--yaw-offset`` turns every pose, e.g. by pi/2 so that the
@@ -15,7 +15,10 @@ other). ``--per-line`` also measures the cloth after each line: the worst named 
 lines so far put it (the rule's keypoint criterion, line by line: which line went wrong). ``--states`` starts
 from saved cloth states instead of flat poses (``python -m executive bench --save-handover DIR`` keeps each
 episode's hand-over to the fold as DIR/<cell>-seed<S>.npz): the skills' fold loop on what smoothing left (the
-bench's ``--start-states DIR`` runs the tree's fold on them instead). Prints a row per pose,
+bench's ``--start-states DIR`` runs the tree's fold on them instead). ``--instruction`` folds with another
+instruction (a name in trees/instructions/ or a .yaml / .json file, e.g. the same lines in another order) and judges
+the fold against that instruction's own target on this garment (``executive.bench.fold_success.fold_target``).
+Prints a row per pose,
 and as the LAST line one JSON object: pass count, the medians of IoU, worst keypoint and highest node, how many
 poses fail each criterion, robot and wall time (with ``--per-line``, ``line_kp_m_median``: one per line).
 """
@@ -95,9 +98,9 @@ def load_state(path: Path, garment: str | None) -> tuple[str, str, None, np.ndar
 
 
 def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_line: bool = False,
-            nodes: np.ndarray | None = None) -> dict:
+            nodes: np.ndarray | None = None, instruction: str | None = None) -> dict:
     """Lay ``garment`` flat at ``pose`` (or, with ``nodes``, its cloth nodes there: a saved state), fold its
-    instruction, judge it. With ``per_line``, ``line_kp`` lists after each line the worst named keypoint's distance
+    instruction (or ``instruction``), judge it. With ``per_line``, ``line_kp`` lists after each line the worst named keypoint's distance
     (m) from where the lines so far put it, and its name (``executive.bench.fold_success.partial_fold_errors``)."""
     from executive.adapters.perception import PerceptionFacade
     from executive.bench.episode import judge
@@ -108,6 +111,7 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_lin
     from world.garments import FlatPose
     from world.sim import make_sim_world
 
+    instruction = instruction or garment
     world = make_sim_world(garment, seed=0, **(sim or {}))
     try:
         if nodes is not None:
@@ -119,14 +123,14 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_lin
         line_kp = []
 
         def after_line(i, alternative, _rep):
-            err = partial_fold_errors(fold_target(garment, garment), alternative, i + 1,
+            err = partial_fold_errors(fold_target(garment, instruction), alternative, i + 1,
                                       world.ground_truth.node_positions())
             worst = max(err, key=err.get)
             line_kp.append((round(err[worst], 4), worst))
 
         try:
-            rep = fold_instruction(ctx, garment, params, after_line if per_line else None)
-            verdict, _ = judge(world, PerceptionFacade(world, garment=garment), garment, garment, motion)
+            rep = fold_instruction(ctx, instruction, params, after_line if per_line else None)
+            verdict, _ = judge(world, PerceptionFacade(world, garment=garment), garment, instruction, motion)
         except WorldError as e:  # the cloth blew up (seen with --sim self_collision=true): this pose is not judged
             return {"pose": pose, "error": f"{type(e).__name__}: {e}", "wall_s": time.perf_counter() - w0}
         single = sum(1 for r in rep.lines if r.result is not None and r.result.plan is not None
@@ -140,6 +144,18 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_lin
                 "reasons": verdict.get("reasons", []), **({"line_kp": line_kp} if per_line else {})}
     finally:
         world.close()
+
+
+def check_instruction(garment: str, instruction: str | None) -> None:
+    """One line naming ``--instruction`` when it cannot be loaded or judged on ``garment`` (no file, a bad file, a
+    template that does not fit the garment)."""
+    from executive.bench.fold_success import FoldRuleError, fold_target
+
+    if instruction:
+        try:
+            fold_target(garment, instruction)
+        except FoldRuleError as e:
+            raise SystemExit(f"error: --instruction {instruction}: {e.reason}") from None
 
 
 def main() -> int:
@@ -160,6 +176,9 @@ def main() -> int:
     ap.add_argument("--states", nargs="+", type=Path, default=[], metavar="FILE",
                     help="fold from these saved cloth states (python -m executive bench --save-handover DIR: "
                          "DIR/*.npz, an episode's hand-over to the fold) instead of flat poses")
+    ap.add_argument("--instruction", default=None, metavar="NAME_OR_FILE",
+                    help="fold with this instruction (a name or a .yaml/.json file) instead of the garment's own, "
+                         "judged against its own target")
     ap.add_argument("--per-line", action="store_true",
                     help="after each line, the worst keypoint's distance from where the lines so far put it")
     args = ap.parse_args()
@@ -185,12 +204,13 @@ def main() -> int:
               for x, y, yaw in poses(args.poses, args.seed, args.yaw_offset, ranges)] if not args.states else \
         [load_state(f, args.garment) for f in args.states]
     garment = starts[0][1] if starts else (args.garment or "towel")
+    check_instruction(garment, args.instruction)
     motion = make_motion_backend()
     print(f"{'start' if args.states else '    x      y    yaw':<19} {'lines':>6} {'1-arm':>5} {'IoU':>5} {'kp cm':>6} "
           f"{'high cm':>7} {'robot s':>7} {'wall s':>6}  verdict")
     rows = []
     for label, g, pose, nodes in starts:
-        r = run_one(g, pose, params, motion, sim, args.per_line, nodes)
+        r = run_one(g, pose, params, motion, sim, args.per_line, nodes, args.instruction)
         rows.append(r)
         if r.get("error"):
             print(f"{label:<19}  not judged: {r['error']}", flush=True)
@@ -217,7 +237,7 @@ def main() -> int:
                                                                        if len(r["line_kp"]) > i), 3)
                                                for i in range(max(len(r["line_kp"]) for r in judged))]}
                          if args.per_line and judged else {}),
-                      "yaw_offset": args.yaw_offset, "ranges": dict(RANGES, **ranges),
+                      "instruction": args.instruction or garment, "yaw_offset": args.yaw_offset, "ranges": dict(RANGES, **ranges),
                       "params": dict(kv.split("=", 1) for kv in args.param + args.fold_param + args.sim)}))
     return 0
 

@@ -21,3 +21,36 @@ def test_a_saved_state_loads_as_a_start_and_bad_files_name_themselves(tmp_path):
     np.savez(tmp_path / "no_nodes.npz", garment="towel")
     with pytest.raises(SystemExit, match="no_nodes.npz: not a saved cloth state"):
         load(tmp_path / "no_nodes.npz", None)
+
+
+def test_another_instruction_is_checked_before_anything_runs_and_judged_by_its_own_target(tmp_path):
+    from benchmarks.flat_fold import check_instruction
+    from executive.bench.fold_success import fold_target
+
+    missing = tmp_path / "nope.yaml"
+    with pytest.raises(SystemExit, match=f"error: --instruction {missing}: .*nope.yaml"):
+        check_instruction("tshirt", str(missing))
+    # the shipped t-shirt lines with the half fold first: reflections across perpendicular lines commute, so the
+    # folded target is the same, node for node (what the sixteenth session's fold-order comparison relied on)
+    f = tmp_path / "tshirt_half_first.yaml"
+    f.write_text("""name: tshirt_half_first
+template: {garment: tshirt}
+units: garment_m
+alternatives:
+  - name: half-first
+    lines:
+      - [[-0.40, 0.0], [0.40, 0.0]]
+      - [[-0.11, -0.30], [-0.11, 0.35]]
+      - [[0.11, 0.35], [0.11, -0.30]]
+""")
+    check_instruction("tshirt", str(f))
+    mine, shipped = fold_target("tshirt", str(f)), fold_target("tshirt", "tshirt")
+    assert np.allclose(mine.folded_xy[0], shipped.folded_xy[0], atol=1e-6)
+    assert not np.allclose(mine.folded_xy[0], mine.flat_xy, atol=1e-3)  # it does fold
+    check_instruction("tshirt", None)  # the garment's own: nothing to check
+    half = tmp_path / "tshirt_half_only.yaml"
+    half.write_text(f.read_text().replace("      - [[-0.11, -0.30], [-0.11, 0.35]]\n      - [[0.11, 0.35], [0.11, -0.30]]\n",
+                                          "").replace("tshirt_half_first", "tshirt_half_only"))
+    only = fold_target("tshirt", str(half))  # the file's own target, not the garment's instruction
+    assert not np.allclose(only.folded_xy[0], shipped.folded_xy[0], atol=1e-3)
+    assert len(only.lines_px[0]) == 1
