@@ -100,8 +100,9 @@ def load_state(path: Path, garment: str | None) -> tuple[str, str, None, np.ndar
 def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_line: bool = False,
             nodes: np.ndarray | None = None, instruction: str | None = None) -> dict:
     """Lay ``garment`` flat at ``pose`` (or, with ``nodes``, its cloth nodes there: a saved state), fold its
-    instruction (or ``instruction``), judge it. With ``per_line``, ``line_kp`` lists after each line the worst named keypoint's distance
-    (m) from where the lines so far put it, and its name (``executive.bench.fold_success.partial_fold_errors``)."""
+    instruction (or ``instruction``), judge it against that instruction's target. With ``per_line``, ``line_kp``
+    lists after each line the worst named keypoint's distance (m) from where the lines so far put it, and its name
+    (``executive.bench.fold_success.partial_fold_errors``)."""
     from executive.adapters.perception import PerceptionFacade
     from executive.bench.episode import judge
     from executive.bench.fold_success import fold_target, partial_fold_errors
@@ -204,7 +205,8 @@ def main() -> int:
               for x, y, yaw in poses(args.poses, args.seed, args.yaw_offset, ranges)] if not args.states else \
         [load_state(f, args.garment) for f in args.states]
     garment = starts[0][1] if starts else (args.garment or "towel")
-    check_instruction(garment, args.instruction)
+    for g in dict.fromkeys(st[1] for st in starts):  # every garment the starts hold (--states may mix them)
+        check_instruction(g, args.instruction)
     motion = make_motion_backend()
     print(f"{'start' if args.states else '    x      y    yaw':<19} {'lines':>6} {'1-arm':>5} {'IoU':>5} {'kp cm':>6} "
           f"{'high cm':>7} {'robot s':>7} {'wall s':>6}  verdict")
@@ -237,7 +239,8 @@ def main() -> int:
                                                                        if len(r["line_kp"]) > i), 3)
                                                for i in range(max(len(r["line_kp"]) for r in judged))]}
                          if args.per_line and judged else {}),
-                      "instruction": args.instruction or garment, "yaw_offset": args.yaw_offset, "ranges": dict(RANGES, **ranges),
+                      "instruction": args.instruction or garment, "yaw_offset": args.yaw_offset,
+                      "ranges": dict(RANGES, **ranges),
                       "params": dict(kv.split("=", 1) for kv in args.param + args.fold_param + args.sim)}))
     return 0
 

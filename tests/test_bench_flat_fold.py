@@ -49,8 +49,8 @@ alternatives:
     assert not np.allclose(mine.folded_xy[0], mine.flat_xy, atol=1e-3)  # it does fold
     check_instruction("tshirt", None)  # the garment's own: nothing to check
     half = tmp_path / "tshirt_half_only.yaml"
-    half.write_text(f.read_text().replace("      - [[-0.11, -0.30], [-0.11, 0.35]]\n      - [[0.11, 0.35], [0.11, -0.30]]\n",
-                                          "").replace("tshirt_half_first", "tshirt_half_only"))
+    sides = "      - [[-0.11, -0.30], [-0.11, 0.35]]\n      - [[0.11, 0.35], [0.11, -0.30]]\n"
+    half.write_text(f.read_text().replace(sides, "").replace("tshirt_half_first", "tshirt_half_only"))
     only = fold_target("tshirt", str(half))  # the file's own target, not the garment's instruction
     assert not np.allclose(only.folded_xy[0], shipped.folded_xy[0], atol=1e-3)
     assert len(only.lines_px[0]) == 1
