@@ -27,7 +27,7 @@ from skills.fold import Fold, FoldAction, FoldParams
 from skills.fold_reach import is_long_fold, long_fold_span
 from skills.home import Home, HomeAction
 from skills.move import Move, MoveAction
-from skills.pixels import pose_from_pixel, world_centroid, xy_from_pixel
+from skills.pixels import LONG_FOLD_REACH_BOX_M, pose_from_pixel, world_centroid, xy_from_pixel
 from skills.turn import plan_turn  # noqa: F401  (re-exported: the turn before the first line)
 from skills.types import Reason, SkillResult
 
@@ -92,6 +92,12 @@ class InstructionFoldParams:
     # poses: 9/12 vs 7/12, turned first 12/12) but fewer in episodes (6/30 vs 8/30, seeds 30-59; 7.9 vs 11.2 FPH,
     # the move costing ~5 s). The tree's PlanLongFoldMove runs the same rule.
     long_fold_reach: bool = True
+    # The long band's x extent (m; its y extent is LONG_FOLD_REACH_BOX_M's). Measured (sixteenth session, Fold.plan,
+    # two hands pushing in toward the robot, places at x 0.14-0.20 m): whole folds plan from x 0.64 m when the hands
+    # are >= 16 cm apart (|y| 0.08-0.10 m), from 0.60 m only at 14 cm (|y| 0.07), not from 0.65 m; the default keeps
+    # the band every pair of picks reaches. (0.15, 0.64) with the half fold's edge picks brought the flat t-shirt's
+    # IoU median to 0.71 (docs/evaluation.md): a comparison knob, not shipped.
+    long_fold_band_x_m: tuple[float, float] = LONG_FOLD_REACH_BOX_M[0]
     long_fold_max_angle_deg: float = 30.0
     long_fold_line_x_m: float | None = 0.375
     long_fold_move_only_unfit: bool = True
@@ -164,11 +170,11 @@ def move_action_from_plan(plan, seg, obs) -> MoveAction:
 
 def fold_plan_params(obs, line=None, params: InstructionFoldParams = InstructionFoldParams(), seg=None):
     """Perception's fold planning with picks and places inside our arms' reach (``skills.pixels.fold_reach_quad``):
-    for a long fold (``is_long_fold``, with ``params.long_fold_reach``) ``LONG_FOLD_REACH_BOX_M`` and
-    ``params.long_fold_snap_px`` -- with ``long_fold_reach_only_unfit`` and ``seg`` given, only when the fold does
+    for a long fold (``is_long_fold``, with ``params.long_fold_reach``) the long band (``LONG_FOLD_REACH_BOX_M``, its
+    x extent ``params.long_fold_band_x_m``) and ``params.long_fold_snap_px`` -- with ``long_fold_reach_only_unfit`` and ``seg`` given, only when the fold does
     not fit ``FOLD_REACH_BOX_M`` where it lies -- else ``FOLD_REACH_BOX_M``."""
     from perception.folding import FoldParams as PlanParams
-    from skills.pixels import FOLD_REACH_BOX_M, LONG_FOLD_REACH_BOX_M, fold_reach_quad
+    from skills.pixels import FOLD_REACH_BOX_M, fold_reach_quad
 
     long = line is not None and params.long_fold_reach and is_long_fold(line, obs, params.long_fold_max_angle_deg)
     if long and params.long_fold_reach_only_unfit and seg is not None:
@@ -176,7 +182,8 @@ def fold_plan_params(obs, line=None, params: InstructionFoldParams = Instruction
         x0, x1 = FOLD_REACH_BOX_M[0]
         long = span is None or not (x0 <= span[0] - span[1] and span[0] + span[1] <= x1)
     if long:
-        return PlanParams(reachable_quad=fold_reach_quad(obs, LONG_FOLD_REACH_BOX_M), snap_px=params.long_fold_snap_px,
+        box = (tuple(params.long_fold_band_x_m), LONG_FOLD_REACH_BOX_M[1])
+        return PlanParams(reachable_quad=fold_reach_quad(obs, box), snap_px=params.long_fold_snap_px,
                           edge_picks=tuple(params.long_fold_edge_picks))
     return PlanParams(reachable_quad=fold_reach_quad(obs, FOLD_REACH_BOX_M))
 
@@ -340,12 +347,10 @@ class InstructionFolder:
     def long_fold_shift_m(self, line, seg, obs) -> float:
         """World-x shift (m) before a long fold over ``line`` that brings the line's x L (where it crosses the
         garment's centre) to ``long_fold_line_x_m``. With ``long_fold_move_only_unfit``, only when the fold does not
-        fit the long band (``skills.pixels.LONG_FOLD_REACH_BOX_M``): the part folded over spans d from the line (its
+        fit the long band (``params.long_fold_band_x_m``): the part folded over spans d from the line (its
         farthest outline point), so picks and places span [L - d, L + d]; a fold that fits the band somewhere goes
         to the nearest L where it does, one too wide for it (the 0.50 m shirt's half) to ``long_fold_line_x_m``.
         0.0: not a long fold, within the tolerance, or the rule is off."""
-        from skills.pixels import LONG_FOLD_REACH_BOX_M
-
         p = self.params
         if p.long_fold_line_x_m is None or seg.empty or not is_long_fold(line, obs, p.long_fold_max_angle_deg):
             return 0.0
@@ -353,7 +358,7 @@ class InstructionFolder:
         if span is None:
             return 0.0
         L, d = span
-        x0, x1 = LONG_FOLD_REACH_BOX_M[0]
+        x0, x1 = p.long_fold_band_x_m
         fits = 2 * d <= x1 - x0
         goal = float(np.clip(L, x0 + d, x1 - d)) if fits and p.long_fold_move_only_unfit else p.long_fold_line_x_m
         dx = goal - L

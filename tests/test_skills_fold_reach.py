@@ -104,3 +104,24 @@ def test_a_long_fold_that_fits_the_side_folds_band_plans_there_as_before():
     everywhere = fold_plan_params(obs, _line_across(obs, 0.40), InstructionFoldParams(long_fold_reach_only_unfit=False),
                                   seg=towel)
     assert np.allclose(x_band(everywhere), LONG_FOLD_REACH_BOX_M[0], atol=2e-3)
+
+
+def test_the_long_bands_x_extent_is_a_param_for_the_quad_and_the_move():
+    from perception.camera import pixel_to_table
+    from skills.instruction_fold import InstructionFoldParams, fold_plan_params
+    from skills.pixels import LONG_FOLD_REACH_BOX_M
+
+    obs = _blank_obs()
+    assert InstructionFoldParams().long_fold_band_x_m == LONG_FOLD_REACH_BOX_M[0]  # the default: the measured band
+    wide = InstructionFoldParams(long_fold_band_x_m=(0.15, 0.64))
+    pp = fold_plan_params(obs, _line_across(obs, 0.40), wide)
+    xy = pixel_to_table(np.array(pp.reachable_quad), obs.intrinsics, obs.T_world_camera)[:, :2]
+    assert np.allclose(sorted(set(np.round(xy[:, 0], 3))), (0.15, 0.64), atol=2e-3)
+    assert np.allclose(sorted(set(np.round(xy[:, 1], 3))), LONG_FOLD_REACH_BOX_M[1], atol=2e-3)
+    # a 0.46 m strip (line at its middle, x 0.45 m) fits [0.15, 0.64]: moved only until its far edge is at 0.64 m;
+    # the default band (0.45 m) it fits nowhere, so its line goes to the band's middle, 0.375 m
+    strip = _rect_seg(obs, 0.22, 0.68)
+    assert InstructionFolder(wide).long_fold_shift_m(_line_across(obs, 0.45), strip, obs) == pytest.approx(
+        -0.04, abs=6e-3)
+    assert InstructionFolder().long_fold_shift_m(_line_across(obs, 0.45), strip, obs) == pytest.approx(
+        0.375 - 0.45, abs=6e-3)
