@@ -95,8 +95,9 @@ class InstructionFoldParams:
     # The long band's x extent (m; its y extent is LONG_FOLD_REACH_BOX_M's). Measured (sixteenth session, Fold.plan,
     # two hands pushing in toward the robot, places at x 0.14-0.20 m): whole folds plan from x 0.64 m when the hands
     # are >= 16 cm apart (|y| 0.08-0.10 m), from 0.60 m only at 14 cm (|y| 0.07), not from 0.65 m; the default keeps
-    # the band every pair of picks reaches. (0.15, 0.64) with the half fold's edge picks brought the flat t-shirt's
-    # IoU median to 0.71 (docs/evaluation.md): a comparison knob, not shipped.
+    # the band every pair of picks reaches. (0.15, 0.64) with edge picks (0.15, 0.85), the line at 0.40 m, no move
+    # before folding and flat fold heights: the flat t-shirt 1/12 (IoU median 0.73), but the towel's saved
+    # hand-overs 11/23 against 14/23 (docs/evaluation.md, sixteenth session): a comparison knob, not shipped.
     long_fold_band_x_m: tuple[float, float] = LONG_FOLD_REACH_BOX_M[0]
     long_fold_max_angle_deg: float = 30.0
     long_fold_line_x_m: float | None = 0.375
