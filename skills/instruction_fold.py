@@ -172,8 +172,9 @@ def move_action_from_plan(plan, seg, obs) -> MoveAction:
 def fold_plan_params(obs, line=None, params: InstructionFoldParams = InstructionFoldParams(), seg=None):
     """Perception's fold planning with picks and places inside our arms' reach (``skills.pixels.fold_reach_quad``):
     for a long fold (``is_long_fold``, with ``params.long_fold_reach``) the long band (``LONG_FOLD_REACH_BOX_M``, its
-    x extent ``params.long_fold_band_x_m``) and ``params.long_fold_snap_px`` -- with ``long_fold_reach_only_unfit`` and ``seg`` given, only when the fold does
-    not fit ``FOLD_REACH_BOX_M`` where it lies -- else ``FOLD_REACH_BOX_M``."""
+    x extent ``params.long_fold_band_x_m``) and ``params.long_fold_snap_px`` -- with ``long_fold_reach_only_unfit``
+    and ``seg`` given, only when the fold does not fit ``FOLD_REACH_BOX_M`` where it lies -- else
+    ``FOLD_REACH_BOX_M``."""
     from perception.folding import FoldParams as PlanParams
     from skills.pixels import FOLD_REACH_BOX_M, fold_reach_quad
 
