@@ -85,7 +85,8 @@ def sim_overrides(pairs: list[str]) -> dict:
 
 def load_state(path: Path, garment: str | None) -> tuple[str, str, None, np.ndarray]:
     """A saved cloth state (``--save-handover``'s npz) as a start: (row label, garment, None, nodes (N, 3)); one line
-    naming the file on a missing file, a file of another kind or another garment than ``--garment``."""
+    naming the file on a missing file, a file of another kind, another garment than ``--garment`` or a node count
+    that is not its garment's."""
     from executive.bench.episode import load_handover
 
     try:
@@ -94,6 +95,16 @@ def load_state(path: Path, garment: str | None) -> tuple[str, str, None, np.ndar
         raise SystemExit(f"error: --states {e}") from None
     if garment and st["garment"] != garment:
         raise SystemExit(f"error: --states {path}: a {st['garment']} state, not {garment} (--garment)")
+    from world.errors import WorldError
+    from world.garments import get_garment
+
+    try:
+        n = get_garment(st["garment"]).n_nodes
+    except WorldError as e:
+        raise SystemExit(f"error: --states {path}: {e}") from None
+    if st["nodes"].shape != (n, 3):  # laid as they are, they would fail in the world after the others ran
+        raise SystemExit(f"error: --states {path}: nodes of shape {st['nodes'].shape}, the {st['garment']} has "
+                         f"({n}, 3)")
     return f"{path.stem[-12:]} c{st['coverage']:4.2f}", st["garment"], None, st["nodes"]
 
 

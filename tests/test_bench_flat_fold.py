@@ -54,3 +54,13 @@ alternatives:
     only = fold_target("tshirt", str(half))  # the file's own target, not the garment's instruction
     assert not np.allclose(only.folded_xy[0], shipped.folded_xy[0], atol=1e-3)
     assert len(only.lines_px[0]) == 1
+
+
+def test_a_saved_state_with_another_garments_node_count_is_one_line(tmp_path):
+    f = tmp_path / "cell-seed3.npz"
+    np.savez(f, nodes=np.ones((10, 3)), garment="towel", coverage=0.9)
+    with pytest.raises(SystemExit, match=r"cell-seed3.npz: nodes of shape \(10, 3\), the towel has \(240, 3\)"):
+        load_state(f, None)
+    np.savez(f, nodes=np.ones((10, 3)), garment="sock")
+    with pytest.raises(SystemExit, match="unknown garment 'sock'"):
+        load_state(f, None)
