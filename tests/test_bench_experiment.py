@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from executive.bench.cli import preflight
@@ -204,3 +205,17 @@ def test_cli_start_states_without_any_state_is_one_line_and_exit_1(tmp_path):
                        capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert r.returncode == 1 and "Traceback" not in r.stderr
     assert r.stderr.splitlines()[-1] == "error: --save-handover needs the sim backend (this run's backend: mock)"
+
+
+def test_cli_start_state_of_another_node_count_is_one_line_naming_the_file(tmp_path):
+    path = write(tmp_path, GOOD.replace("backend: mock", "backend: sim"))
+    exp = load_experiment(path)
+    cell = exp.cells[0]
+    (tmp_path / "states").mkdir()
+    bad = tmp_path / "states" / f"{cell.name}-seed{exp.seed}.npz"
+    np.savez(bad, nodes=np.ones((10, 3)), garment=cell.garment)
+    r = subprocess.run([sys.executable, "-m", "executive", "bench", path, "--cells", cell.name,
+                        "--start-states", str(tmp_path / "states"), "--out", str(tmp_path / "out")],
+                       capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert r.stderr.splitlines()[-1].startswith(f"error: --start-states {bad}: nodes of shape (10, 3), the ")

@@ -60,6 +60,21 @@ def start_state(folder: str, cell: str, garment: str, seed: int) -> str:
     return ""
 
 
+def check_state(path: str, garment: str) -> None:
+    """A chosen start state must hold the garment's node count: else one line naming the file (laid, it would make
+    every trial that uses it an ERROR record)."""
+    from executive.bench.episode import load_handover
+    from world.garments import get_garment
+
+    try:
+        shape = load_handover(path)["nodes"].shape
+    except ValueError as e:
+        raise ExecutiveError(f"--start-states {e}") from None
+    n = get_garment(garment).n_nodes
+    if shape != (n, 3):
+        raise ExecutiveError(f"--start-states {path}: nodes of shape {shape}, the {garment} has ({n}, 3)")
+
+
 def read_trials(path: Path, names: set[str]) -> list[dict]:
     """The trial records of an episodes.jsonl; a torn last line (a run killed mid-write) is dropped, a record of a
     cell ``names`` does not hold is an error naming the line."""
@@ -189,7 +204,7 @@ def cmd_bench(a) -> int:
                                      f"{exp.seeds(c)[0]}..{exp.seeds(c)[-1]}"), file=sys.stderr)
     by_name = {r["name"]: r for r in records}
     n_max = max(c.episodes for c in cells)
-    no_state = {}
+    no_state, checked = {}, set()
     for i in range(n_max):  # trial-major: a partial run still covers every cell
         for c in cells:
             if i < c.episodes and not by_name[c.name]["skipped"]:
@@ -197,6 +212,9 @@ def cmd_bench(a) -> int:
                 if a.start_states and not state:  # that seed's episode never handed over to the fold
                     no_state.setdefault(c.name, []).append(exp.seed + i)
                     continue
+                if state and state not in checked:
+                    check_state(state, c.garment)
+                    checked.add(state)
                 trials.append(Trial(c.name, c.tree, c.garment, c.policy, backend, exp.seed + i, i, exp.horizon,
                                     c.checkpoint, c.instruction, c.judge_with, dict(c.params), a.max_ticks,
                                     dict(c.policy_params), a.save_handover, state, dict(c.skill_params)))
