@@ -64,6 +64,7 @@ def check_state(path: str, garment: str) -> None:
     """A chosen start state must hold the garment's node count: else one line naming the file (laid, it would make
     every trial that uses it an ERROR record)."""
     from executive.bench.episode import load_handover
+    from executive.errors import ExecutiveError
     from world.garments import get_garment
 
     try:
