@@ -90,21 +90,11 @@ def load_state(path: Path, garment: str | None) -> tuple[str, str, None, np.ndar
     from executive.bench.episode import load_handover
 
     try:
-        st = load_handover(path)
+        st = load_handover(path, check_nodes=True)
     except ValueError as e:
         raise SystemExit(f"error: --states {e}") from None
     if garment and st["garment"] != garment:
         raise SystemExit(f"error: --states {path}: a {st['garment']} state, not {garment} (--garment)")
-    from world.errors import WorldError
-    from world.garments import get_garment
-
-    try:
-        n = get_garment(st["garment"]).n_nodes
-    except WorldError as e:
-        raise SystemExit(f"error: --states {path}: {e}") from None
-    if st["nodes"].shape != (n, 3):  # laid as they are, they would fail in the world after the others ran
-        raise SystemExit(f"error: --states {path}: nodes of shape {st['nodes'].shape}, the {st['garment']} has "
-                         f"({n}, 3)")
     return f"{path.stem[-12:]} c{st['coverage']:4.2f}", st["garment"], None, st["nodes"]
 
 

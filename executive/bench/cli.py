@@ -60,20 +60,16 @@ def start_state(folder: str, cell: str, garment: str, seed: int) -> str:
     return ""
 
 
-def check_state(path: str, garment: str) -> None:
-    """A chosen start state must hold the garment's node count: else one line naming the file (laid, it would make
-    every trial that uses it an ERROR record)."""
+def check_state(path: str) -> None:
+    """A chosen start state must be laid as it is (its garment's node count): else one line naming the file (laid,
+    it would make every trial that uses it an ERROR record)."""
     from executive.bench.episode import load_handover
     from executive.errors import ExecutiveError
-    from world.garments import get_garment
 
     try:
-        shape = load_handover(path)["nodes"].shape
+        load_handover(path, check_nodes=True)
     except ValueError as e:
         raise ExecutiveError(f"--start-states {e}") from None
-    n = get_garment(garment).n_nodes
-    if shape != (n, 3):
-        raise ExecutiveError(f"--start-states {path}: nodes of shape {shape}, the {garment} has ({n}, 3)")
 
 
 def read_trials(path: Path, names: set[str]) -> list[dict]:
@@ -214,7 +210,7 @@ def cmd_bench(a) -> int:
                     no_state.setdefault(c.name, []).append(exp.seed + i)
                     continue
                 if state and state not in checked:
-                    check_state(state, c.garment)
+                    check_state(state)
                     checked.add(state)
                 trials.append(Trial(c.name, c.tree, c.garment, c.policy, backend, exp.seed + i, i, exp.horizon,
                                     c.checkpoint, c.instruction, c.judge_with, dict(c.params), a.max_ticks,

@@ -172,15 +172,27 @@ def save_handover(trial: Trial, ctx) -> None:
     os.replace(tmp, path)
 
 
-def load_handover(path) -> dict:
+def load_handover(path, check_nodes: bool = False) -> dict:
     """A state ``save_handover`` wrote: {"nodes": (N, 3), "garment": str, "coverage": float (nan if unknown)}.
-    Raises ValueError naming the file when it is missing or not such a state."""
+    Raises ValueError naming the file when it is missing or not such a state; with ``check_nodes`` also when its
+    garment is unknown or its node count is not that garment's (a state that would fail once laid)."""
     try:
         with np.load(path, allow_pickle=False) as z:
-            return {"nodes": np.asarray(z["nodes"], float), "garment": str(z["garment"]),
-                    "coverage": float(z["coverage"]) if "coverage" in z else float("nan")}
+            st = {"nodes": np.asarray(z["nodes"], float), "garment": str(z["garment"]),
+                  "coverage": float(z["coverage"]) if "coverage" in z else float("nan")}
     except (OSError, ValueError, KeyError) as e:
         raise ValueError(f"{path}: not a saved cloth state (npz with 'nodes' and 'garment'): {e}") from None
+    if check_nodes:
+        from world.errors import WorldError
+        from world.garments import get_garment
+
+        try:
+            n = get_garment(st["garment"]).n_nodes
+        except WorldError as e:
+            raise ValueError(f"{path}: {e}") from None
+        if st["nodes"].shape != (n, 3):
+            raise ValueError(f"{path}: nodes of shape {st['nodes'].shape}, the {st['garment']} has ({n}, 3)")
+    return st
 
 
 def run_trial(trial: Trial) -> dict:
