@@ -11,7 +11,7 @@ move before a line and the single-arm fallbacks included, as in the trees) and `
 applies the rule (IoU >= 0.70 with the ideal fold, every keypoint within 6 cm, no node above 6 cm). ``--fold-param``
 / ``--param`` / ``--sim`` override a ``skills.fold.FoldParams`` / ``InstructionFoldParams`` /
 ``world.sim.params.SimParams`` field for a comparison (``--sim self_collision=true``: folded layers rest on each
-other). ``--per-line`` also measures the cloth after each line: the worst named keypoint's distance from where the
+other); the fold settings are the defaults, then the instruction file's own ``params``, then these flags. ``--per-line`` also measures the cloth after each line: the worst named keypoint's distance from where the
 lines so far put it (the rule's keypoint criterion, line by line: which line went wrong). ``--states`` starts
 from saved cloth states instead of flat poses (``python -m executive bench --save-handover DIR`` keeps each
 episode's hand-over to the fold as DIR/<cell>-seed<S>.npz): the skills' fold loop on what smoothing left (the
@@ -48,17 +48,46 @@ def poses(n: int, seed: int, yaw_offset: float = 0.0, ranges: dict | None = None
     return [(x, y, yaw + yaw_offset) for x, y, yaw in out]
 
 
-def overrides(cls, pairs: list[str], flag: str):
-    """``cls()`` with NAME=VALUE fields replaced (values read as YAML, checked by ``skills.params.with_overrides``);
-    one line naming the flag on a bad pair."""
-    from skills.params import BadParamsError, with_overrides
-
+def pairs_mapping(pairs: list[str], flag: str) -> dict:
+    """NAME=VALUE pairs as a mapping, values read as YAML; one line naming the flag on a pair without '='."""
     kw = {}
     for p in pairs:
         k, sep, v = p.partition("=")
         if not sep or not k:
             raise SystemExit(f"error: {flag} {p!r}: expected NAME=VALUE")
         kw[k] = yaml.safe_load(v)
+    return kw
+
+
+def fold_settings(instruction: str, param: dict, fold_param: dict):
+    """The InstructionFoldParams a fold of ``instruction`` runs with: the defaults, the instruction file's own
+    ``params``, then ``--param`` / ``--fold-param`` on top; one line naming the file or the flag when one is bad."""
+    from perception.errors import InstructionError
+    from perception.instructions import load_instruction
+    from skills.fold import FoldParams
+    from skills.instruction_fold import InstructionFoldParams, instruction_params
+    from skills.params import BadParamsError, with_overrides
+
+    for cls, over, flag in ((InstructionFoldParams, param, "--param"), (FoldParams, fold_param, "--fold-param")):
+        try:
+            with_overrides(cls(), over, flag)
+        except BadParamsError as e:
+            raise SystemExit(f"error: {e}") from None
+    over = dict(param)
+    if fold_param:
+        over["fold"] = {**(param.get("fold") or {}), **fold_param}
+    try:
+        return instruction_params(load_instruction(instruction), over)
+    except InstructionError as e:
+        raise SystemExit(f"error: instruction {e}") from None
+
+
+def overrides(cls, pairs: list[str], flag: str):
+    """``cls()`` with NAME=VALUE fields replaced (values read as YAML, checked by ``skills.params.with_overrides``);
+    one line naming the flag on a bad pair."""
+    from skills.params import BadParamsError, with_overrides
+
+    kw = pairs_mapping(pairs, flag)
     try:
         out = with_overrides(cls(), kw, cls.__name__)
     except BadParamsError as e:
@@ -187,12 +216,9 @@ def main() -> int:
     import torch
 
     torch.set_num_threads(1)
-    from skills.fold import FoldParams
-    from skills.instruction_fold import InstructionFoldParams
     from skills.planning import make_motion_backend
 
-    params = dataclasses.replace(overrides(InstructionFoldParams, args.param, "--param"),
-                                 fold=overrides(FoldParams, args.fold_param, "--fold-param"))
+    param, fold_param = pairs_mapping(args.param, "--param"), pairs_mapping(args.fold_param, "--fold-param")
     sim = sim_overrides(args.sim)
     ranges = {}
     for key, lo, hi in args.range:
@@ -206,14 +232,16 @@ def main() -> int:
               for x, y, yaw in poses(args.poses, args.seed, args.yaw_offset, ranges)] if not args.states else \
         [load_state(f, args.garment) for f in args.states]
     garment = starts[0][1] if starts else (args.garment or "towel")
+    settings = {}  # garment -> the InstructionFoldParams its fold runs with
     for g in dict.fromkeys(st[1] for st in starts):  # every garment the starts hold (--states may mix them)
         check_instruction(g, args.instruction)
+        settings[g] = fold_settings(args.instruction or g, param, fold_param)
     motion = make_motion_backend()
     print(f"{'start' if args.states else '    x      y    yaw':<19} {'lines':>6} {'1-arm':>5} {'IoU':>5} {'kp cm':>6} "
           f"{'high cm':>7} {'robot s':>7} {'wall s':>6}  verdict")
     rows = []
     for label, g, pose, nodes in starts:
-        r = run_one(g, pose, params, motion, sim, args.per_line, nodes, args.instruction)
+        r = run_one(g, pose, settings[g], motion, sim, args.per_line, nodes, args.instruction)
         rows.append(r)
         if r.get("error"):
             print(f"{label:<19}  not judged: {r['error']}", flush=True)

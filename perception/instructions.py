@@ -20,6 +20,9 @@ Two file formats are read:
           - [[380, 757], [380, 57]]   # start -> end; the part LEFT of the travel direction (on screen) folds over
           - {start: [629, 57], end: [629, 757]}
         grasp_points: [[417, 394], [592, 394]]   # optional
+    params:                           # optional: how to fold this garment, fields of
+      move_before_fold: false         #   skills.instruction_fold.InstructionFoldParams (``fold:`` nested: the fold
+      fold: {approach_height_step_m: 0.0}   # primitive's FoldParams); checked by the skills, which know them
 
 Every mistake raises :class:`InstructionError` naming the file, the key (with its YAML line) and what is valid.
 """
@@ -42,7 +45,7 @@ from world.types import NET_H, NET_W, PHOXI_FULL
 
 FRAMES = {"full": (PHOXI_FULL.width, PHOXI_FULL.height), "net": (NET_W, NET_H)}
 UNITS = ("px", "normalized", "garment_m")
-TOP_KEYS = {"name", "template", "units", "alternatives"}
+TOP_KEYS = {"name", "template", "units", "alternatives", "params"}
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SEARCH_DIRS = (REPO_ROOT / "trees" / "instructions", REPO_ROOT / "tests" / "data" / "speedfolding")
 
@@ -197,7 +200,12 @@ def load_yaml_instruction(path: str | Path) -> Instruction:
     if units == "garment_m":
         alts = tuple(_map_alternative(a, to_px) for a in alts)
     T = full_to_net_affine() if frame == "full" else np.eye(3)
-    return Instruction(str(raw.get("name", path.stem)), template, alts, T, str(path))
+    params = raw.get("params", {}) or {}
+    if not isinstance(params, dict):
+        raise ctx.error("params", f"expected a mapping of fold settings, got {params!r}")
+    lines = {k[len("params."):]: n for k, n in ctx.lines.items() if k.startswith("params.")}
+    return Instruction(str(raw.get("name", path.stem)), template, alts, T, str(path), params,
+                       {"<params>": ctx.lines.get("params"), **lines})
 
 
 def _garment_template(ctx: _Ctx, name: str):

@@ -87,6 +87,11 @@ class Instruction:
     alternatives: tuple[Alternative, ...]
     T_net_template: np.ndarray
     source: str = ""
+    # The file's fold settings (YAML key ``params``), as written: fields of skills.instruction_fold's
+    # InstructionFoldParams (``fold`` nested: the fold primitive's FoldParams), checked there
+    # (``skills.instruction_fold.instruction_params``), where they are known. ``param_lines``: key path -> YAML line.
+    params: dict = field(default_factory=dict)
+    param_lines: dict = field(default_factory=dict)
 
     def template_net(self) -> np.ndarray:
         """The template mask resampled into the network view (bool (192, 256)); parts outside are cut off."""

@@ -479,6 +479,32 @@ class InstructionFolder:
                                      centring)
 
 
-def fold_instruction(ctx: SkillContext, instruction: str = "tshirt",
-                     params: InstructionFoldParams = InstructionFoldParams(), after_line=None) -> InstructionFoldReport:
+def instruction_params(instruction, overrides=None, base: InstructionFoldParams = InstructionFoldParams()
+                       ) -> InstructionFoldParams:
+    """``base`` with the instruction file's fold settings (its ``params``: fields of InstructionFoldParams, ``fold``
+    nested for FoldParams), then ``overrides`` (a mapping of the same, e.g. a command line's) on top: defaults <
+    the garment's instruction < the user's explicit choice. A bad setting in the file raises InstructionError
+    naming the file, its line and the key; one in ``overrides`` raises skills.params.BadParamsError."""
+    from perception.errors import InstructionError
+    from skills.params import BadParamsError, with_overrides
+
+    try:
+        params = with_overrides(base, getattr(instruction, "params", None) or {}, "params")
+    except BadParamsError as e:
+        lines = getattr(instruction, "param_lines", None) or {}
+        sub = e.key.split(".", 1)[1] if "." in e.key else ""
+        line = lines.get(sub) or lines.get(sub.split(".")[0]) or lines.get("<params>")
+        where = f"{instruction.source}:{line}" if line else instruction.source
+        raise InstructionError(where, e.key, e.problem) from None
+    return with_overrides(params, overrides, "override") if overrides else params
+
+
+def fold_instruction(ctx: SkillContext, instruction: str = "tshirt", params: InstructionFoldParams | None = None,
+                     after_line=None) -> InstructionFoldReport:
+    """Fold ``instruction``'s lines; ``params`` None: the defaults with the instruction file's own settings
+    (``instruction_params``)."""
+    if params is None:
+        from perception.instructions import load_instruction
+
+        params = instruction_params(load_instruction(instruction))
     return InstructionFolder(params, after_line).run(ctx, instruction)

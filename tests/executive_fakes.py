@@ -133,11 +133,13 @@ class FakePerception:
     def too_far_for_folding(self, mask, obs):
         return bool(self.fold_far_script.pop(0)) if self.fold_far_script else False
 
-    def move_for_folding_action(self, mask, obs):
+    def move_for_folding_action(self, mask, obs, registration=None):
+        self.move_registrations = getattr(self, "move_registrations", []) + [registration]
         return Action("move", (0.5, 0.0, 0.0), (0.3, 0.0, 0.0), 1.0, details={"shift_px": (0.0, 10.0)})
 
-    def turn_for_folding_action(self, mask, obs, centre: bool = False):
+    def turn_for_folding_action(self, mask, obs, centre: bool = False, instruction: str = ""):
         self.turn_centre_asked = getattr(self, "turn_centre_asked", []) + [centre]
+        self.turn_instructions = getattr(self, "turn_instructions", []) + [instruction]
         if not self.turn_script or not self.turn_script.pop(0):
             raise ValueError("no turn needed")
         return Action("move", (0.3, 0.0, 0.0), (0.5, 0.0, 0.0), 1.0,
@@ -153,7 +155,7 @@ class FakePerception:
             raise ValueError("no long-fold move")
         return Action("move", (0.5, 0.0, 0.0), (0.3, 0.0, 0.0), 1.0, details={"shift_px": (0.0, 8.0)})
 
-    def shift_for_fold_action(self, fold_action, mask, obs):
+    def shift_for_fold_action(self, fold_action, mask, obs, registration=None):
         if not self.shift_script or not self.shift_script.pop(0):
             raise ValueError("no shift helps")
         return Action("move", (0.5, 0.0, 0.0), (0.3, 0.0, 0.0), 1.0, details={"shift_px": (0.0, -12.0)})

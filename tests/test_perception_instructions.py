@@ -75,7 +75,7 @@ alternatives:
 @pytest.mark.parametrize("text, match", [
     (GOOD.replace("frame: full", "frame: camera"),
      r"bad.yaml:3: template.frame: unknown frame 'camera'; valid: full, net"),
-    (GOOD + "colour: red\n", r"bad.yaml:7: colour: unknown key; valid: alternatives, name, template, units"),
+    (GOOD + "colour: red\n", r"bad.yaml:7: colour: unknown key; valid: alternatives, name, params, template, units"),
     (GOOD.replace("[[516, 750], [516, 50]]", "[[516, 750], [516]]"),
      r"bad.yaml:6: alternatives\[0\].lines\[0\]\[1\]: expected a point \[x, y\] of two numbers"),
     (GOOD.replace("[[516, 750], [516, 50]]", "[[516, 750], [516, 750]]"),

@@ -35,7 +35,8 @@ root:
         memory: true
         children:
           - {type: PlanTurnForFolding, name: PlanTurnForFolding, observation: "{observation}", mask: "{mask}",
-             enabled: $turn_before_fold, centre: $centre_before_fold, action: "{turn_action}"}
+             enabled: $turn_before_fold, centre: $centre_before_fold, instruction: $instruction,
+             action: "{turn_action}"}
           - type: FailureIsSuccess
             name: SeeAgainAfterAnyTurn
             child: {type: RunPrimitive, name: RunTurnForFolding, action: "{turn_action}", primitive: move,
@@ -65,7 +66,9 @@ root:
                  coverage: "{coverage}"}
               - type: FailureIsSuccess
                 name: MoveIfTooFarForFolding
-                doc: the reference moves the garment toward the robot before a line when it touches the far edge
+                doc: >
+                  the reference moves the garment toward the robot before a line when it touches the far edge
+                  (unless the instruction's params.move_before_fold is false: the t-shirt's)
                 child:
                   type: Sequence
                   name: MoveForFolding
@@ -74,7 +77,7 @@ root:
                     - {type: GarmentTooFarForFolding, name: IsTooFarForFolding, observation: "{observation}",
                        mask: "{mask}"}
                     - {type: PlanMoveForFolding, name: PlanMoveForFolding, observation: "{observation}",
-                       mask: "{mask}", action: "{move_action}"}
+                       mask: "{mask}", registration: "{registration}", action: "{move_action}"}
                     - {type: RunPrimitive, name: RunMoveForFolding, action: "{move_action}", primitive: move,
                        result: "{move_result}"}
                     - {type: ShiftFoldLines, name: LinesFollowTheGarment, registration: "{registration}",
@@ -196,7 +199,8 @@ root:
                             - {type: IsOutcome, name: IfStillUnreachable, result: "{fold_result}",
                                outcomes: "unreachable,collision"}
                             - {type: PlanShiftForFold, name: PlanShiftForFold, fold_action: "{fold_action}",
-                               observation: "{observation}", mask: "{mask}", action: "{shift_action}"}
+                               observation: "{observation}", mask: "{mask}", registration: "{registration}",
+                               action: "{shift_action}"}
                             - {type: RunPrimitive, name: RunShift, action: "{shift_action}", primitive: move,
                                result: "{move_result}"}
                             - {type: ShiftFoldLines, name: LinesFollowTheShift, registration: "{registration}",

@@ -133,22 +133,52 @@ class PerceptionFacade:
 
         return bool(too_far_for_folding(self._seg_of(mask, obs)))
 
-    def move_for_folding_action(self, mask, obs) -> Action:
+    # ---- fold settings ----------------------------------------------------------------------------------------
+    def fold_settings(self, registration: FacadeRegistration | None = None, instruction: str = ""):
+        """The ``skills.instruction_fold.InstructionFoldParams`` a fold runs with: the defaults with the instruction
+        file's own ``params`` (``instruction_params``) -- the registration's instruction, else ``instruction`` ('' =
+        the garment's own; the defaults when the garment has none: registering it will say so)."""
+        from perception.errors import InstructionError
+        from skills.instruction_fold import InstructionFoldParams, instruction_params
+
+        if registration is not None:
+            return instruction_params(registration.instruction)
+        try:
+            inst = self.instruction(instruction)
+        except InstructionError as e:
+            if e.key != "<name>":
+                raise
+            return InstructionFoldParams()
+        return instruction_params(inst)
+
+    def move_for_folding_action(self, mask, obs, registration: FacadeRegistration | None = None) -> Action:
         """The reference's move before a fold line: x only (toward the robot), to its fold target (x_offset -30
-        full px), picks no lower than full-frame row 512 (skills.instruction_fold's parameters)."""
+        full px), picks no lower than full-frame row 512 (skills.instruction_fold's parameters); ValueError when
+        the instruction turns it off (``params.move_before_fold: false``)."""
         from skills.instruction_fold import InstructionFolder
 
-        folder = InstructionFolder()
+        folder = InstructionFolder(self.fold_settings(registration))
+        if not folder.params.move_before_fold:
+            name = registration.instruction.name if registration is not None else self.garment
+            raise ValueError(f"no move for folding: off in instruction {name!r} (params.move_before_fold: false)")
         return self._x_move(folder, mask, obs, folder.fold_move_target(), "no move plan for folding")
 
-    def turn_for_folding_action(self, mask, obs, centre: bool = False) -> Action:
+    def turn_for_folding_action(self, mask, obs, centre: bool = False, instruction: str = "") -> Action:
         """The turn before the first fold line that lays the garment's long axis across the robot, when it lies
         deeper in x than the fold reach band (``skills.instruction_fold.plan_turn``); with ``centre`` the turn also
-        brings the centre to y = 0, else the y-only move that centres it (``InstructionFolder.plan_centring``,
-        turn_rad 0); ValueError saying why neither."""
-        from skills.instruction_fold import InstructionFolder, InstructionFoldParams
+        brings the centre to y = 0 (the instruction's ``params.centre_y_m`` when it sets one), else the y-only move
+        that centres it (``InstructionFolder.plan_centring``, turn_rad 0); ValueError saying why neither, or that
+        the ``instruction`` ('' = the garment's own) turns it off (``params.turn_before_fold: false``)."""
+        from dataclasses import replace
 
-        params = InstructionFoldParams(centre_y_m=0.0 if centre else None)
+        from skills.instruction_fold import InstructionFolder
+
+        settings = self.fold_settings(instruction=instruction)
+        if not settings.turn_before_fold:
+            raise ValueError(f"no turn: off in instruction {instruction or self.garment!r} "
+                             "(params.turn_before_fold: false)")
+        centre_y = (0.0 if settings.centre_y_m is None else settings.centre_y_m) if centre else None
+        params = replace(settings, centre_y_m=centre_y)
         turns, why = InstructionFolder(params).plan_before_fold(self._seg_of(mask, obs), obs)
         if not turns:
             raise ValueError(f"no turn needed: {why}")
@@ -167,7 +197,7 @@ class PerceptionFacade:
         fold = self.fold_action(registration, index, mask, obs)
         if fold.primitive != "fold" or fold.pose_2 is None:
             raise ValueError("no side move: not a two-pick fold")
-        folder = InstructionFolder()
+        folder = InstructionFolder(self.fold_settings(registration))
         y1, y2 = float(fold.pose_1.y), float(fold.pose_2.y)
         dy = side_fold_shift_m(y1, y2, folder.params)
         if dy == 0.0:
@@ -189,7 +219,7 @@ class PerceptionFacade:
         from skills.fold_reach import is_long_fold
         from skills.instruction_fold import InstructionFolder
 
-        folder = InstructionFolder()
+        folder = InstructionFolder(self.fold_settings(registration))
         line = registration.fold_lines[index]
         if not is_long_fold(line, obs, folder.params.long_fold_max_angle_deg):
             raise ValueError(f"no long-fold move: line {index} does not run across the robot")
@@ -201,13 +231,14 @@ class PerceptionFacade:
                              f"within {p.long_fold_line_tolerance_m} m of x = {p.long_fold_line_x_m} m")
         return self._x_move(folder, mask, obs, folder.shift_target(seg, obs, dx), f"no {dx:+.2f} m long-fold move plan")
 
-    def shift_for_fold_action(self, fold_action, mask, obs) -> Action:
+    def shift_for_fold_action(self, fold_action, mask, obs, registration: FacadeRegistration | None = None) -> Action:
         """No fold candidate planned: a 5 cm x-only move of the garment, toward the robot when a pick lies beyond
-        x = 0.52 m, away when a place is nearer than 0.24 m (skills.instruction_fold's shift)."""
+        x = 0.52 m, away when a place is nearer than 0.24 m (skills.instruction_fold's shift, with the
+        registration's instruction's settings)."""
         from skills.fold import FoldAction
         from skills.instruction_fold import InstructionFolder
 
-        folder = InstructionFolder()
+        folder = InstructionFolder(self.fold_settings(registration))
         if getattr(fold_action, "primitive", "fold") == "two_second_fold":
             dx = two_second_shift(fold_action)
             if dx == 0.0:
@@ -303,25 +334,29 @@ class PerceptionFacade:
         from skills.fold import FoldAction
         from skills.instruction_fold import InstructionFolder, fold_plan_params
 
-        plan = plan_fold(seg, line, fold_plan_params(obs, line, seg=seg))
+        settings = self.fold_settings(registration)
+        plan = plan_fold(seg, line, fold_plan_params(obs, line, settings, seg=seg))
         if not plan.ok:
             raise ValueError(f"no fold plan for line {index}: {plan.reason}")
         registration.fold_area_px.setdefault(index, int(plan.extra["fold_area_px"]))
         picks = [pose_from_pixel(u, v, None, obs, theta=a) for (u, v), a in zip(plan.picks, plan.angles)]
         places = [pose_from_pixel(u, v, None, obs, theta=a) for (u, v), a in zip(plan.places, plan.angles)]
         # places near the body move away, as in the skills' loop (InstructionFolder.clamp_places)
-        c = InstructionFolder().clamp_places(FoldAction(picks[0], places[0], *(picks[1:2] or [None]),
-                                                        *(places[1:2] or [None])))
+        folder = InstructionFolder(settings)
+        c = folder.clamp_places(FoldAction(picks[0], places[0], *(picks[1:2] or [None]), *(places[1:2] or [None])))
         places = [c.place_1] + ([c.place_2] if len(places) > 1 else [])
-        details = {"place_1": places[0], "fold_index": index}
+        # the instruction's own fold-primitive settings travel with the action (SkillAdapter applies them)
+        fold_own = (getattr(registration.instruction, "params", None) or {}).get("fold")
+        own = {"skill_params": dict(fold_own)} if fold_own else {}
+        details = {"place_1": places[0], "fold_index": index, **own}
         if len(picks) > 1:
             details["place_2"] = places[1]
         return Action("fold", picks[0], picks[1] if len(picks) > 1 else None, 1.0, pixel_poses=tuple(plan.picks),
-                      alternatives=self._single_arm_folds(plan, index, obs) if len(picks) > 1 else (),
+                      alternatives=self._single_arm_folds(plan, index, obs, folder, own) if len(picks) > 1 else (),
                       details=details)
 
     @staticmethod
-    def _single_arm_folds(plan, index: int, obs) -> tuple:
+    def _single_arm_folds(plan, index: int, obs, folder=None, own: dict | None = None) -> tuple:
         """Next-best candidates when the bimanual fold is unreachable (both picks on one side make one arm reach
         across the body): one arm at the fold part's edge point nearest the picks' middle, then at each pick
         alone (places near the body moved away, ``InstructionFolder.clamp_places``)."""
@@ -333,10 +368,11 @@ class PerceptionFacade:
         options = [(plan.picks[0], q1, a1), (plan.picks[1], q2, a2)]
         if "single_pick" in plan.extra:
             options.insert(0, (plan.extra["single_pick"], plan.extra["single_place"], plan.extra["single_angle"]))
-        out, folder = [], InstructionFolder()
+        out, folder = [], folder or InstructionFolder()
         for k, (pick, place, ang) in enumerate(options):
             one = folder.clamp_places(FoldAction(pose_from_pixel(*pick, None, obs, theta=ang),
                                                  pose_from_pixel(*place, None, obs, theta=ang)))
             out.append(Action("fold", one.pick_1, None, 0.5 - 0.1 * k, pixel_poses=(tuple(pick),),
-                              details={"place_1": one.place_1, "fold_index": index, "single_arm": True}))
+                              details={"place_1": one.place_1, "fold_index": index, "single_arm": True,
+                                       **(own or {})}))
         return tuple(out)

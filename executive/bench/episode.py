@@ -149,7 +149,7 @@ def _skills(world, trial: Trial):
     for prim, fields in trial.skill_params.items():
         skill = components.resolve("skill", prim, world=world)
         skill.params = with_overrides(skill.params, fields, prim)
-        over[prim] = wrap(skill)
+        over[prim] = wrap(skill, fields)
     return LazySkills(world, over)
 
 

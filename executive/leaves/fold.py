@@ -103,14 +103,16 @@ class GarmentTooFarForFolding(_NeedsPerception):
 @leaf
 class PlanMoveForFolding(_NeedsPerception):
     """Plan the move before a fold line: drag the garment toward the robot along x only (the reference's fold move
-    target); the action's details carry the image shift the fold lines must follow."""
+    target); the action's details carry the image shift the fold lines must follow. FAILURE when the registered
+    instruction turns it off (its ``params.move_before_fold: false``: the t-shirt's)."""
 
-    INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask")}
+    INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask"),
+                   "registration": port(object, "registered instruction (its fold settings)", required=False)}
     OUTPUT_PORTS = {"action": port(ActionLike, "the planned move action")}
 
     def step(self) -> Status:
-        return _planned_move(self, "move for folding", lambda p: p.move_for_folding_action(self.inp("mask"),
-                                                                                             self.inp("observation")))
+        return _planned_move(self, "move for folding", lambda p: p.move_for_folding_action(
+            self.inp("mask"), self.inp("observation"), _registration(self)))
 
 
 @leaf
@@ -124,7 +126,9 @@ class PlanTurnForFolding(_NeedsPerception):
     INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask"),
                    "enabled": port(bool, "false: never turn (FAILURE, the garment is folded as it lies)", default=True),
                    "centre": port(bool, "true: also bring the centre to y = 0 (a y-only move when no turn is needed)",
-                                  default=False)}
+                                  default=False),
+                   "instruction": port(str, "whose fold settings ('' = the episode's garment's instruction)",
+                                       default="")}
     OUTPUT_PORTS = {"action": port(ActionLike, "the planned turning move")}
 
     def step(self) -> Status:
@@ -132,7 +136,8 @@ class PlanTurnForFolding(_NeedsPerception):
             return self.fail("no turn: turning before folding is off (turn_before_fold: false)")
         try:
             action = self.ctx.perception.turn_for_folding_action(self.inp("mask"), self.inp("observation"),
-                                                                 centre=self.inp("centre"))
+                                                                 centre=self.inp("centre"),
+                                                                 instruction=self.inp("instruction"))
         except ValueError as e:
             return self.fail(str(e))
         self.ctx.metrics.begin_folding()  # the turn prepares the fold: not a smoothing action
@@ -187,12 +192,18 @@ class PlanShiftForFold(_NeedsPerception):
     away when a place is too near (the reference's fold move; FAILURE when neither applies)."""
 
     INPUT_PORTS = {"fold_action": port(ActionLike, "the fold that did not plan"),
-                   "observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask")}
+                   "observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask"),
+                   "registration": port(object, "registered instruction (its fold settings)", required=False)}
     OUTPUT_PORTS = {"action": port(ActionLike, "the planned move action")}
 
     def step(self) -> Status:
         return _planned_move(self, "shift for the fold", lambda p: p.shift_for_fold_action(
-            self.inp("fold_action"), self.inp("mask"), self.inp("observation")))
+            self.inp("fold_action"), self.inp("mask"), self.inp("observation"), _registration(self)))
+
+
+def _registration(leaf_: Leaf):
+    """The leaf's optional ``registration`` input (None when not wired or not yet written)."""
+    return leaf_.inp("registration") if leaf_.has_input("registration") else None
 
 
 def _planned_move(leaf_: Leaf, what: str, plan) -> Status:
