@@ -127,6 +127,14 @@ def cmd_run(a) -> int:
         raise ExecutiveError("--backend yumi needs --config FILE (example: world/yumi_hw/yumi_example.yaml)")
     if a.config and a.backend != "yumi":
         raise ExecutiveError(f"--config is for --backend yumi (the hardware configuration), not {a.backend!r}")
+    if "instruction" in spec.params:  # the fold instruction and its settings, before a world opens
+        from executive.adapters.perception import check_tree_instruction
+        from perception.errors import InstructionError
+
+        try:
+            check_tree_instruction(a.garment, spec.params)
+        except InstructionError as e:
+            raise ExecutiveError(f"instruction: {e}") from None
     world = open_world(a.backend, a.garment, a.seed, config_path=a.config)
     recorder = RerunRecorder(a.record) if a.record else Recorder()
     try:

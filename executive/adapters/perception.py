@@ -376,3 +376,26 @@ class PerceptionFacade:
                               details={"place_1": one.place_1, "fold_index": index, "single_arm": True,
                                        **(own or {})}))
         return tuple(out)
+
+
+# A tree switches these rules with its own params; an instruction asking for one the tree has off is refused before
+# the run rather than silently ignored (InstructionFoldParams field -> tree param).
+TREE_SWITCHED = {"side_move_before_fold": "side_move_before_fold", "centre_y_m": "centre_before_fold"}
+
+
+def check_tree_instruction(garment: str, tree_params: dict) -> str:
+    """Before a run of a tree with an ``instruction`` param on ``garment``: the instruction it will fold (looked up
+    as the facade does) loads, its ``params`` are valid fold settings, and it asks for no rule the tree switches off
+    (``TREE_SWITCHED``). Returns the instruction's source; raises InstructionError / ExecutiveError saying which
+    file, key or param."""
+    from executive.errors import ExecutiveError
+    from skills.instruction_fold import instruction_params
+
+    inst = PerceptionFacade(None, garment=garment).instruction(str(tree_params.get("instruction", "") or ""))
+    settings = instruction_params(inst)
+    for field_, switch in TREE_SWITCHED.items():
+        asked = getattr(settings, field_)
+        if switch in tree_params and asked not in (None, False) and not tree_params[switch]:
+            raise ExecutiveError(f"{inst.source}: params.{field_}: {asked!r} asks for a rule this tree switches with "
+                                 f"its param {switch} (false here); pass --param {switch}=true or drop the setting")
+    return inst.source

@@ -97,6 +97,21 @@ def _empty() -> LDict:
     return d
 
 
+def check_instruction(tree_params: dict, garment: str, instruction: str, error) -> None:
+    """A tree with an ``instruction`` param: the instruction its episodes on ``garment`` fold (the cell's, else the
+    tree's param, else the garment's own) loads and its fold settings are valid and not switched off by the tree
+    (``executive.adapters.perception.check_tree_instruction``); ``error(why)`` builds the exception to raise."""
+    if "instruction" not in tree_params:
+        return
+    from executive.adapters.perception import check_tree_instruction
+    from perception.errors import InstructionError
+
+    try:
+        check_tree_instruction(garment, {**tree_params, **({"instruction": instruction} if instruction else {})})
+    except (InstructionError, ExecutiveError) as e:
+        raise error(f"{garment}: {e}") from None
+
+
 def check_skill_params(skill_params, error) -> None:
     """``skill_params`` must map primitive names to overrides of their params dataclasses
     (``skills.params.with_overrides``); ``error(why)`` builds the exception to raise."""
@@ -195,7 +210,7 @@ def load_experiment(path: str, quick: bool = False, episodes: int | None = None,
             raise err(c2, "policy_params", "expected a mapping NAME: VALUE of the policy's keyword arguments")
         skill_params = c2.get("skill_params", {})
         check_skill_params(skill_params, lambda why: err(c2, "skill_params", why))
-        trees = []
+        trees, tree_params = [], {}
         for t in lists["tree"]:
             tp = _resolve_path(str(t), base)
             if not Path(tp).exists():
@@ -203,7 +218,7 @@ def load_experiment(path: str, quick: bool = False, episodes: int | None = None,
             try:
                 from executive.loader import load_tree
 
-                load_tree(tp, {"horizon": horizon, **params})
+                tree_params[tp] = dict(load_tree(tp, {"horizon": horizon, **params}).params)
             except ExecutiveError as e:
                 raise err(c2, "tree", f"tree {t} does not load: {e}") from None
             trees.append(tp)
@@ -229,6 +244,8 @@ def load_experiment(path: str, quick: bool = False, episodes: int | None = None,
             gi = inst.get(g, "") if isinstance(inst, dict) else inst
             jw = c2.get("judge_with", "")
             jw = jw.get(g, "") if isinstance(jw, dict) else jw
+            check_instruction(tree_params[t], g, _resolve_path(str(gi), base) if gi else "",
+                              lambda why: err(c2, "instruction" if gi else "tree", why))
             cells.append(Cell(name, t, g, pol, str(c2.get("method", pol)), str(c2.get("approach", Path(t).stem)),
                               _resolve_path(ck, base) if ck else "", _resolve_path(str(gi), base) if gi else "",
                               _resolve_path(str(jw), base) if jw else "", dict(params), bool(c2.get("table", True)), bool(c2.get("curves", True)), dict(paper),
