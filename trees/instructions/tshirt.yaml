@@ -18,3 +18,15 @@ alternatives:
       - [[0.11, 0.35], [0.11, -0.30]]
       - [[-0.11, -0.30], [-0.11, 0.35]]
       - [[-0.40, 0.0], [0.40, 0.0]]
+# How to fold this shirt (skills.instruction_fold.InstructionFoldParams fields; the towel keeps the defaults).
+# Measured from flat (benchmarks/flat_fold.py --garment tshirt --per-line, 12 poses, docs/evaluation.md, sixteenth
+# and seventeenth sessions): together these pass the fold rule 1/12 against 0/12 at the defaults (IoU median 0.73 vs
+# 0.63, worst keypoint median 8.8 vs 22.4 cm); on the towel's saved hand-overs the same settings fold 11/23 vs 14/23,
+# so they are the shirt's, not everyone's.
+params:
+  move_before_fold: false            # the reference's move drags the shirt ~3 cm below the side folds' band
+  long_fold_band_x_m: [0.15, 0.64]   # two hands >= 16 cm apart reach a long fold's far edge at x 0.64 m
+  long_fold_line_x_m: 0.40           # the half fold's line moved to x 0.40 m (not the band's middle, 0.375)
+  long_fold_edge_picks: [0.15, 0.85] # the half fold holds the strip's far edge at 0.15 / 0.85 of its width
+  fold:
+    approach_height_step_m: 0.0      # every line carried at the first line's height (0.04 m)
