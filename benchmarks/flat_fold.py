@@ -177,6 +177,24 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_lin
         world.close()
 
 
+def save_flat_state(garment: str, pose, path: Path, sim: dict | None = None) -> Path:
+    """``garment`` laid flat at ``pose`` and settled, saved as a hand-over state (``executive.bench.episode``'s
+    format: nodes, garment, coverage nan) at ``path``."""
+    from world.garments import FlatPose
+    from world.sim import make_sim_world
+
+    world = make_sim_world(garment, seed=0, **(sim or {}))
+    try:
+        world.lay_flat(FlatPose(*pose))
+        nodes = world.ground_truth.node_positions()
+    finally:
+        world.close()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(path, nodes=nodes, garment=garment, seed=int(path.stem.rsplit("seed", 1)[-1]),
+                        cell="flat", coverage=np.nan, steps=0)
+    return path
+
+
 def check_instruction(garment: str, instruction: str | None) -> None:
     """One line naming ``--instruction`` when it cannot be loaded or judged on ``garment`` (no file, a bad file, a
     template that does not fit the garment)."""
@@ -210,6 +228,9 @@ def main() -> int:
     ap.add_argument("--instruction", default=None, metavar="NAME_OR_FILE",
                     help="fold with this instruction (a name or a .yaml/.json file) instead of the garment's own, "
                          "judged against its own target")
+    ap.add_argument("--save-states", type=Path, default=None, metavar="DIR",
+                    help="only lay each flat pose and save it as DIR/flat-seed<i>.npz (a hand-over state: the "
+                         "bench's --start-states DIR then runs a tree's fold from the same flat poses); no fold")
     ap.add_argument("--per-line", action="store_true",
                     help="after each line, the worst keypoint's distance from where the lines so far put it")
     args = ap.parse_args()
@@ -236,6 +257,13 @@ def main() -> int:
     for g in dict.fromkeys(st[1] for st in starts):  # every garment the starts hold (--states may mix them)
         check_instruction(g, args.instruction)
         settings[g] = fold_settings(args.instruction or g, param, fold_param)
+    if args.save_states:
+        if args.states:
+            raise SystemExit("error: --save-states lays flat poses; it does not take --states")
+        for i, (label, g, pose, _) in enumerate(starts):
+            print(f"{label}  -> {save_flat_state(g, pose, args.save_states / f'flat-seed{i}.npz', sim)}", flush=True)
+        print(json.dumps({"garment": garment, "saved": len(starts), "dir": str(args.save_states)}))
+        return 0
     motion = make_motion_backend()
     print(f"{'start' if args.states else '    x      y    yaw':<19} {'lines':>6} {'1-arm':>5} {'IoU':>5} {'kp cm':>6} "
           f"{'high cm':>7} {'robot s':>7} {'wall s':>6}  verdict")
