@@ -64,3 +64,17 @@ def test_a_saved_state_with_another_garments_node_count_is_one_line(tmp_path):
     np.savez(f, nodes=np.ones((10, 3)), garment="sock")
     with pytest.raises(SystemExit, match="unknown garment 'sock'"):
         load_state(f, None)
+
+
+def test_a_flat_pose_saved_as_a_state_lays_the_garment_there(tmp_path):
+    from benchmarks.flat_fold import save_flat_state
+    from executive.bench.episode import load_handover
+
+    p = save_flat_state("towel", (0.44, 0.03, 0.0), tmp_path / "flat-seed3.npz")
+    st = load_handover(p, check_nodes=True)  # the bench's --start-states reads it
+    assert st["garment"] == "towel" and np.isnan(st["coverage"])
+    xy = st["nodes"][:, :2]
+    assert np.allclose(xy.mean(axis=0), (0.44, 0.03), atol=0.02)
+    assert np.ptp(xy[:, 1]) == pytest.approx(0.50, abs=0.03)  # the towel's 0.50 m across the robot at yaw 0
+    with np.load(p) as z:
+        assert int(z["seed"]) == 3

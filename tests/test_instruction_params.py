@@ -167,11 +167,8 @@ def test_the_adapter_applies_the_actions_settings_under_the_users_explicit_ones(
 
 
 def test_flat_folds_settings_are_the_instructions_under_its_flags():
-    import importlib.util
+    import benchmarks.flat_fold as ff  # the repository root is on the path (pyproject: pythonpath)
 
-    spec = importlib.util.spec_from_file_location("flat_fold", Path(__file__).parents[1] / "benchmarks" / "flat_fold.py")
-    ff = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(ff)
     own = instruction_params(load_instruction("tshirt"))
     assert ff.fold_settings("tshirt", {}, {}) == own
     s = ff.fold_settings("tshirt", {"move_before_fold": True}, {"approach_height_step_m": 0.03})
