@@ -13,8 +13,8 @@ class SkillAdapter:
     (actions of the same primitive) are the next candidates, planned in order when one cannot be planned (nothing
     moved; ``Skill.run_first``). ``details["skill_params"]`` (e.g. a fold instruction's own fold settings) overrides
     fields of the skill's params for that action, under ``explicit`` (an experiment cell's ``skill_params`` for this
-    primitive): defaults < the action's settings < the user's explicit choice. The episode context serves as the skill's ``SkillContext`` (it has ``robot``,
-    ``motion``, ``rng``, ``world``, ``garment``).
+    primitive): defaults < the action's settings < the user's explicit choice. The episode context serves as the
+    skill's ``SkillContext`` (it has ``robot``, ``motion``, ``rng``, ``world``, ``garment``).
     """
 
     def __init__(self, skill: Any, explicit: dict | None = None):
