@@ -479,16 +479,17 @@ class InstructionFolder:
                                      centring)
 
 
-def instruction_params(instruction, overrides=None, base: InstructionFoldParams = InstructionFoldParams()
-                       ) -> InstructionFoldParams:
+def instruction_params(instruction, overrides=None, base: InstructionFoldParams = InstructionFoldParams(),
+                       where: str = "override") -> InstructionFoldParams:
     """``base`` with the instruction file's fold settings (its ``params``: fields of InstructionFoldParams, ``fold``
     nested for FoldParams), then ``overrides`` (a mapping of the same, e.g. a command line's) on top: defaults <
     the garment's instruction < the user's explicit choice. A bad setting in the file raises InstructionError
-    naming the file, its line and the key; one in ``overrides`` raises skills.params.BadParamsError."""
+    naming the file, its line and the key; one in ``overrides`` raises skills.params.BadParamsError naming
+    ``where``."""
     from perception.errors import InstructionError
     from skills.params import BadParamsError, with_overrides
 
-    try:
+    try:  # (instruction None: no file, the defaults)
         params = with_overrides(base, getattr(instruction, "params", None) or {}, "params")
     except BadParamsError as e:
         lines = getattr(instruction, "param_lines", None) or {}
@@ -496,7 +497,7 @@ def instruction_params(instruction, overrides=None, base: InstructionFoldParams 
         line = lines.get(sub) or lines.get(sub.split(".")[0]) or lines.get("<params>")
         where = f"{instruction.source}:{line}" if line else instruction.source
         raise InstructionError(where, e.key, e.problem) from None
-    return with_overrides(params, overrides, "override") if overrides else params
+    return with_overrides(params, overrides, where) if overrides else params
 
 
 def fold_instruction(ctx: SkillContext, instruction: str = "tshirt", params: InstructionFoldParams | None = None,

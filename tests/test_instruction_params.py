@@ -197,8 +197,8 @@ def test_a_tree_refuses_a_bad_or_switched_off_setting_before_the_run(tmp_path):
     with pytest.raises(InstructionError, match=r"towel-x.yaml:\d+: params.move_before_fold: takes true or false"):
         check_tree_instruction("towel", {"instruction": str(bad)})
     side = _towel_with(tmp_path, "params:\n  side_move_before_fold: true\n", "towel-side.yaml")
-    with pytest.raises(ExecutiveError, match=r"params.side_move_before_fold: True asks for a rule this tree switches "
-                                             r"with its param side_move_before_fold \(false here\)"):
+    with pytest.raises(ExecutiveError, match=r"towel-side.yaml: params.side_move_before_fold: True asks for a rule "
+                                             r"this tree switches with its param side_move_before_fold \(false here\)"):
         check_tree_instruction("towel", {"instruction": str(side), "side_move_before_fold": False})
     check_tree_instruction("towel", {"instruction": str(side), "side_move_before_fold": True})
 
@@ -222,3 +222,44 @@ def test_run_and_bench_say_so_in_one_line_before_anything_runs(tmp_path):
                    f"    policy: heuristic\n    instruction: {bad}\n")
     with pytest.raises(BenchConfigError, match=r"exp.yaml:6: instruction: towel: .*towel-x.yaml:19: params.fold.approach_height_step_m"):
         load_experiment(str(exp))
+
+
+# ---- an experiment cell's fold_settings: over the instruction's own ----------------------------------------------
+
+CELL = "backend: mock\ncells:\n  - tree: {tree}\n    garment: tshirt\n    policy: heuristic\n    fold_settings: {fs}\n"
+
+
+@pytest.mark.parametrize("tree, fs, match", [
+    ("trees/instruction_fold.yaml", "{bogus: 1}", r"exp.yaml:6: fold_settings: fold_settings.bogus: no such field"),
+    ("trees/instruction_fold.yaml", "{fold: {approach_height_m: 0.03}}",
+     r"exp.yaml:6: fold_settings: the fold primitive's own settings go in skill_params"),
+    ("trees/instruction_fold.yaml", "{side_move_before_fold: true}",
+     r"exp.yaml:6: fold_settings: tshirt: fold_settings.side_move_before_fold: True asks for a rule this tree "
+     r"switches with its param side_move_before_fold \(false here\)"),
+    ("trees/smooth.yaml", "{long_fold_line_x_m: 0.38}", r"fold_settings: this tree folds no instruction"),
+])
+def test_a_cells_bad_fold_settings_are_one_line(tmp_path, tree, fs, match):
+    from executive.bench.experiment import BenchConfigError, load_experiment
+
+    exp = tmp_path / "exp.yaml"
+    exp.write_text(CELL.format(tree=tree, fs=fs))
+    with pytest.raises(BenchConfigError, match=match):
+        load_experiment(str(exp))
+
+
+def test_a_cells_fold_settings_reach_the_facade_over_the_instructions():
+    from executive.adapters.perception import PerceptionFacade
+    from executive.bench.experiment import load_experiment
+
+    root = Path(__file__).parents[1]
+    exp = root / "tests" / "data" / "fold_settings_exp.yaml"
+    exp.write_text(CELL.format(tree="trees/instruction_fold.yaml", fs="{long_fold_line_x_m: 0.38}"))
+    try:
+        cell = load_experiment(str(exp)).cells[0]
+    finally:
+        exp.unlink()
+    assert cell.fold_settings == {"long_fold_line_x_m": 0.38}
+    f = PerceptionFacade(None, garment="tshirt", fold_overrides=cell.fold_settings)
+    s, own = f.fold_settings(None), instruction_params(load_instruction("tshirt"))
+    assert s.long_fold_line_x_m == 0.38 and own.long_fold_line_x_m == 0.40  # the cell's wins ...
+    assert s.long_fold_edge_picks == own.long_fold_edge_picks and s.move_before_fold is False  # ... the rest stays

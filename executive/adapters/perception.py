@@ -45,8 +45,11 @@ class PerceptionFacade:
     """``flat_area_px``: coverage denominator; default: the garment's flat layout (ground truth, projected once)
     or, without ground truth, the instruction template of the episode's garment."""
 
-    def __init__(self, world: Any = None, flat_area_px: float | None = None, garment: str = ""):
+    def __init__(self, world: Any = None, flat_area_px: float | None = None, garment: str = "",
+                 fold_overrides: dict | None = None):
         self.world, self.flat_area_px, self.garment = world, flat_area_px, garment
+        # InstructionFoldParams fields set by the user (an experiment cell's fold_settings): over the instruction's
+        self.fold_overrides = dict(fold_overrides or {})
         self._fixed_flat_area = flat_area_px
         self._seg_cache: tuple[int, Any] | None = None
 
@@ -135,21 +138,23 @@ class PerceptionFacade:
 
     # ---- fold settings ----------------------------------------------------------------------------------------
     def fold_settings(self, registration: FacadeRegistration | None = None, instruction: str = ""):
-        """The ``skills.instruction_fold.InstructionFoldParams`` a fold runs with: the defaults with the instruction
+        """The ``skills.instruction_fold.InstructionFoldParams`` a fold runs with: the defaults, the instruction
         file's own ``params`` (``instruction_params``) -- the registration's instruction, else ``instruction`` ('' =
-        the garment's own; the defaults when the garment has none: registering it will say so)."""
+        the garment's own; none when the garment has none: registering it will say so) -- then
+        ``fold_overrides``."""
         from perception.errors import InstructionError
         from skills.instruction_fold import InstructionFoldParams, instruction_params
 
+        over = self.fold_overrides or None
         if registration is not None:
-            return instruction_params(registration.instruction)
+            return instruction_params(registration.instruction, over)
         try:
             inst = self.instruction(instruction)
         except InstructionError as e:
             if e.key != "<name>":
                 raise
-            return InstructionFoldParams()
-        return instruction_params(inst)
+            return instruction_params(None, over)
+        return instruction_params(inst, over)
 
     def move_for_folding_action(self, mask, obs, registration: FacadeRegistration | None = None) -> Action:
         """The reference's move before a fold line: x only (toward the robot), to its fold target (x_offset -30
@@ -383,19 +388,20 @@ class PerceptionFacade:
 TREE_SWITCHED = {"side_move_before_fold": "side_move_before_fold", "centre_y_m": "centre_before_fold"}
 
 
-def check_tree_instruction(garment: str, tree_params: dict) -> str:
+def check_tree_instruction(garment: str, tree_params: dict, fold_overrides: dict | None = None) -> str:
     """Before a run of a tree with an ``instruction`` param on ``garment``: the instruction it will fold (looked up
-    as the facade does) loads, its ``params`` are valid fold settings, and it asks for no rule the tree switches off
-    (``TREE_SWITCHED``). Returns the instruction's source; raises InstructionError / ExecutiveError saying which
-    file, key or param."""
+    as the facade does) loads, its ``params`` (then ``fold_overrides``) are valid fold settings, and they ask for no
+    rule the tree switches off (``TREE_SWITCHED``). Returns the instruction's source; raises InstructionError /
+    BadParamsError / ExecutiveError saying which file, key or param."""
     from executive.errors import ExecutiveError
     from skills.instruction_fold import instruction_params
 
     inst = PerceptionFacade(None, garment=garment).instruction(str(tree_params.get("instruction", "") or ""))
-    settings = instruction_params(inst)
+    settings = instruction_params(inst, fold_overrides or None)
     for field_, switch in TREE_SWITCHED.items():
         asked = getattr(settings, field_)
         if switch in tree_params and asked not in (None, False) and not tree_params[switch]:
-            raise ExecutiveError(f"{inst.source}: params.{field_}: {asked!r} asks for a rule this tree switches with "
-                                 f"its param {switch} (false here); pass --param {switch}=true or drop the setting")
+            where = "fold_settings" if field_ in (fold_overrides or {}) else f"{inst.source}: params"
+            raise ExecutiveError(f"{where}.{field_}: {asked!r} asks for a rule this tree switches with its param "
+                                 f"{switch} (false here); set that param true or drop the setting")
     return inst.source

@@ -194,7 +194,7 @@ def cmd_bench(a) -> int:
         records.append({"name": c.name, "method": c.method, "approach": c.approach, "tree": c.tree,
                         "garment": c.garment, "policy": c.policy, "checkpoint": c.checkpoint,
                         "instruction": c.instruction, "judge_with": c.judge_with, "policy_params": c.policy_params,
-                        "skill_params": c.skill_params,
+                        "skill_params": c.skill_params, "fold_settings": c.fold_settings,
                         "table": c.table, "curves": c.curves, "paper": c.paper,
                         "seeds": exp.seeds(c), "skipped": why, "episodes": []})
         print(f"cell {c.name}: " + (f"SKIPPED -- {why}" if why else f"{c.episodes} trials, seeds "
@@ -214,7 +214,8 @@ def cmd_bench(a) -> int:
                     checked.add(state)
                 trials.append(Trial(c.name, c.tree, c.garment, c.policy, backend, exp.seed + i, i, exp.horizon,
                                     c.checkpoint, c.instruction, c.judge_with, dict(c.params), a.max_ticks,
-                                    dict(c.policy_params), a.save_handover, state, dict(c.skill_params)))
+                                    dict(c.policy_params), a.save_handover, state, dict(c.skill_params),
+                                    dict(c.fold_settings)))
     for name, seeds in no_state.items():
         print(f"cell {name}: no saved state in {a.start_states} for seeds {', '.join(map(str, seeds))}: skipped",
               file=sys.stderr)

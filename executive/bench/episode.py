@@ -42,6 +42,7 @@ class Trial:
     save_handover: str = ""  # a folder: the cloth's nodes where the fold begins go to <cell>-seed<seed>.npz there
     start_state: str = ""  # a saved cloth state (save_handover's npz) to start from instead of the seed's reset
     skill_params: dict = field(default_factory=dict)  # primitive -> {field: value} (the cell's skill_params)
+    fold_settings: dict = field(default_factory=dict)  # InstructionFoldParams fields (the cell's fold_settings)
 
 
 def init_worker(silence_stdout: bool = True) -> None:
@@ -213,6 +214,8 @@ def run_trial(trial: Trial) -> dict:
         kw = policy_kwargs(trial.policy, trial.checkpoint, trial.seed, trial.garment, trial.policy_params)
         policy = components.resolve("policy", trial.policy, world=world, **kw)
         perception = components.resolve("perception", "default", world=world)
+        if trial.fold_settings:
+            perception.fold_overrides = dict(trial.fold_settings)  # over the instruction's own settings
         try:
             motion = components.resolve("motion", "default", world=world)
         except ComponentUnavailableError:

@@ -20,6 +20,7 @@ cells:
     params: {}                             # more tree params
     policy_params: {}                      # keyword arguments of the policy (as run's --policy-param NAME=VALUE)
     skill_params: {fold: {approach_height_step_m: 0.0}}   # fields of a primitive's params dataclass
+    fold_settings: {long_fold_line_x_m: 0.38}   # InstructionFoldParams fields, over the instruction's own params
     table: true                            # a Table I row (false: curves only)
     paper: {smoothing_actions: [3.0, 0.4], duration_s: [108.7, 7.3], success: 0.93, cycle_s: [116.9, 7.9],
             fph: [30.8, 2.1]}
@@ -38,7 +39,7 @@ from executive.yaml_lines import LDict, LList, load_yaml
 
 TOP_KEYS = ("name", "doc", "backend", "episodes", "seed", "horizon", "quick", "defaults", "cells")
 CELL_KEYS = ("name", "method", "approach", "tree", "garment", "policy", "checkpoint", "instruction", "judge_with",
-             "params", "policy_params", "skill_params", "table", "curves", "paper", "episodes")
+             "params", "policy_params", "skill_params", "fold_settings", "table", "curves", "paper", "episodes")
 PAPER_KEYS = ("smoothing_actions", "duration_s", "success", "cycle_s", "fph")
 
 
@@ -67,6 +68,7 @@ class Cell:
     episodes: int = 15
     policy_params: dict = field(default_factory=dict)  # keyword arguments of the policy's factory
     skill_params: dict = field(default_factory=dict)  # primitive -> {field: value} of its params dataclass
+    fold_settings: dict = field(default_factory=dict)  # InstructionFoldParams fields over the instruction's own
 
 
 @dataclass(frozen=True)
@@ -97,17 +99,21 @@ def _empty() -> LDict:
     return d
 
 
-def check_instruction(tree_params: dict, garment: str, instruction: str, error) -> None:
+def check_instruction(tree_params: dict, garment: str, instruction: str, error, fold_settings=None) -> None:
     """A tree with an ``instruction`` param: the instruction its episodes on ``garment`` fold (the cell's, else the
-    tree's param, else the garment's own) loads and its fold settings are valid and not switched off by the tree
-    (``executive.adapters.perception.check_tree_instruction``); ``error(why)`` builds the exception to raise."""
+    tree's param, else the garment's own) loads and its fold settings (then the cell's ``fold_settings``) are valid
+    and not switched off by the tree (``executive.adapters.perception.check_tree_instruction``); ``error(why)``
+    builds the exception to raise."""
     if "instruction" not in tree_params:
+        if fold_settings:
+            raise error("fold_settings: this tree folds no instruction (it has no 'instruction' param)")
         return
     from executive.adapters.perception import check_tree_instruction
     from perception.errors import InstructionError
 
     try:
-        check_tree_instruction(garment, {**tree_params, **({"instruction": instruction} if instruction else {})})
+        check_tree_instruction(garment, {**tree_params, **({"instruction": instruction} if instruction else {})},
+                               fold_settings)
     except (InstructionError, ExecutiveError) as e:
         raise error(f"{garment}: {e}") from None
 
@@ -210,6 +216,18 @@ def load_experiment(path: str, quick: bool = False, episodes: int | None = None,
             raise err(c2, "policy_params", "expected a mapping NAME: VALUE of the policy's keyword arguments")
         skill_params = c2.get("skill_params", {})
         check_skill_params(skill_params, lambda why: err(c2, "skill_params", why))
+        fold_settings = c2.get("fold_settings", {}) or {}
+        if not isinstance(fold_settings, dict):
+            raise err(c2, "fold_settings", "expected a mapping of InstructionFoldParams fields")
+        if "fold" in fold_settings:
+            raise err(c2, "fold_settings", "the fold primitive's own settings go in skill_params: {fold: {...}}")
+        from skills.instruction_fold import InstructionFoldParams
+        from skills.params import BadParamsError, with_overrides
+
+        try:
+            with_overrides(InstructionFoldParams(), fold_settings, "fold_settings")
+        except BadParamsError as e:
+            raise err(c2, "fold_settings", str(e)) from None
         trees, tree_params = [], {}
         for t in lists["tree"]:
             tp = _resolve_path(str(t), base)
@@ -245,11 +263,12 @@ def load_experiment(path: str, quick: bool = False, episodes: int | None = None,
             jw = c2.get("judge_with", "")
             jw = jw.get(g, "") if isinstance(jw, dict) else jw
             check_instruction(tree_params[t], g, _resolve_path(str(gi), base) if gi else "",
-                              lambda why: err(c2, "instruction" if gi else "tree", why))
+                              lambda why: err(c2, "fold_settings" if "fold_settings" in why
+                                              else "instruction" if gi else "tree", why), dict(fold_settings))
             cells.append(Cell(name, t, g, pol, str(c2.get("method", pol)), str(c2.get("approach", Path(t).stem)),
                               _resolve_path(ck, base) if ck else "", _resolve_path(str(gi), base) if gi else "",
                               _resolve_path(str(jw), base) if jw else "", dict(params), bool(c2.get("table", True)), bool(c2.get("curves", True)), dict(paper),
                               episodes if episodes else (q_eps if quick else n), dict(policy_params),
-                              dict(skill_params)))
+                              dict(skill_params), dict(fold_settings)))
     return Experiment(str(raw.get("name", p.stem)), str(p), backend, seed, horizon, tuple(cells),
                       str(raw.get("doc", "")))
