@@ -21,12 +21,12 @@ from executive.errors import ExecutiveError
 log = logging.getLogger("executive")
 
 
-def _params(pairs: list[str]) -> dict:
+def _params(pairs: list[str], flag: str = "--param") -> dict:
     out = {}
     for p in pairs or []:
         k, sep, v = p.partition("=")
         if not sep or not k:
-            raise ExecutiveError(f"--param expects NAME=VALUE, got {p!r}")
+            raise ExecutiveError(f"{flag} expects NAME=VALUE, got {p!r}")
         out[k.strip()] = yaml.safe_load(v)
     return out
 
@@ -127,21 +127,32 @@ def cmd_run(a) -> int:
         raise ExecutiveError("--backend yumi needs --config FILE (example: world/yumi_hw/yumi_example.yaml)")
     if a.config and a.backend != "yumi":
         raise ExecutiveError(f"--config is for --backend yumi (the hardware configuration), not {a.backend!r}")
+    fold_settings = _params(a.fold_setting, "--fold-setting")
+    if "fold" in fold_settings:
+        raise ExecutiveError("--fold-setting fold: the fold primitive's own settings come from the instruction file's "
+                             "params.fold (or an experiment cell's skill_params), not from here")
+    if fold_settings and "instruction" not in spec.params:
+        raise ExecutiveError(f"--fold-setting: {spec.name} folds no instruction (it has no 'instruction' param)")
     if "instruction" in spec.params:  # the fold instruction and its settings, before a world opens
         from executive.adapters.perception import check_tree_instruction
         from perception.errors import InstructionError
+        from skills.params import BadParamsError
 
         try:
-            check_tree_instruction(a.garment, spec.params)
+            check_tree_instruction(a.garment, spec.params, fold_settings)
         except InstructionError as e:
             raise ExecutiveError(f"instruction: {e}") from None
+        except BadParamsError as e:
+            raise ExecutiveError(f"--fold-setting {e.key.removeprefix('override.')}: {e.problem}") from None
     world = open_world(a.backend, a.garment, a.seed, config_path=a.config)
     recorder = RerunRecorder(a.record) if a.record else Recorder()
     try:
         kw = {"checkpoint": a.checkpoint} if a.checkpoint else {}
-        kw.update(_params(a.policy_param))
+        kw.update(_params(a.policy_param, "--policy-param"))
         policy = components.resolve("policy", a.policy, world=world, **kw)
         perception = components.resolve("perception", a.perception, world=world)
+        if fold_settings:
+            perception.fold_overrides = dict(fold_settings)  # over the instruction's own settings
         try:
             motion = components.resolve("motion", "default", world=world)
         except ComponentUnavailableError as e:
@@ -229,6 +240,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="keyword for the policy, e.g. done_coverage=0.8 (heuristic)")
     r.add_argument("--perception", default="default", help="perception component name")
     r.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="override a tree param")
+    r.add_argument("--fold-setting", action="append", default=[], metavar="NAME=VALUE",
+                   help="a fold setting (skills.instruction_fold.InstructionFoldParams field) over the instruction's "
+                        "own params, e.g. long_fold_line_x_m=0.38")
     r.add_argument("--max-ticks", type=int, default=20000, help="stop an episode after this many ticks")
     r.add_argument("--no-reset", action="store_true", help="do not reset the scene before each episode")
     r.add_argument("--json", metavar="FILE", help="also write the metrics as JSON")

@@ -263,3 +263,26 @@ def test_a_cells_fold_settings_reach_the_facade_over_the_instructions():
     s, own = f.fold_settings(None), instruction_params(load_instruction("tshirt"))
     assert s.long_fold_line_x_m == 0.38 and own.long_fold_line_x_m == 0.40  # the cell's wins ...
     assert s.long_fold_edge_picks == own.long_fold_edge_picks and s.move_before_fold is False  # ... the rest stays
+
+
+@pytest.mark.parametrize("args, match", [
+    (["trees/instruction_fold.yaml", "--fold-setting", "bogus=1"],
+     r"^error: --fold-setting bogus: no such field of InstructionFoldParams"),
+    (["trees/instruction_fold.yaml", "--fold-setting", "move_before_fold=3"],
+     r"^error: --fold-setting move_before_fold: takes true or false"),
+    (["trees/instruction_fold.yaml", "--fold-setting", "fold={approach_height_m: 0.03}"],
+     r"^error: --fold-setting fold: the fold primitive's own settings come from the instruction file"),
+    (["trees/instruction_fold.yaml", "--fold-setting", "side_move_before_fold=true"],
+     r"^error: fold_settings.side_move_before_fold: True asks for a rule this tree switches"),
+    (["trees/smooth.yaml", "--fold-setting", "long_fold_line_x_m=0.38"], r"^error: --fold-setting: smooth folds no"),
+    (["trees/instruction_fold.yaml", "--fold-setting", "nonsense"], r"^error: --fold-setting expects NAME=VALUE"),
+])
+def test_run_checks_its_fold_settings_before_a_world_opens(args, match):
+    import re
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "executive", "run", *args, "--backend", "mock", "--quiet"],
+                       cwd=Path(__file__).parents[1], capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and "Traceback" not in r.stderr and "episode" not in r.stderr
+    assert re.search(match, r.stderr.strip().splitlines()[-1]), r.stderr
