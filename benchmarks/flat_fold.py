@@ -77,9 +77,11 @@ def fold_settings(instruction: str, param: dict, fold_param: dict):
     if fold_param:
         over["fold"] = {**(param.get("fold") or {}), **fold_param}
     try:
-        return instruction_params(load_instruction(instruction), over)
+        return instruction_params(load_instruction(instruction), over, where="--param")
     except InstructionError as e:
         raise SystemExit(f"error: instruction {e}") from None
+    except BadParamsError as e:  # a value out of its range (its kind was checked above)
+        raise SystemExit(f"error: {e}") from None
 
 
 def overrides(cls, pairs: list[str], flag: str):

@@ -117,6 +117,33 @@ class InstructionFoldParams:
     long_fold_edge_picks: tuple = ()
     fold: FoldParams = FoldParams()
 
+    def validate(self) -> "InstructionFoldParams":
+        """Raises skills.params.BadParamsError naming the first field out of its range (what a settings file or a
+        flag could get wrong without its kind being wrong: a reversed band, a fraction beyond 1)."""
+        from skills.params import BadParamsError
+
+        def pair(key, lo, hi, allow_empty=False):
+            v = getattr(self, key)
+            if allow_empty and len(v) == 0:
+                return
+            ok = len(v) == 2 and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in v)
+            if not ok or not (lo <= v[0] < v[1] <= hi):
+                raise BadParamsError(key, f"takes [lo, hi] with {lo} <= lo < hi <= {hi}"
+                                          f"{' (or [] for none)' if allow_empty else ''}, got {list(v)!r}")
+
+        pair("long_fold_band_x_m", 0.0, 1.0)
+        pair("long_fold_edge_picks", 0.0, 1.0, allow_empty=True)
+        ranges = {"turn_grasp_ratio": (0.05, 0.5), "rest_area_ratio": (0.0, 1.0), "long_fold_max_angle_deg": (0, 90),
+                  "long_fold_line_tolerance_m": (0.0, 0.2), "long_fold_max_shift_m": (0.0, 0.3),
+                  "side_fold_max_shift_m": (0.0, 0.3), "shift_step_m": (0.0, 0.2), "centre_y_tolerance_m": (0.0, 0.2)}
+        for key, (lo, hi) in ranges.items():
+            v = getattr(self, key)
+            if not lo <= v <= hi:
+                raise BadParamsError(key, f"takes a number in [{lo}, {hi}], got {v!r}")
+        if not isinstance(self.rest_passes, int) or not 0 <= self.rest_passes <= 5:
+            raise BadParamsError("rest_passes", f"takes an integer in [0, 5], got {self.rest_passes!r}")
+        return self
+
 
 @dataclass
 class LineReport:
@@ -490,14 +517,20 @@ def instruction_params(instruction, overrides=None, base: InstructionFoldParams 
     from skills.params import BadParamsError, with_overrides
 
     try:  # (instruction None: no file, the defaults)
-        params = with_overrides(base, getattr(instruction, "params", None) or {}, "params")
+        params = with_overrides(base, getattr(instruction, "params", None) or {}, "params").validate()
     except BadParamsError as e:
         lines = getattr(instruction, "param_lines", None) or {}
-        sub = e.key.split(".", 1)[1] if "." in e.key else ""
+        sub = e.key.split(".", 1)[1] if e.key.startswith("params.") else e.key
         line = lines.get(sub) or lines.get(sub.split(".")[0]) or lines.get("<params>")
         where = f"{instruction.source}:{line}" if line else instruction.source
-        raise InstructionError(where, e.key, e.problem) from None
-    return with_overrides(params, overrides, where) if overrides else params
+        raise InstructionError(where, e.key if e.key.startswith("params.") else f"params.{e.key}", e.problem) from None
+    if not overrides:
+        return params
+    out = with_overrides(params, overrides, where)
+    try:
+        return out.validate()
+    except BadParamsError as e:
+        raise BadParamsError(f"{where}.{e.key}", e.problem) from None
 
 
 def fold_instruction(ctx: SkillContext, instruction: str = "tshirt", params: InstructionFoldParams | None = None,

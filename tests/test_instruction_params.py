@@ -286,3 +286,33 @@ def test_run_checks_its_fold_settings_before_a_world_opens(args, match):
                        cwd=Path(__file__).parents[1], capture_output=True, text=True, timeout=120)
     assert r.returncode != 0 and "Traceback" not in r.stderr and "episode" not in r.stderr
     assert re.search(match, r.stderr.strip().splitlines()[-1]), r.stderr
+
+
+@pytest.mark.parametrize("text, match", [
+    ("params:\n  long_fold_band_x_m: [0.64, 0.15]\n",
+     r"inst.yaml:8: params.long_fold_band_x_m: takes \[lo, hi\] with 0.0 <= lo < hi <= 1.0, got \[0.64, 0.15\]"),
+    ("params:\n  long_fold_edge_picks: [0.15, 1.2]\n", r"inst.yaml:8: params.long_fold_edge_picks: takes \[lo, hi\]"),
+    ("params:\n  turn_grasp_ratio: 0.9\n", r"inst.yaml:8: params.turn_grasp_ratio: takes a number in \[0.05, 0.5\]"),
+])
+def test_a_setting_out_of_range_names_the_file_line_and_key(tmp_path, text, match):
+    with pytest.raises(InstructionError, match=match):
+        instruction_params(load_yaml_instruction(_write(tmp_path, BASE + text)))
+
+
+def test_an_override_out_of_range_names_where_it_came_from():
+    assert InstructionFoldParams().validate() == InstructionFoldParams()
+    with pytest.raises(BadParamsError, match=r"fold_settings.long_fold_band_x_m: takes \[lo, hi\]"):
+        instruction_params(load_instruction("tshirt"), {"long_fold_band_x_m": [0.6, 0.6]}, where="fold_settings")
+    assert instruction_params(load_instruction("tshirt"), {"long_fold_edge_picks": []}).long_fold_edge_picks == ()
+
+
+def test_flat_fold_and_a_cell_refuse_a_range_error_in_one_line(tmp_path):
+    import benchmarks.flat_fold as ff
+    from executive.bench.experiment import BenchConfigError, load_experiment
+
+    with pytest.raises(SystemExit, match=r"error: --param.long_fold_band_x_m: takes \[lo, hi\]"):
+        ff.fold_settings("tshirt", {"long_fold_band_x_m": [0.7, 0.2]}, {})
+    exp = tmp_path / "exp.yaml"
+    exp.write_text(CELL.format(tree="trees/instruction_fold.yaml", fs="{long_fold_band_x_m: [0.7, 0.2]}"))
+    with pytest.raises(BenchConfigError, match=r"exp.yaml:6: fold_settings: fold_settings.long_fold_band_x_m: takes"):
+        load_experiment(str(exp))

@@ -225,9 +225,10 @@ def load_experiment(path: str, quick: bool = False, episodes: int | None = None,
         from skills.params import BadParamsError, with_overrides
 
         try:
-            with_overrides(InstructionFoldParams(), fold_settings, "fold_settings")
+            with_overrides(InstructionFoldParams(), fold_settings, "fold_settings").validate()
         except BadParamsError as e:
-            raise err(c2, "fold_settings", str(e)) from None
+            key = e.key if e.key.startswith("fold_settings") else f"fold_settings.{e.key}"
+            raise err(c2, "fold_settings", f"{key}: {e.problem}") from None
         trees, tree_params = [], {}
         for t in lists["tree"]:
             tp = _resolve_path(str(t), base)
