@@ -275,8 +275,11 @@ def test_the_shirts_long_fold_plans_in_the_long_band_with_places_kept_off_the_bo
     picks = lambda a: [a.pick_1.x, a.pick_2.x]  # noqa: E731
     places = lambda a: [a.place_1.x, a.place_2.x]  # noqa: E731
     assert max(picks(side)) <= FOLD_REACH_BOX_M[0][1] + 0.01
-    # the third line reaches past the side folds' band toward the shoulders, within the long band
-    assert FOLD_REACH_BOX_M[0][1] < max(picks(long)) <= LONG_FOLD_REACH_BOX_M[0][1] + 0.01
+    # the third line reaches past the side folds' band toward the shoulders, within the long band (the shirt
+    # instruction's own: to x 0.64 m, trees/instructions/tshirt.yaml; the default band ends at 0.60 m)
+    band = f.fold_settings(reg).long_fold_band_x_m
+    assert band[1] > LONG_FOLD_REACH_BOX_M[0][1]
+    assert FOLD_REACH_BOX_M[0][1] < max(picks(long)) <= band[1] + 0.01
     assert min(places(long)) >= 0.24 - 1e-6  # InstructionFolder.clamp_places, as in the skills' loop
 
 
@@ -288,9 +291,11 @@ def test_the_long_fold_move_puts_the_shirts_third_line_at_the_band_middle_and_re
     f, obs, mask, reg = _flat("tshirt")
     seg = f._seg_of(mask, obs)
     L = line_x_at(reg.fold_lines[2], obs, world_centroid(seg, obs)[1])
-    assert L - InstructionFolder().params.long_fold_line_x_m > 0.05  # the mock lays the shirt with its line at 0.44 m
+    goal = f.fold_settings(reg).long_fold_line_x_m  # the shirt instruction's own 0.40 m (the default 0.375 m)
+    assert goal == 0.40 and InstructionFolder().params.long_fold_line_x_m == 0.375
+    assert L - goal > 0.03  # the mock lays the shirt with its line at 0.44 m
     a = f.long_fold_move_action(reg, 2, mask, obs)
-    assert a.primitive == "move" and abs(a.details["shift_xy"][0] - (0.375 - L)) < 0.01  # toward the robot
+    assert a.primitive == "move" and abs(a.details["shift_xy"][0] - (goal - L)) < 0.01  # toward the robot
     assert a.details["shift_px"][1] > 0  # the image shift the lines follow: down the image, toward the robot
     with pytest.raises(ValueError, match="does not run across"):
         f.long_fold_move_action(reg, 0, mask, obs)
