@@ -115,6 +115,10 @@ class InstructionFoldParams:
     # 0.9) brings the worst keypoint median from 22.4 to 13.1 cm but the IoU median from 0.63 to 0.59, (0.03, 0.97)
     # 17.2 cm / 0.56; our side folds leave the shirt's strip 13-16 cm wide where two hands need >= 14 cm apart.
     long_fold_edge_picks: tuple = ()
+    # ... only for these lines of the instruction (indices; None: every long fold). The t-shirt's are for its half
+    # fold (line 2): on its saved hand-overs (a shirt lying turned, its side folds across the robot) edge picks on
+    # every long fold completed 6 of 11 folds against 8 of 11 without (seventeenth session, docs/evaluation.md).
+    long_fold_edge_pick_lines: tuple | None = None
     fold: FoldParams = FoldParams()
 
     def validate(self) -> "InstructionFoldParams":
@@ -140,6 +144,11 @@ class InstructionFoldParams:
             v = getattr(self, key)
             if not lo <= v <= hi:
                 raise BadParamsError(key, f"takes a number in [{lo}, {hi}], got {v!r}")
+        lines = self.long_fold_edge_pick_lines
+        if lines is not None and not (isinstance(lines, (tuple, list)) and all(
+                isinstance(i, int) and not isinstance(i, bool) and i >= 0 for i in lines)):
+            raise BadParamsError("long_fold_edge_pick_lines", f"takes null (every long fold) or a list of line "
+                                                              f"indices (0 = the first line), got {lines!r}")
         if not isinstance(self.rest_passes, int) or not 0 <= self.rest_passes <= 5:
             raise BadParamsError("rest_passes", f"takes an integer in [0, 5], got {self.rest_passes!r}")
         return self
@@ -196,12 +205,13 @@ def move_action_from_plan(plan, seg, obs) -> MoveAction:
     return MoveAction(p1, p2, tuple(map(float, t - c)))
 
 
-def fold_plan_params(obs, line=None, params: InstructionFoldParams = InstructionFoldParams(), seg=None):
+def fold_plan_params(obs, line=None, params: InstructionFoldParams = InstructionFoldParams(), seg=None,
+                     index: int | None = None):
     """Perception's fold planning with picks and places inside our arms' reach (``skills.pixels.fold_reach_quad``):
     for a long fold (``is_long_fold``, with ``params.long_fold_reach``) the long band (``LONG_FOLD_REACH_BOX_M``, its
-    x extent ``params.long_fold_band_x_m``) and ``params.long_fold_snap_px`` -- with ``long_fold_reach_only_unfit``
-    and ``seg`` given, only when the fold does not fit ``FOLD_REACH_BOX_M`` where it lies -- else
-    ``FOLD_REACH_BOX_M``."""
+    x extent ``params.long_fold_band_x_m``), ``params.long_fold_snap_px`` and the edge picks (for line ``index``
+    when ``long_fold_edge_pick_lines`` names it, or names none) -- with ``long_fold_reach_only_unfit`` and ``seg``
+    given, only when the fold does not fit ``FOLD_REACH_BOX_M`` where it lies -- else ``FOLD_REACH_BOX_M``."""
     from perception.folding import FoldParams as PlanParams
     from skills.pixels import FOLD_REACH_BOX_M, fold_reach_quad
 
@@ -212,8 +222,9 @@ def fold_plan_params(obs, line=None, params: InstructionFoldParams = Instruction
         long = span is None or not (x0 <= span[0] - span[1] and span[0] + span[1] <= x1)
     if long:
         box = (tuple(params.long_fold_band_x_m), LONG_FOLD_REACH_BOX_M[1])
-        return PlanParams(reachable_quad=fold_reach_quad(obs, box), snap_px=params.long_fold_snap_px,
-                          edge_picks=tuple(params.long_fold_edge_picks))
+        only = params.long_fold_edge_pick_lines
+        edge = tuple(params.long_fold_edge_picks) if only is None or index in tuple(only) else ()
+        return PlanParams(reachable_quad=fold_reach_quad(obs, box), snap_px=params.long_fold_snap_px, edge_picks=edge)
     return PlanParams(reachable_quad=fold_reach_quad(obs, FOLD_REACH_BOX_M))
 
 
@@ -305,7 +316,7 @@ class InstructionFolder:
         for _ in range(self.params.rest_passes):
             Home().run(HomeAction(), ctx)
             obs, seg = _observe(ctx)
-            plan = plan_fold(seg, line, fold_plan_params(obs, line, self.params, seg))
+            plan = plan_fold(seg, line, fold_plan_params(obs, line, self.params, seg, index))
             if not plan.ok or plan.extra["fold_area_px"] < self.params.rest_area_ratio * first_area_px:
                 break
             res = fold.run_first([self.clamp_places(c) for c in fold_candidates(plan, index, obs)], ctx)
@@ -456,7 +467,7 @@ class InstructionFolder:
                 obs, seg = _observe(ctx)
             obs, seg = self._long_fold_move(ctx, lines, i, seg, obs, rep)
             for attempt in range(2):
-                plan = plan_fold(seg, lines[i], fold_plan_params(obs, lines[i], p, seg))
+                plan = plan_fold(seg, lines[i], fold_plan_params(obs, lines[i], p, seg, i))
                 if not plan.ok:
                     rep.message = f"no fold plan for line {i}: {plan.reason}"
                     break
@@ -472,7 +483,7 @@ class InstructionFolder:
                     obs, seg = _observe(ctx)
                     du, dv = np.asarray(seg.centroid, float) - c0  # the lines follow the garment as it moved
                     lines[i:] = [_shift_line(ln, float(du), float(dv)) for ln in lines[i:]]
-                    plan = plan_fold(seg, lines[i], fold_plan_params(obs, lines[i], p, seg))
+                    plan = plan_fold(seg, lines[i], fold_plan_params(obs, lines[i], p, seg, i))
                     if not plan.ok:
                         rep.message = f"no fold plan for line {i} after the side move: {plan.reason}"
                         break

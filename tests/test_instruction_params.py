@@ -316,3 +316,21 @@ def test_flat_fold_and_a_cell_refuse_a_range_error_in_one_line(tmp_path):
     exp.write_text(CELL.format(tree="trees/instruction_fold.yaml", fs="{long_fold_band_x_m: [0.7, 0.2]}"))
     with pytest.raises(BenchConfigError, match=r"exp.yaml:6: fold_settings: fold_settings.long_fold_band_x_m: takes"):
         load_experiment(str(exp))
+
+
+def test_edge_picks_can_be_kept_to_named_lines():
+    from perception.types import FoldLine
+    from skills.instruction_fold import fold_plan_params
+    from test_skills_turn import rectangle_obs
+
+    seg, obs = rectangle_obs(0.40, 0.0, 0.50, 0.30, np.pi / 2)
+    across = FoldLine((20.0, 96.0), (236.0, 96.0))  # image row: a line across the robot (a long fold)
+    p = InstructionFoldParams(long_fold_edge_picks=(0.15, 0.85), long_fold_reach_only_unfit=False)
+    assert fold_plan_params(obs, across, p, None, 0).edge_picks == (0.15, 0.85)  # None: every long fold
+    only2 = InstructionFoldParams(long_fold_edge_picks=(0.15, 0.85), long_fold_reach_only_unfit=False,
+                                  long_fold_edge_pick_lines=(2,))
+    assert fold_plan_params(obs, across, only2, None, 2).edge_picks == (0.15, 0.85)
+    assert fold_plan_params(obs, across, only2, None, 0).edge_picks == ()
+    assert instruction_params(load_instruction("tshirt")).long_fold_edge_pick_lines == (2,)
+    with pytest.raises(BadParamsError, match=r"long_fold_edge_pick_lines: takes null .* got \('a',\)"):
+        InstructionFoldParams(long_fold_edge_pick_lines=("a",)).validate()

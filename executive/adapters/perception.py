@@ -340,7 +340,7 @@ class PerceptionFacade:
         from skills.instruction_fold import InstructionFolder, fold_plan_params
 
         settings = self.fold_settings(registration)
-        plan = plan_fold(seg, line, fold_plan_params(obs, line, settings, seg=seg))
+        plan = plan_fold(seg, line, fold_plan_params(obs, line, settings, seg=seg, index=index))
         if not plan.ok:
             raise ValueError(f"no fold plan for line {index}: {plan.reason}")
         registration.fold_area_px.setdefault(index, int(plan.extra["fold_area_px"]))

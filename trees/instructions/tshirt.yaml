@@ -27,6 +27,7 @@ params:
   move_before_fold: false            # the reference's move drags the shirt ~3 cm below the side folds' band
   long_fold_band_x_m: [0.15, 0.64]   # two hands >= 16 cm apart reach a long fold's far edge at x 0.64 m
   long_fold_line_x_m: 0.40           # the half fold's line moved to x 0.40 m (not the band's middle, 0.375)
-  long_fold_edge_picks: [0.15, 0.85] # the half fold holds the strip's far edge at 0.15 / 0.85 of its width
+  long_fold_edge_picks: [0.15, 0.85] # the half fold holds the strip's far edge at 0.15 / 0.85 of its width ...
+  long_fold_edge_pick_lines: [2]     # ... the half fold only (a shirt handed over turned has long side folds)
   fold:
     approach_height_step_m: 0.0      # every line carried at the first line's height (0.04 m)
