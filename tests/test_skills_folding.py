@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from skills import Fold, FoldAction, PlanarPose, Reason, SkillContext
-from skills.instruction_fold import InstructionFolder
+from skills.instruction_fold import InstructionFolder, InstructionFoldParams
 from skills.testing import FakeMotion, FakeRobot
 
 PICK_L, PLACE_L = PlanarPose(0.50, 0.15, np.pi, 0.045), PlanarPose(0.25, 0.15, np.pi, 0.04)
@@ -104,7 +104,10 @@ def test_shift_rule_after_nothing_planned(pick_x, place_x, expect):
 
 
 @pytest.mark.slow
-def test_tshirt_instruction_folds_all_three_lines():
+@pytest.mark.parametrize("settings", ["defaults", "own"])
+def test_tshirt_instruction_folds_all_three_lines(settings):
+    """With the defaults (the reference's move before a line) and with the t-shirt instruction's own settings (no
+    move: its params.move_before_fold is false)."""
     pytest.importorskip("placo")
     pytest.importorskip("pybullet")
     import torch
@@ -119,10 +122,13 @@ def test_tshirt_instruction_folds_all_three_lines():
     try:
         w.lay_flat()  # where the world lays the smoothed shirt: too far for the first line (the loop moves it)
         c = SkillContext(robot=w.robot, motion=make_motion_backend(), rng=np.random.default_rng(0), world=w)
-        rep = fold_instruction(c, "tshirt")
+        rep = fold_instruction(c, "tshirt", InstructionFoldParams() if settings == "defaults" else None)
         assert rep.ok, [ln.message for ln in rep.lines]
         assert len(rep.lines) == 3
-        assert rep.lines[0].moves and rep.lines[0].moves[0].ok  # the move heuristic ran before line 1
+        if settings == "defaults":
+            assert rep.lines[0].moves and rep.lines[0].moves[0].ok  # the move heuristic ran before line 1
+        else:
+            assert not rep.lines[0].moves  # the shirt's own settings: no move before a line
         ratio = np.array(rep.area_px) / rep.area_px[0]
         assert ratio[-1] < 0.6 and np.all(np.diff(ratio) < 0.05), ratio
         X = w.ground_truth.node_positions()
