@@ -2,7 +2,7 @@
 
     python benchmarks/flat_fold.py [--garment towel] [--poses 12] [--seed 7] [--yaw-offset RAD] [--range KEY LO HI]
         [--fold-param NAME=VALUE ...] [--param NAME=VALUE ...] [--sim NAME=VALUE ...] [--per-line]
-        [--states FILE ...] [--instruction NAME_OR_FILE]
+        [--states FILE ...] [--instruction NAME_OR_FILE] [--save-states DIR]
 
 The garment is laid flat at ``--poses`` poses drawn from ``--seed`` (x 0.40-0.48 m, y -0.05-0.05 m, yaw -0.08-0.08
 rad: what a smoothing policy hands over at its best; ``--yaw-offset`` turns every pose, e.g. by pi/2 so that the
@@ -11,14 +11,16 @@ move before a line and the single-arm fallbacks included, as in the trees) and `
 applies the rule (IoU >= 0.70 with the ideal fold, every keypoint within 6 cm, no node above 6 cm). ``--fold-param``
 / ``--param`` / ``--sim`` override a ``skills.fold.FoldParams`` / ``InstructionFoldParams`` /
 ``world.sim.params.SimParams`` field for a comparison (``--sim self_collision=true``: folded layers rest on each
-other); the fold settings are the defaults, then the instruction file's own ``params``, then these flags. ``--per-line`` also measures the cloth after each line: the worst named keypoint's distance from where the
-lines so far put it (the rule's keypoint criterion, line by line: which line went wrong). ``--states`` starts
+other); the fold settings are the defaults, then the instruction file's own ``params``, then these flags.
+``--per-line`` also measures the cloth after each line: the worst named keypoint's distance from where the lines so
+far put it (the rule's keypoint criterion, line by line: which line went wrong). ``--states`` starts
 from saved cloth states instead of flat poses (``python -m executive bench --save-handover DIR`` keeps each
 episode's hand-over to the fold as DIR/<cell>-seed<S>.npz): the skills' fold loop on what smoothing left (the
 bench's ``--start-states DIR`` runs the tree's fold on them instead). ``--instruction`` folds with another
 instruction (a name in trees/instructions/ or a .yaml / .json file, e.g. the same lines in another order) and judges
 the fold against that instruction's own target on this garment (``executive.bench.fold_success.fold_target``).
-Prints a row per pose,
+``--save-states DIR`` folds nothing: it saves each flat pose as a hand-over state (``flat-seed<i>.npz``) for the
+bench's ``--start-states DIR``, so a tree folds from the same poses. Prints a row per pose,
 and as the LAST line one JSON object: pass count, the medians of IoU, worst keypoint and highest node, how many
 poses fail each criterion, robot and wall time (with ``--per-line``, ``line_kp_m_median``: one per line).
 """

@@ -46,7 +46,8 @@ def test_params_must_be_a_mapping(tmp_path):
 
 def test_instruction_settings_apply_over_the_defaults_and_overrides_over_them(tmp_path):
     inst = load_yaml_instruction(_write(tmp_path, BASE + "params:\n  long_fold_line_x_m: 0.40\n"
-                                        "  long_fold_edge_picks: [0.15, 0.85]\n  fold: {approach_height_step_m: 0.0}\n"))
+                                        "  long_fold_edge_picks: [0.15, 0.85]\n"
+                                        "  fold: {approach_height_step_m: 0.0}\n"))
     p = instruction_params(inst)
     assert p.long_fold_line_x_m == 0.40 and p.long_fold_edge_picks == (0.15, 0.85)
     assert p.fold.approach_height_step_m == 0.0 and p.fold.approach_height_m == FoldParams().approach_height_m
@@ -220,7 +221,8 @@ def test_run_and_bench_say_so_in_one_line_before_anything_runs(tmp_path):
     exp = tmp_path / "exp.yaml"
     exp.write_text(f"backend: mock\ncells:\n  - tree: trees/instruction_fold.yaml\n    garment: towel\n"
                    f"    policy: heuristic\n    instruction: {bad}\n")
-    with pytest.raises(BenchConfigError, match=r"exp.yaml:6: instruction: towel: .*towel-x.yaml:19: params.fold.approach_height_step_m"):
+    with pytest.raises(BenchConfigError,
+                       match=r"exp.yaml:6: instruction: towel: .*towel-x.yaml:19: params.fold.approach_height_step_m"):
         load_experiment(str(exp))
 
 
