@@ -14,21 +14,12 @@ from skills.fold import FoldParams
 from skills.instruction_fold import InstructionFoldParams, instruction_params
 from skills.params import BadParamsError
 
-SF = Path(__file__).parent / "data" / "speedfolding"
-BASE = """template:
-  mask: t.png
-  frame: full
-alternatives:
-  - lines:
-      - [[516, 750], [516, 50]]
-"""
+from test_perception_instructions import GOOD as BASE  # a six-line instruction on the authors' towel template
+from test_perception_instructions import _write as _write_bad
 
 
 def _write(tmp_path, text, name="inst.yaml"):
-    (tmp_path / "t.png").write_bytes((SF / "towel-template.png").read_bytes())
-    p = tmp_path / name
-    p.write_text(text)
-    return p
+    return _write_bad(tmp_path, text, name)
 
 
 def test_params_are_kept_as_written_with_their_lines(tmp_path):
