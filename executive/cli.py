@@ -63,6 +63,9 @@ def cmd_validate(a) -> int:
 
     bad = 0
     for t in a.trees:
+        if _is_instruction(t):
+            bad += _validate_instruction(t)
+            continue
         try:
             spec = _load(t, _params(a.param))
             print(f"ok  {t}  ({sum(1 for _ in spec.root.iterate())} nodes, {len(spec.files)} files)")
@@ -70,6 +73,36 @@ def cmd_validate(a) -> int:
             bad += 1
             print(str(e), file=sys.stderr)
     return 1 if bad else 0
+
+
+def _is_instruction(path: str) -> bool:
+    """A fold instruction rather than a tree: the authors' JSON, or YAML with ``alternatives`` at the top."""
+    p = Path(path)
+    if p.suffix == ".json":
+        return True
+    try:
+        top = yaml.safe_load(p.read_text())
+    except (OSError, yaml.YAMLError):
+        return False  # the tree loader says what is wrong with it
+    return isinstance(top, dict) and "alternatives" in top and "root" not in top
+
+
+def _validate_instruction(path: str) -> int:
+    """Load a fold instruction and check its fold settings; one line either way; 1 when bad."""
+    from perception.errors import InstructionError
+    from perception.instructions import load_instruction
+    from skills.instruction_fold import instruction_params
+
+    try:
+        inst = load_instruction(path)
+        instruction_params(inst)
+    except InstructionError as e:
+        print(str(e), file=sys.stderr)
+        return 1
+    n = {len(alt.lines) for alt in inst.alternatives}
+    print(f"ok  {path}  (instruction {inst.name!r}: {len(inst.alternatives)} alternative(s) of "
+          f"{'/'.join(map(str, sorted(n)))} lines, {len(inst.params)} fold setting(s))")
+    return 0
 
 
 def cmd_show(a) -> int:
@@ -249,8 +282,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true", help="no progress line")
     r.set_defaults(fn=cmd_run)
 
-    v = sub.add_parser("validate", help="check tree files without running them",
-                       description="Check every TREE (syntax, node types, ports, types, keys, includes).")
+    v = sub.add_parser("validate", help="check tree files (and fold instructions) without running them",
+                       description="Check every TREE (syntax, node types, ports, types, keys, includes); a fold "
+                                   "instruction (trees/instructions/*.yaml, the authors' .json) is loaded and its "
+                                   "fold settings checked.")
     v.add_argument("trees", nargs="+", metavar="TREE")
     v.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
     v.set_defaults(fn=cmd_validate)

@@ -327,3 +327,18 @@ def test_edge_picks_can_be_kept_to_named_lines():
     assert instruction_params(load_instruction("tshirt")).long_fold_edge_pick_lines == (2,)
     with pytest.raises(BadParamsError, match=r"long_fold_edge_pick_lines: takes null .* got \('a',\)"):
         InstructionFoldParams(long_fold_edge_pick_lines=("a",)).validate()
+
+
+def test_validate_checks_fold_instructions_and_their_settings(tmp_path):
+    import subprocess
+    import sys
+
+    bad = _towel_with(tmp_path, "params:\n  long_fold_band_x_m: [0.6, 0.2]\n")
+    r = subprocess.run([sys.executable, "-m", "executive", "validate", "trees/smooth.yaml",
+                        "trees/instructions/tshirt.yaml", str(bad)], cwd=Path(__file__).parents[1],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert "ok  trees/smooth.yaml" in r.stdout
+    assert "ok  trees/instructions/tshirt.yaml  (instruction 'tshirt': 2 alternative(s) of 3 lines" in r.stdout
+    assert r.stderr.strip() == (f"{bad}:19: params.long_fold_band_x_m: takes [lo, hi] with 0.0 <= lo < hi <= 1.0, "
+                                "got [0.6, 0.2]")
