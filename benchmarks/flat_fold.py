@@ -182,8 +182,9 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_lin
 
 
 def save_flat_state(garment: str, pose, path: Path, sim: dict | None = None) -> Path:
-    """``garment`` laid flat at ``pose`` and settled, saved as a hand-over state (``executive.bench.episode``'s
-    format: nodes, garment, coverage nan) at ``path``."""
+    """``garment`` laid flat at ``pose``, saved as a hand-over state (``executive.bench.episode.write_handover``:
+    coverage nan) at ``path``."""
+    from executive.bench.episode import write_handover
     from world.garments import FlatPose
     from world.sim import make_sim_world
 
@@ -193,10 +194,7 @@ def save_flat_state(garment: str, pose, path: Path, sim: dict | None = None) -> 
         nodes = world.ground_truth.node_positions()
     finally:
         world.close()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(path, nodes=nodes, garment=garment, seed=int(path.stem.rsplit("seed", 1)[-1]),
-                        cell="flat", coverage=np.nan, steps=0)
-    return path
+    return write_handover(path, nodes, garment, int(path.stem.rsplit("seed", 1)[-1]), "flat")
 
 
 def check_instruction(garment: str, instruction: str | None) -> None:

@@ -240,17 +240,14 @@ def test_a_cells_bad_fold_settings_are_one_line(tmp_path, tree, fs, match):
         load_experiment(str(exp))
 
 
-def test_a_cells_fold_settings_reach_the_facade_over_the_instructions():
+def test_a_cells_fold_settings_reach_the_facade_over_the_instructions(tmp_path):
     from executive.adapters.perception import PerceptionFacade
     from executive.bench.experiment import load_experiment
 
-    root = Path(__file__).parents[1]
-    exp = root / "tests" / "data" / "fold_settings_exp.yaml"
-    exp.write_text(CELL.format(tree="trees/instruction_fold.yaml", fs="{long_fold_line_x_m: 0.38}"))
-    try:
-        cell = load_experiment(str(exp)).cells[0]
-    finally:
-        exp.unlink()
+    exp = tmp_path / "exp.yaml"
+    tree = Path(__file__).parents[1] / "trees" / "instruction_fold.yaml"
+    exp.write_text(CELL.format(tree=tree, fs="{long_fold_line_x_m: 0.38}"))
+    cell = load_experiment(str(exp)).cells[0]
     assert cell.fold_settings == {"long_fold_line_x_m": 0.38}
     f = PerceptionFacade(None, garment="tshirt", fold_overrides=cell.fold_settings)
     s, own = f.fold_settings(None), instruction_params(load_instruction("tshirt"))

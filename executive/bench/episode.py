@@ -164,13 +164,21 @@ def save_handover(trial: Trial, ctx) -> None:
     gt = getattr(ctx.world, "ground_truth", None)
     if gt is None:
         return
-    path = handover_path(trial)
+    write_handover(handover_path(trial), gt.node_positions(), trial.garment, trial.seed, trial.cell,
+                   ctx.metrics.coverage[-1] if ctx.metrics.coverage else np.nan, ctx.metrics.steps)
+
+
+def write_handover(path: Path, nodes, garment: str, seed: int, cell: str, coverage: float = np.nan,
+                   steps: int = 0) -> Path:
+    """A cloth state in the format ``load_handover`` reads, written whole or not at all (a temporary file moved
+    into place)."""
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, nodes=gt.node_positions(), garment=trial.garment, seed=trial.seed, cell=trial.cell,
-                        coverage=ctx.metrics.coverage[-1] if ctx.metrics.coverage else np.nan,
-                        steps=ctx.metrics.steps)
+    np.savez_compressed(tmp, nodes=np.asarray(nodes, float), garment=garment, seed=int(seed), cell=cell,
+                        coverage=coverage, steps=steps)
     os.replace(tmp, path)
+    return path
 
 
 def load_handover(path, check_nodes: bool = False) -> dict:
