@@ -167,8 +167,9 @@ class Perception(Protocol):
 
     def too_far_for_folding(self, mask: np.ndarray, observation: Observation) -> bool: ...
 
-    def move_for_folding_action(self, mask: np.ndarray, observation: Observation) -> ActionLike:
-        ...  # primitive "move"; details["shift_px"]: the garment's planned image shift
+    def move_for_folding_action(self, mask: np.ndarray, observation: Observation, registration: Any = None,
+                                index: int | None = None) -> ActionLike:
+        ...  # primitive "move" before line ``index``; details["shift_px"]: the garment's planned image shift
 
     def turn_for_folding_action(self, mask: np.ndarray, observation: Observation) -> ActionLike:
         ...  # primitive "move" (details["turn_rad"], ["centre_xy"]) laying the garment across the robot; ValueError if none

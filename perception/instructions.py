@@ -19,6 +19,9 @@ Two file formats are read:
         lines:                        # folded in this order
           - [[380, 757], [380, 57]]   # start -> end; the part LEFT of the travel direction (on screen) folds over
           - {start: [629, 57], end: [629, 757]}
+          - start: [107, 394]         # a line may carry its own fold settings (the same fields as ``params``
+            end: [907, 394]           #   below), over the instruction's for this line only
+            params: {long_fold_edge_picks: [0.15, 0.85]}
         grasp_points: [[417, 394], [592, 394]]   # optional
     params:                           # optional: how to fold this garment, fields of
       move_before_fold: false         #   skills.instruction_fold.InstructionFoldParams (``fold:`` nested: the fold
@@ -30,6 +33,7 @@ Every mistake raises :class:`InstructionError` naming the file, the key (with it
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from functools import lru_cache
 from pathlib import Path
 
@@ -79,11 +83,13 @@ def _point(ctx: _Ctx, key: str, v) -> tuple[float, float]:
     return float(v[0]), float(v[1])
 
 
-def _line(ctx: _Ctx, key: str, v) -> FoldLine:
+def _line(ctx: _Ctx, key: str, v, allow_params: bool = False) -> FoldLine:
     if isinstance(v, dict):
-        extra = set(v) - {"start", "end"}
+        allowed = {"start", "end"} | ({"params"} if allow_params else set())
+        extra = set(v) - allowed
         if extra or not {"start", "end"} <= set(v):
-            raise ctx.error(key, f"a line mapping needs exactly 'start' and 'end', got keys {sorted(v)}")
+            raise ctx.error(key, f"a line mapping needs 'start' and 'end'{' (and optionally params)' * allow_params}"
+                                 f", got keys {sorted(v)}", ", ".join(sorted(allowed)))
         a, b = _point(ctx, f"{key}.start", v["start"]), _point(ctx, f"{key}.end", v["end"])
     elif isinstance(v, (list, tuple)) and len(v) == 2:
         a, b = _point(ctx, f"{key}[0]", v[0]), _point(ctx, f"{key}[1]", v[1])
@@ -108,7 +114,7 @@ def _read_template(ctx: _Ctx, key: str, png: Path, frame: str) -> np.ndarray:
 
 
 def _alternatives(ctx: _Ctx, raw, scale: tuple[float, float], line_key: str, grasp_key: str,
-                  prefix: str) -> tuple[Alternative, ...]:
+                  prefix: str, own_params: bool = False) -> tuple[Alternative, ...]:
     if not isinstance(raw, list) or not raw:
         raise ctx.error(prefix, "expected a non-empty list of alternatives")
     alts = []
@@ -122,10 +128,20 @@ def _alternatives(ctx: _Ctx, raw, scale: tuple[float, float], line_key: str, gra
             raise ctx.error(k, f"unknown keys {sorted(set(a) - valid)}", ", ".join(sorted(valid)))
         if line_key not in a or not isinstance(a[line_key], list) or not a[line_key]:
             raise ctx.error(f"{k}.{line_key}" if line_key in a else k, f"needs a non-empty list '{line_key}'")
-        lines = []
+        lines, own, own_lines = [], [], []
         for j, ln in enumerate(a[line_key]):
-            fl = _line(ctx, f"{k}.{line_key}[{j}]", ln)
+            lk = f"{k}.{line_key}[{j}]"
+            fl = _line(ctx, lk, ln, allow_params=own_params)
             lines.append(FoldLine((fl.start[0] * sx, fl.start[1] * sy), (fl.end[0] * sx, fl.end[1] * sy)))
+            lp = ln.get("params", {}) if isinstance(ln, dict) else {}
+            if lp is None:
+                lp = {}
+            if not isinstance(lp, dict):
+                raise ctx.error(f"{lk}.params", f"expected a mapping of fold settings, got {lp!r}")
+            own.append(lp)
+            pre = f"{lk}.params"
+            own_lines.append({"<params>": ctx.lines.get(pre), **{q[len(pre) + 1:]: n for q, n in ctx.lines.items()
+                                                                 if q.startswith(pre + ".")}} if lp else {})
         gp = a.get(grasp_key)
         grasp = None
         if gp is not None:
@@ -133,7 +149,9 @@ def _alternatives(ctx: _Ctx, raw, scale: tuple[float, float], line_key: str, gra
                 raise ctx.error(f"{k}.{grasp_key}", f"expected a list of points or null, got {gp!r}")
             grasp = tuple((p[0] * sx, p[1] * sy) for p in
                           (_point(ctx, f"{k}.{grasp_key}[{m}]", q) for m, q in enumerate(gp)))
-        alts.append(Alternative(tuple(lines), grasp, str(a.get("name", f"alternative {i}"))))
+        has_own = any(own)
+        alts.append(Alternative(tuple(lines), grasp, str(a.get("name", f"alternative {i}")),
+                                tuple(own) if has_own else (), tuple(own_lines) if has_own else ()))
     return tuple(alts)
 
 
@@ -196,7 +214,7 @@ def load_yaml_instruction(path: str | Path) -> Instruction:
         template = _read_template(ctx, "template.mask", (path.parent / str(t["mask"])).resolve(), frame)
     w, h = FRAMES[frame]
     scale = (float(w), float(h)) if units == "normalized" else (1.0, 1.0)
-    alts = _alternatives(ctx, raw["alternatives"], scale, "lines", "grasp_points", "alternatives")
+    alts = _alternatives(ctx, raw["alternatives"], scale, "lines", "grasp_points", "alternatives", own_params=True)
     if units == "garment_m":
         alts = tuple(_map_alternative(a, to_px) for a in alts)
     T = full_to_net_affine() if frame == "full" else np.eye(3)
@@ -235,7 +253,7 @@ def _map_alternative(alt: Alternative, to_px) -> Alternative:
         a, b = to_px([ln.start, ln.end])
         lines.append(FoldLine((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))))
     gp = None if alt.grasp_points is None else tuple((float(p[0]), float(p[1])) for p in to_px(alt.grasp_points))
-    return Alternative(tuple(lines), gp, alt.name)
+    return replace(alt, lines=tuple(lines), grasp_points=gp)
 
 
 @lru_cache(maxsize=32)

@@ -17,7 +17,7 @@ random search over translation + rotation (facts 5.2). Here:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import cv2
@@ -299,7 +299,7 @@ def transform_alternative(alt: Alternative, transform: np.ndarray) -> Alternativ
     gp = None
     if alt.grasp_points is not None:
         gp = tuple(tuple(map(float, p)) for p in np.asarray(alt.grasp_points) @ transform[:2, :2].T + transform[:2, 2])
-    return Alternative(tuple(ln.transformed(transform) for ln in alt.lines), gp, alt.name)
+    return replace(alt, lines=tuple(ln.transformed(transform) for ln in alt.lines), grasp_points=gp)
 
 
 def choose_alternative(instruction: Instruction, reg: Registration, tie_px: float = 2.0) -> tuple[int, Alternative]:

@@ -75,6 +75,15 @@ class Alternative:
     lines: tuple[FoldLine, ...]
     grasp_points: tuple[Point, ...] | None = None
     name: str = ""
+    # Per line, its own fold settings as written (a YAML line ``{start, end, params}``; ``{}``: none), over the
+    # instruction's ``params`` for that line only; checked by the skills (``skills.fold_settings``).
+    # ``line_param_lines``: per line, key path -> YAML line. Empty tuples: no line has any.
+    line_params: tuple[dict, ...] = ()
+    line_param_lines: tuple[dict, ...] = ()
+
+    def params_of_line(self, index: int) -> dict:
+        """Line ``index``'s own fold settings as written ({} when it has none)."""
+        return self.line_params[index] if index < len(self.line_params) else {}
 
 
 @dataclass(frozen=True, eq=False)

@@ -5,7 +5,7 @@ own ``FoldParams``), its range check, and ``instruction_params``: the defaults, 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from skills.fold import FoldParams
 from skills.pixels import LONG_FOLD_REACH_BOX_M
@@ -91,11 +91,22 @@ class InstructionFoldParams:
     # 0.9) brings the worst keypoint median from 22.4 to 13.1 cm but the IoU median from 0.63 to 0.59, (0.03, 0.97)
     # 17.2 cm / 0.56; our side folds leave the shirt's strip 13-16 cm wide where two hands need >= 14 cm apart.
     long_fold_edge_picks: tuple = ()
-    # ... only for these lines of the instruction (indices; None: every long fold). The t-shirt's are for its half
-    # fold (line 2): on its saved hand-overs (a shirt lying turned, its side folds across the robot) edge picks on
-    # every long fold completed 6 of 11 folds against 8 of 11 without (seventeenth session, docs/evaluation.md).
-    long_fold_edge_pick_lines: tuple | None = None
     fold: FoldParams = FoldParams()
+    # Lines with settings of their own (an instruction file's ``{start, end, params}`` line): entries
+    # (alternative, line index, the line's settings frozen); ``for_line`` applies them. Set by
+    # ``instruction_params`` from the file, never by hand or a flag.
+    line_settings: tuple = ()
+
+    def for_line(self, alternative: int, index: int) -> "InstructionFoldParams":
+        """The settings line ``index`` of ``alternative`` folds with: these, with that line's own on top (none left
+        in the result's ``line_settings``)."""
+        from skills.params import with_overrides
+
+        flat = replace(self, line_settings=())
+        for a, i, items in self.line_settings:
+            if (a, i) == (alternative, index):
+                return with_overrides(flat, _thaw(items), f"line {index}.params")
+        return flat
 
     def validate(self) -> "InstructionFoldParams":
         """Raises skills.params.BadParamsError naming the first field out of its range (what a settings file or a
@@ -120,38 +131,114 @@ class InstructionFoldParams:
             v = getattr(self, key)
             if not lo <= v <= hi:
                 raise BadParamsError(key, f"takes a number in [{lo}, {hi}], got {v!r}")
-        lines = self.long_fold_edge_pick_lines
-        if lines is not None and not (isinstance(lines, (tuple, list)) and all(
-                isinstance(i, int) and not isinstance(i, bool) and i >= 0 for i in lines)):
-            raise BadParamsError("long_fold_edge_pick_lines", f"takes null (every long fold) or a list of line "
-                                                              f"indices (0 = the first line), got {lines!r}")
         if not isinstance(self.rest_passes, int) or not 0 <= self.rest_passes <= 5:
             raise BadParamsError("rest_passes", f"takes an integer in [0, 5], got {self.rest_passes!r}")
         return self
+
+
+# Settings that act before the first line (the turn, the centring): an instruction's ``params`` may set them, a line's
+# own may not.
+BEFORE_FIRST_LINE = ("turn_before_fold", "turn_min_gain_m", "turn_grasp_ratio", "turn_centre_x_m", "centre_y_m",
+                     "centre_y_tolerance_m")
+
+
+class _FrozenMap(tuple):
+    """A settings mapping as a tuple of (key, value) pairs (hashable: the params dataclass stays frozen)."""
+
+
+def _freeze(v):
+    if isinstance(v, dict):
+        return _FrozenMap((k, _freeze(x)) for k, x in v.items())
+    return tuple(_freeze(x) for x in v) if isinstance(v, list) else v
+
+
+def _thaw(items: _FrozenMap) -> dict:
+    return {k: _thaw(v) if isinstance(v, _FrozenMap) else v for k, v in items}
+
+
+def _file_error(instruction, key: str, problem: str, lines: dict, prefix: str):
+    """InstructionError at the YAML line of ``key`` (relative to ``prefix``, e.g. 'params'), or of the mapping."""
+    from perception.errors import InstructionError
+
+    sub = key.split(".", 1)[1] if key.startswith(f"{prefix}.") else key
+    line = lines.get(sub) or lines.get(sub.split(".")[0]) or lines.get("<params>")
+    where = f"{instruction.source}:{line}" if line else instruction.source
+    return InstructionError(where, key if key.startswith(f"{prefix}.") else f"{prefix}.{sub}", problem)
+
+
+def _without(settings: dict, overrides) -> dict:
+    """``settings`` less every key ``overrides`` sets (``fold`` key by key): the user's explicit choice wins over a
+    line's own settings too."""
+    out = {}
+    for k, v in settings.items():
+        if k == "fold" and isinstance(v, dict) and isinstance(overrides.get("fold"), dict):
+            rest = {q: x for q, x in v.items() if q not in overrides["fold"]}
+            if rest:
+                out[k] = rest
+        elif k not in overrides:
+            out[k] = v
+    return out
 
 
 def instruction_params(instruction, overrides=None, base: InstructionFoldParams = InstructionFoldParams(),
                        where: str = "override") -> InstructionFoldParams:
     """``base`` with the instruction file's fold settings (its ``params``: fields of InstructionFoldParams, ``fold``
     nested for FoldParams), then ``overrides`` (a mapping of the same, e.g. a command line's) on top: defaults <
-    the garment's instruction < the user's explicit choice. A bad setting in the file raises InstructionError
-    naming the file, its line and the key; one in ``overrides`` raises skills.params.BadParamsError naming
-    ``where``."""
-    from perception.errors import InstructionError
+    the garment's instruction < the user's explicit choice. Lines with settings of their own are carried in
+    ``line_settings`` (``for_line``: defaults < the instruction < the line < the user's explicit choice). A bad
+    setting in the file raises InstructionError naming the file, its line and the key; one in ``overrides`` raises
+    skills.params.BadParamsError naming ``where``."""
     from skills.params import BadParamsError, with_overrides
 
+    own = getattr(instruction, "params", None) or {}
+    if "line_settings" in own:
+        raise _file_error(instruction, "params.line_settings", "is not a setting: give a line its own with "
+                          "{start, end, params} in its alternative's lines", getattr(instruction, "param_lines", None) or {},
+                          "params")
     try:  # (instruction None: no file, the defaults)
-        params = with_overrides(base, getattr(instruction, "params", None) or {}, "params").validate()
+        params = with_overrides(base, own, "params").validate()
     except BadParamsError as e:
-        lines = getattr(instruction, "param_lines", None) or {}
-        sub = e.key.split(".", 1)[1] if e.key.startswith("params.") else e.key
-        line = lines.get(sub) or lines.get(sub.split(".")[0]) or lines.get("<params>")
-        where = f"{instruction.source}:{line}" if line else instruction.source
-        raise InstructionError(where, e.key if e.key.startswith("params.") else f"params.{e.key}", e.problem) from None
+        raise _file_error(instruction, e.key, e.problem, getattr(instruction, "param_lines", None) or {},
+                          "params") from None
+    entries = []
+    for a, alt in enumerate(getattr(instruction, "alternatives", ()) or ()):
+        for i, raw in enumerate(getattr(alt, "line_params", ()) or ()):
+            if not raw:
+                continue
+            prefix = f"alternatives[{a}].lines[{i}].params"
+            lines = alt.line_param_lines[i]
+            for k in raw:
+                if k in BEFORE_FIRST_LINE or k == "line_settings":
+                    raise _file_error(instruction, f"{prefix}.{k}", "acts before the first line, not per line: set "
+                                      "it in the instruction's params", lines, prefix)
+            try:
+                with_overrides(params, raw, prefix).validate()
+            except BadParamsError as e:
+                raise _file_error(instruction, e.key, e.problem, lines, prefix) from None
+            kept = _without(raw, overrides or {})
+            if kept:
+                entries.append((a, i, _freeze(kept)))
+    params = replace(params, line_settings=tuple(entries))
     if not overrides:
         return params
+    if "line_settings" in overrides:
+        raise BadParamsError(f"{where}.line_settings", "is not a setting: a line's own settings are its "
+                                                       "instruction file's ({start, end, params})")
     out = with_overrides(params, overrides, where)
     try:
-        return out.validate()
+        out.validate()
+        for a, i, _ in out.line_settings:
+            out.for_line(a, i).validate()
     except BadParamsError as e:
         raise BadParamsError(f"{where}.{e.key}", e.problem) from None
+    return out
+
+
+def fold_skill_params(instruction, alternative: int | None = None, index: int | None = None) -> dict:
+    """The fold primitive's settings an instruction asks for, as written (its ``params.fold``, then line ``index``
+    of ``alternative``'s own ``params.fold`` on top): what a tree's fold action carries to the skill."""
+    out = dict((getattr(instruction, "params", None) or {}).get("fold") or {})
+    alts = getattr(instruction, "alternatives", ()) or ()
+    if alternative is not None and index is not None and 0 <= alternative < len(alts):
+        out.update(alts[alternative].params_of_line(index).get("fold") or {})
+    return out

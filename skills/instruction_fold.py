@@ -24,7 +24,7 @@ import numpy as np
 
 from skills.base import SkillContext
 from skills.fold import Fold, FoldAction
-from skills.fold_settings import InstructionFoldParams, instruction_params  # noqa: F401  (re-exported)
+from skills.fold_settings import InstructionFoldParams, fold_skill_params, instruction_params  # noqa: F401  (re-exported)
 from skills.fold_reach import is_long_fold, long_fold_span
 from skills.home import Home, HomeAction
 from skills.move import Move, MoveAction
@@ -87,13 +87,12 @@ def move_action_from_plan(plan, seg, obs) -> MoveAction:
     return MoveAction(p1, p2, tuple(map(float, t - c)))
 
 
-def fold_plan_params(obs, line=None, params: InstructionFoldParams = InstructionFoldParams(), seg=None,
-                     index: int | None = None):
+def fold_plan_params(obs, line=None, params: InstructionFoldParams = InstructionFoldParams(), seg=None):
     """Perception's fold planning with picks and places inside our arms' reach (``skills.pixels.fold_reach_quad``):
     for a long fold (``is_long_fold``, with ``params.long_fold_reach``) the long band (``LONG_FOLD_REACH_BOX_M``, its
-    x extent ``params.long_fold_band_x_m``), ``params.long_fold_snap_px`` and the edge picks (for line ``index``
-    when ``long_fold_edge_pick_lines`` names it, or names none) -- with ``long_fold_reach_only_unfit`` and ``seg``
-    given, only when the fold does not fit ``FOLD_REACH_BOX_M`` where it lies -- else ``FOLD_REACH_BOX_M``."""
+    x extent ``params.long_fold_band_x_m``), ``params.long_fold_snap_px`` and ``params.long_fold_edge_picks`` --
+    with ``long_fold_reach_only_unfit`` and ``seg`` given, only when the fold does not fit ``FOLD_REACH_BOX_M``
+    where it lies -- else ``FOLD_REACH_BOX_M``. ``params`` are the line's own (``InstructionFoldParams.for_line``)."""
     from perception.folding import FoldParams as PlanParams
     from skills.pixels import FOLD_REACH_BOX_M, fold_reach_quad
 
@@ -104,9 +103,8 @@ def fold_plan_params(obs, line=None, params: InstructionFoldParams = Instruction
         long = span is None or not (x0 <= span[0] - span[1] and span[0] + span[1] <= x1)
     if long:
         box = (tuple(params.long_fold_band_x_m), LONG_FOLD_REACH_BOX_M[1])
-        only = params.long_fold_edge_pick_lines
-        edge = tuple(params.long_fold_edge_picks) if only is None or index in tuple(only) else ()
-        return PlanParams(reachable_quad=fold_reach_quad(obs, box), snap_px=params.long_fold_snap_px, edge_picks=edge)
+        return PlanParams(reachable_quad=fold_reach_quad(obs, box), snap_px=params.long_fold_snap_px,
+                          edge_picks=tuple(params.long_fold_edge_picks))
     return PlanParams(reachable_quad=fold_reach_quad(obs, FOLD_REACH_BOX_M))
 
 
@@ -145,6 +143,11 @@ class InstructionFolder:
         # called as after_line(index, alternative, LineReport) once each line is done and the arms are home (e.g.
         # benchmarks/flat_fold.py --per-line measures the cloth there)
         self.after_line = after_line
+
+    def line_folder(self, alternative: int, index: int) -> "InstructionFolder":
+        """This folder with line ``index`` of ``alternative``'s own settings (``InstructionFoldParams.for_line``)."""
+        p = self.params.for_line(alternative, index)
+        return self if p == self.params else InstructionFolder(p, self.after_line)
 
     def plan_x_move(self, seg, obs, target_net) -> tuple[MoveAction | None, tuple[float, float], str]:
         """The move that drags the garment's centroid to ``target_net`` along image v only (world x), picks inside
@@ -198,7 +201,7 @@ class InstructionFolder:
         for _ in range(self.params.rest_passes):
             Home().run(HomeAction(), ctx)
             obs, seg = _observe(ctx)
-            plan = plan_fold(seg, line, fold_plan_params(obs, line, self.params, seg, index))
+            plan = plan_fold(seg, line, fold_plan_params(obs, line, self.params, seg))
             if not plan.ok or plan.extra["fold_area_px"] < self.params.rest_area_ratio * first_area_px:
                 break
             res = fold.run_first([self.clamp_places(c) for c in fold_candidates(plan, index, obs)], ctx)
@@ -335,27 +338,28 @@ class InstructionFolder:
         alt_index, alt = choose_alternative(inst, reg)
         lines = list(alt.lines)
         reports, areas, frames = [], [int(seg.area_px)], [obs.gray]
-        target = self.fold_move_target()
-        fold = Fold(p.fold)
         for i in range(len(lines)):
             rep = LineReport(i)
+            lf = self.line_folder(alt_index, i)  # this line's settings: the instruction's, then its own
+            lp = lf.params
+            fold = Fold(lp.fold)
             reports.append(rep)
             obs, seg = _observe(ctx)
-            if p.move_before_fold and too_far_for_folding(seg):
-                res, (du, dv) = self._move(ctx, seg, obs, target)
+            if lp.move_before_fold and too_far_for_folding(seg):
+                res, (du, dv) = lf._move(ctx, seg, obs, lf.fold_move_target())
                 if res is not None:
                     rep.moves.append(res)
                 lines[i:] = [_shift_line(ln, du, dv) for ln in lines[i:]]
                 obs, seg = _observe(ctx)
-            obs, seg = self._long_fold_move(ctx, lines, i, seg, obs, rep)
+            obs, seg = lf._long_fold_move(ctx, lines, i, seg, obs, rep)
             for attempt in range(2):
-                plan = plan_fold(seg, lines[i], fold_plan_params(obs, lines[i], p, seg, i))
+                plan = plan_fold(seg, lines[i], fold_plan_params(obs, lines[i], lp, seg))
                 if not plan.ok:
                     rep.message = f"no fold plan for line {i}: {plan.reason}"
                     break
-                cands = [self.clamp_places(c) for c in fold_candidates(plan, i, obs)]
-                dy = self.side_shift_for(cands[0]) if attempt == 0 and p.side_move_before_fold else 0.0
-                action = self.plan_y_move(seg, obs, dy) if dy else None
+                cands = [lf.clamp_places(c) for c in fold_candidates(plan, i, obs)]
+                dy = lf.side_shift_for(cands[0]) if attempt == 0 and lp.side_move_before_fold else 0.0
+                action = lf.plan_y_move(seg, obs, dy) if dy else None
                 if action is not None:  # a side fold beyond the far arm's reach: move the garment sideways first
                     c0 = np.asarray(seg.centroid, float)
                     res = Move().run(action, ctx)
@@ -365,21 +369,21 @@ class InstructionFolder:
                     obs, seg = _observe(ctx)
                     du, dv = np.asarray(seg.centroid, float) - c0  # the lines follow the garment as it moved
                     lines[i:] = [_shift_line(ln, float(du), float(dv)) for ln in lines[i:]]
-                    plan = plan_fold(seg, lines[i], fold_plan_params(obs, lines[i], p, seg, i))
+                    plan = plan_fold(seg, lines[i], fold_plan_params(obs, lines[i], lp, seg))
                     if not plan.ok:
                         rep.message = f"no fold plan for line {i} after the side move: {plan.reason}"
                         break
-                    cands = [self.clamp_places(c) for c in fold_candidates(plan, i, obs)]
+                    cands = [lf.clamp_places(c) for c in fold_candidates(plan, i, obs)]
                 rep.result = fold.run_first(cands, ctx)
                 if rep.result.ok and rep.result.details.get("candidate", 0) >= 1:
                     # one arm folded one pick: re-image and fold what is still on the fold side of the line
-                    rep.extra.extend(self._fold_rest(ctx, fold, lines[i], i, int(plan.extra["fold_area_px"])))
-                if rep.result.ok or rep.result.reason not in PLANNING_REASONS or attempt or not p.shift_on_unreachable:
+                    rep.extra.extend(lf._fold_rest(ctx, fold, lines[i], i, int(plan.extra["fold_area_px"])))
+                if rep.result.ok or rep.result.reason not in PLANNING_REASONS or attempt or not lp.shift_on_unreachable:
                     break
-                dx = self.shift_for(cands[0])
+                dx = lf.shift_for(cands[0])
                 if dx == 0.0:
                     break
-                res, (du, dv) = self._move(ctx, seg, obs, self.shift_target(seg, obs, dx))
+                res, (du, dv) = lf._move(ctx, seg, obs, lf.shift_target(seg, obs, dx))
                 if res is None or not res.ok:
                     break
                 rep.moves.append(res)

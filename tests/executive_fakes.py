@@ -133,8 +133,9 @@ class FakePerception:
     def too_far_for_folding(self, mask, obs):
         return bool(self.fold_far_script.pop(0)) if self.fold_far_script else False
 
-    def move_for_folding_action(self, mask, obs, registration=None):
+    def move_for_folding_action(self, mask, obs, registration=None, index=None):
         self.move_registrations = getattr(self, "move_registrations", []) + [registration]
+        self.move_indices = getattr(self, "move_indices", []) + [index]
         return Action("move", (0.5, 0.0, 0.0), (0.3, 0.0, 0.0), 1.0, details={"shift_px": (0.0, 10.0)})
 
     def turn_for_folding_action(self, mask, obs, centre: bool = False, instruction: str = ""):

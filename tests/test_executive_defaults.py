@@ -261,6 +261,7 @@ def test_fold_line_is_folded_again_while_part_of_it_is_left_and_lines_follow_a_m
     assert root.status == Status.SUCCESS and ctx.metrics.folded
     assert len(ctx.skills["fold"].runs) == 3 and len(ctx.skills["move"].runs) == 1
     assert perception.shifts == [(0, (0.0, 10.0))]
+    assert perception.move_indices == [0]  # the move is planned with the line's own settings
 
 
 def test_an_unreachable_line_shifts_the_garment_and_folds_on_the_next_pass():

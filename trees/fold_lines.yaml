@@ -77,7 +77,8 @@ root:
                     - {type: GarmentTooFarForFolding, name: IsTooFarForFolding, observation: "{observation}",
                        mask: "{mask}"}
                     - {type: PlanMoveForFolding, name: PlanMoveForFolding, observation: "{observation}",
-                       mask: "{mask}", registration: "{registration}", action: "{move_action}"}
+                       mask: "{mask}", registration: "{registration}", fold_index: "{fold_index}",
+                       action: "{move_action}"}
                     - {type: RunPrimitive, name: RunMoveForFolding, action: "{move_action}", primitive: move,
                        result: "{move_result}"}
                     - {type: ShiftFoldLines, name: LinesFollowTheGarment, registration: "{registration}",

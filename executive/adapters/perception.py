@@ -137,17 +137,19 @@ class PerceptionFacade:
         return bool(too_far_for_folding(self._seg_of(mask, obs)))
 
     # ---- fold settings ----------------------------------------------------------------------------------------
-    def fold_settings(self, registration: FacadeRegistration | None = None, instruction: str = ""):
+    def fold_settings(self, registration: FacadeRegistration | None = None, instruction: str = "",
+                      index: int | None = None):
         """The ``skills.instruction_fold.InstructionFoldParams`` a fold runs with: the defaults, the instruction
         file's own ``params`` (``instruction_params``) -- the registration's instruction, else ``instruction`` ('' =
-        the garment's own; none when the garment has none: registering it will say so) -- then
-        ``fold_overrides``."""
+        the garment's own; none when the garment has none: registering it will say so) -- with a registration and
+        ``index``, line ``index``'s own settings (``for_line``), then ``fold_overrides``."""
         from perception.errors import InstructionError
         from skills.instruction_fold import InstructionFoldParams, instruction_params
 
         over = self.fold_overrides or None
         if registration is not None:
-            return instruction_params(registration.instruction, over)
+            settings = instruction_params(registration.instruction, over)
+            return settings if index is None else settings.for_line(registration.alternative, index)
         try:
             inst = self.instruction(instruction)
         except InstructionError as e:
@@ -156,16 +158,19 @@ class PerceptionFacade:
             return instruction_params(None, over)
         return instruction_params(inst, over)
 
-    def move_for_folding_action(self, mask, obs, registration: FacadeRegistration | None = None) -> Action:
-        """The reference's move before a fold line: x only (toward the robot), to its fold target (x_offset -30
-        full px), picks no lower than full-frame row 512 (skills.instruction_fold's parameters); ValueError when
-        the instruction turns it off (``params.move_before_fold: false``)."""
+    def move_for_folding_action(self, mask, obs, registration: FacadeRegistration | None = None,
+                                index: int | None = None) -> Action:
+        """The reference's move before fold line ``index``: x only (toward the robot), to its fold target (x_offset
+        -30 full px), picks no lower than full-frame row 512 (skills.instruction_fold's parameters); ValueError when
+        the instruction (or that line's own settings) turns it off (``params.move_before_fold: false``)."""
         from skills.instruction_fold import InstructionFolder
 
-        folder = InstructionFolder(self.fold_settings(registration))
+        folder = InstructionFolder(self.fold_settings(registration, index=index))
         if not folder.params.move_before_fold:
             name = registration.instruction.name if registration is not None else self.garment
-            raise ValueError(f"no move for folding: off in instruction {name!r} (params.move_before_fold: false)")
+            line = "" if index is None else f" for line {index}"
+            raise ValueError(f"no move for folding: off{line} in instruction {name!r} (params.move_before_fold: "
+                             "false)")
         return self._x_move(folder, mask, obs, folder.fold_move_target(), "no move plan for folding")
 
     def turn_for_folding_action(self, mask, obs, centre: bool = False, instruction: str = "") -> Action:
@@ -202,7 +207,7 @@ class PerceptionFacade:
         fold = self.fold_action(registration, index, mask, obs)
         if fold.primitive != "fold" or fold.pose_2 is None:
             raise ValueError("no side move: not a two-pick fold")
-        folder = InstructionFolder(self.fold_settings(registration))
+        folder = InstructionFolder(self.fold_settings(registration, index=index))
         y1, y2 = float(fold.pose_1.y), float(fold.pose_2.y)
         dy = side_fold_shift_m(y1, y2, folder.params)
         if dy == 0.0:
@@ -224,7 +229,7 @@ class PerceptionFacade:
         from skills.fold_reach import is_long_fold
         from skills.instruction_fold import InstructionFolder
 
-        folder = InstructionFolder(self.fold_settings(registration))
+        folder = InstructionFolder(self.fold_settings(registration, index=index))
         line = registration.fold_lines[index]
         if not is_long_fold(line, obs, folder.params.long_fold_max_angle_deg):
             raise ValueError(f"no long-fold move: line {index} does not run across the robot")
@@ -243,7 +248,8 @@ class PerceptionFacade:
         from skills.fold import FoldAction
         from skills.instruction_fold import InstructionFolder
 
-        folder = InstructionFolder(self.fold_settings(registration))
+        index = (getattr(fold_action, "details", None) or {}).get("fold_index")
+        folder = InstructionFolder(self.fold_settings(registration, index=index))
         if getattr(fold_action, "primitive", "fold") == "two_second_fold":
             dx = two_second_shift(fold_action)
             if dx == 0.0:
@@ -337,10 +343,10 @@ class PerceptionFacade:
             p2 = pose_from_pixel(*g.regrasp_left, None, obs, theta=g.angle)
             return Action("two_second_fold", p1, p2, 1.0, pixel_poses=(g.pick_left, g.regrasp_left))
         from skills.fold import FoldAction
-        from skills.instruction_fold import InstructionFolder, fold_plan_params
+        from skills.instruction_fold import InstructionFolder, fold_plan_params, fold_skill_params
 
-        settings = self.fold_settings(registration)
-        plan = plan_fold(seg, line, fold_plan_params(obs, line, settings, seg=seg, index=index))
+        settings = self.fold_settings(registration, index=index)
+        plan = plan_fold(seg, line, fold_plan_params(obs, line, settings, seg=seg))
         if not plan.ok:
             raise ValueError(f"no fold plan for line {index}: {plan.reason}")
         registration.fold_area_px.setdefault(index, int(plan.extra["fold_area_px"]))
@@ -350,8 +356,9 @@ class PerceptionFacade:
         folder = InstructionFolder(settings)
         c = folder.clamp_places(FoldAction(picks[0], places[0], *(picks[1:2] or [None]), *(places[1:2] or [None])))
         places = [c.place_1] + ([c.place_2] if len(places) > 1 else [])
-        # the instruction's own fold-primitive settings travel with the action (SkillAdapter applies them)
-        fold_own = (getattr(registration.instruction, "params", None) or {}).get("fold")
+        # the instruction's own fold-primitive settings (and this line's) travel with the action (SkillAdapter
+        # applies them)
+        fold_own = fold_skill_params(registration.instruction, registration.alternative, index)
         own = {"skill_params": dict(fold_own)} if fold_own else {}
         details = {"place_1": places[0], "fold_index": index, **own}
         if len(picks) > 1:

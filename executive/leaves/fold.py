@@ -104,15 +104,17 @@ class GarmentTooFarForFolding(_NeedsPerception):
 class PlanMoveForFolding(_NeedsPerception):
     """Plan the move before a fold line: drag the garment toward the robot along x only (the reference's fold move
     target); the action's details carry the image shift the fold lines must follow. FAILURE when the registered
-    instruction turns it off (its ``params.move_before_fold: false``: the t-shirt's)."""
+    instruction, or the line's own settings, turns it off (``params.move_before_fold: false``: the t-shirt's)."""
 
     INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask"),
-                   "registration": port(object, "registered instruction (its fold settings)", required=False)}
+                   "registration": port(object, "registered instruction (its fold settings)", required=False),
+                   "fold_index": port(int, "next line (its own settings)", required=False)}
     OUTPUT_PORTS = {"action": port(ActionLike, "the planned move action")}
 
     def step(self) -> Status:
+        index = self.inp("fold_index") if self.has_input("fold_index") else None
         return _planned_move(self, "move for folding", lambda p: p.move_for_folding_action(
-            self.inp("mask"), self.inp("observation"), _registration(self)))
+            self.inp("mask"), self.inp("observation"), _registration(self), index))
 
 
 @leaf
