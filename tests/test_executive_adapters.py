@@ -312,3 +312,20 @@ def test_the_recording_names_where_an_action_came_from(tmp_path):
         rec.log_action(Action("fling", (0.4, 0.1, 0.0), (0.4, -0.1, 0.0), 0.5, details=details), "act")
     texts = [o.text.as_arrow_array().to_pylist()[0] for p, o in logged if p == "events"]
     assert texts == ["act: fling score 0.500 (corners:short)", "act: fling score 0.500"]
+
+
+def test_the_network_policies_act_on_reachability_masked_maps():
+    """bimama / max_value_map / only_flings get the motion layer's masks (the paper's masked value maps) and run at
+    their network's input size; use_reachability=False leaves every pixel reachable."""
+    from executive.adapters.policy import bimama_policy, max_value_map_policy
+    from executive.bench.policies import only_flings_policy
+    from models.scaled import ResizedPolicy
+    from skills.motion.reachability import load_or_build
+
+    masks = load_or_build()
+    assert masks.shape == (2, 20, 192, 256) and 0.3 < masks.mean() < 0.95  # neither everything nor nothing
+    for factory in (bimama_policy, max_value_map_policy, only_flings_policy):
+        p = factory()
+        assert np.array_equal(p.reach, masks), factory.__name__
+        assert isinstance(p.policy, ResizedPolicy)  # the shipped checkpoint is trained at 128x96
+        assert factory(use_reachability=False).reach is None

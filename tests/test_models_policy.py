@@ -145,6 +145,27 @@ def test_max_value_map_baseline_keeps_poses_apart(net, image):
         assert len({(a.pose1.u, a.pose1.v) for a in acts}) == 5  # next-best moves pose 1
 
 
+def test_max_value_map_keeps_each_pose_inside_its_arms_reach(net, image):
+    R = net.cfg.num_rotations
+    reach = np.zeros((2, R, H, W), bool)
+    reach[0, :, :, : W // 2] = True  # the left arm reaches the image's left half, the right arm its right half
+    reach[1, :, :, W // 2:] = True
+    reach[:, :, : H // 3] = False  # and neither the far third
+    for prim in (Primitive.FLING, Primitive.PICK_AND_PLACE):
+        acts = list(MaxValueMapPolicy(net, max_candidates=20).propose(image, reach, primitive=prim))
+        assert len(acts) == 20 and [a.rank for a in acts] == list(range(20))
+        for a in acts:
+            for pose, arm in zip((a.pose1, a.pose2), a.arms):
+                assert reach[("left", "right").index(arm), pose.h, pose.v, pose.u]
+        assert all(x.score >= y.score for x, y in zip(acts, acts[1:]))  # best first over both assignments
+        unmasked = list(MaxValueMapPolicy(net, max_candidates=20, use_reach=False).propose(image, reach,
+                                                                                           primitive=prim))
+        assert unmasked == list(MaxValueMapPolicy(net, max_candidates=20).propose(image, None, primitive=prim))
+        assert any(p.v < H // 3 for a in unmasked for p in (a.pose1, a.pose2))  # the reference's ignores reach
+    nothing = np.zeros((2, R, H, W), bool)
+    assert list(MaxValueMapPolicy(net).propose(image, nothing, primitive=Primitive.FLING)) == []
+
+
 def test_only_flings_never_chooses_other_learned_primitives(net, image):
     pol = OnlyFlingsPolicy(net, seed=0)
     for probs in np.eye(5):

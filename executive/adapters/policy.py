@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import itertools
+import logging
 from pathlib import Path
 from typing import Any
 
 from executive.ports import SMOOTHED, Action
+
+log = logging.getLogger(__name__)
 
 SMOOTHING = ("fling", "pick_and_place", "drag", "fling_to_fold")
 
@@ -71,6 +74,21 @@ def _load_net(checkpoint: str | None, name: str):
     return net
 
 
+def model_reach(use_reachability: bool = True):
+    """The motion layer's reachability masks ((2 arms, 20, 192, 256) bool, ``skills.motion.reachability``: the
+    committed copy for this calibration, else built once and cached) for a ``models`` policy's value maps, as the
+    paper masks them; None (everything reachable) when ``use_reachability`` is false or no masks can be had."""
+    if not use_reachability:
+        return None
+    try:
+        from skills.motion.reachability import load_or_build
+
+        return load_or_build()
+    except Exception as e:  # no motion layer or no masks for this calibration: every pixel counts as reachable
+        log.warning("no reachability masks (%s: %s); the network's maps are not masked", type(e).__name__, e)
+        return None
+
+
 def _at_view_size(policy, net):
     """A network trained at a smaller input runs on the 256x192 view through models.scaled (resize in, poses out)."""
     from models.scaled import at_network_size
@@ -78,7 +96,9 @@ def _at_view_size(policy, net):
     return at_network_size(policy, net)
 
 
-def bimama_policy(world: Any = None, checkpoint: str | None = None, **kw) -> ModelPolicy:
+def bimama_policy(world: Any = None, checkpoint: str | None = None, use_reachability: bool = True,
+                  **kw) -> ModelPolicy:
+    """BiMaMa-Net (``models.policy.BiMaMaPolicy``) on the reachability-masked value maps (``use_reachability``)."""
     import inspect
 
     from models.policy import BiMaMaPolicy
@@ -86,14 +106,17 @@ def bimama_policy(world: Any = None, checkpoint: str | None = None, **kw) -> Mod
     if "keep_maps" in inspect.signature(BiMaMaPolicy).parameters:
         kw.setdefault("keep_maps", True)  # the value maps go into the recording
     net = _load_net(checkpoint, "bimama")
-    return ModelPolicy(_at_view_size(BiMaMaPolicy(net, **kw), net))
+    return ModelPolicy(_at_view_size(BiMaMaPolicy(net, **kw), net), reach=model_reach(use_reachability))
 
 
-def max_value_map_policy(world: Any = None, checkpoint: str | None = None, **kw) -> ModelPolicy:
+def max_value_map_policy(world: Any = None, checkpoint: str | None = None, use_reachability: bool = True,
+                         **kw) -> ModelPolicy:
+    """The Max Value Map baseline (``models.baselines.MaxValueMapPolicy``), its maps masked by reach unless
+    ``use_reachability`` is false or ``use_reach=False`` (the reference's unmasked ablation) is passed."""
     from models.baselines import MaxValueMapPolicy
 
     net = _load_net(checkpoint, "max_value_map")
-    return ModelPolicy(_at_view_size(MaxValueMapPolicy(net, **kw), net))
+    return ModelPolicy(_at_view_size(MaxValueMapPolicy(net, **kw), net), reach=model_reach(use_reachability))
 
 
 class OraclePolicy:

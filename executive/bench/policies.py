@@ -27,11 +27,13 @@ def heuristic_policy(world: Any = None, garment: str = "tshirt", **kw):
     return ModelPolicy(HeuristicSmoothingPolicy(HeuristicParams(flat_area_px=_flat_area_px(garment), **kw)))
 
 
-def only_flings_policy(world: Any = None, checkpoint: str | None = None, **kw):
-    from executive.adapters.policy import ModelPolicy, _load_net
+def only_flings_policy(world: Any = None, checkpoint: str | None = None, use_reachability: bool = True, **kw):
+    """BiMaMa-Net restricted to flings, at its network's input size, on the reachability-masked maps."""
+    from executive.adapters.policy import ModelPolicy, _at_view_size, _load_net, model_reach
     from models.baselines import OnlyFlingsPolicy
 
-    return ModelPolicy(OnlyFlingsPolicy(_load_net(checkpoint, "only_flings"), **kw))
+    net = _load_net(checkpoint, "only_flings")
+    return ModelPolicy(_at_view_size(OnlyFlingsPolicy(net, **kw), net), reach=model_reach(use_reachability))
 
 
 _EXTRA = {"heuristic": heuristic_policy, "only_flings": only_flings_policy}
