@@ -191,10 +191,10 @@ def instruction_params(instruction, overrides=None, base: InstructionFoldParams 
     from skills.params import BadParamsError, with_overrides
 
     own = getattr(instruction, "params", None) or {}
+    not_a_setting = "is not a setting: a line's own settings are its {start, end, params} in the lines"
     if "line_settings" in own:
-        raise _file_error(instruction, "params.line_settings", "is not a setting: give a line its own with "
-                          "{start, end, params} in its alternative's lines", getattr(instruction, "param_lines", None) or {},
-                          "params")
+        raise _file_error(instruction, "params.line_settings", not_a_setting,
+                          getattr(instruction, "param_lines", None) or {}, "params")
     try:  # (instruction None: no file, the defaults)
         params = with_overrides(base, own, "params").validate()
     except BadParamsError as e:
@@ -208,7 +208,9 @@ def instruction_params(instruction, overrides=None, base: InstructionFoldParams 
             prefix = f"alternatives[{a}].lines[{i}].params"
             lines = alt.line_param_lines[i]
             for k in raw:
-                if k in BEFORE_FIRST_LINE or k == "line_settings":
+                if k == "line_settings":
+                    raise _file_error(instruction, f"{prefix}.{k}", not_a_setting, lines, prefix)
+                if k in BEFORE_FIRST_LINE:
                     raise _file_error(instruction, f"{prefix}.{k}", "acts before the first line, not per line: set "
                                       "it in the instruction's params", lines, prefix)
             try:
@@ -222,8 +224,7 @@ def instruction_params(instruction, overrides=None, base: InstructionFoldParams 
     if not overrides:
         return params
     if "line_settings" in overrides:
-        raise BadParamsError(f"{where}.line_settings", "is not a setting: a line's own settings are its "
-                                                       "instruction file's ({start, end, params})")
+        raise BadParamsError(f"{where}.line_settings", not_a_setting)
     out = with_overrides(params, overrides, where)
     try:
         out.validate()

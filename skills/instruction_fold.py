@@ -24,7 +24,8 @@ import numpy as np
 
 from skills.base import SkillContext
 from skills.fold import Fold, FoldAction
-from skills.fold_settings import InstructionFoldParams, fold_skill_params, instruction_params  # noqa: F401  (re-exported)
+from skills.fold_settings import (InstructionFoldParams, fold_skill_params,  # noqa: F401  (re-exported)
+                                  instruction_params)
 from skills.fold_reach import is_long_fold, long_fold_span
 from skills.home import Home, HomeAction
 from skills.move import Move, MoveAction
