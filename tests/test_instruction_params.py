@@ -311,13 +311,7 @@ def test_flat_fold_and_a_cell_refuse_a_range_error_in_one_line(tmp_path):
 
 # ---- a line's own settings -------------------------------------------------------------------------------------
 
-LINES = """template:
-  mask: t.png
-  frame: full
-alternatives:
-  - lines:
-      - [[516, 750], [516, 50]]
-      - start: [100, 400]
+LINES = BASE + """      - start: [100, 400]
         end: [900, 400]
         params:
           long_fold_edge_picks: [0.15, 0.85]
