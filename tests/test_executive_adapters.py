@@ -329,3 +329,17 @@ def test_the_network_policies_act_on_reachability_masked_maps():
         assert np.array_equal(p.reach, masks), factory.__name__
         assert isinstance(p.policy, ResizedPolicy)  # the shipped checkpoint is trained at 128x96
         assert factory(use_reachability=False).reach is None
+
+
+def test_without_masks_for_this_calibration_every_pixel_counts_as_reachable(monkeypatch, caplog):
+    import skills.motion.reachability as R
+    from executive.adapters.policy import model_reach
+
+    def no_masks(*a, **k):
+        raise FileNotFoundError("no masks for calibration abc")
+
+    monkeypatch.setattr(R, "load_or_build", no_masks)
+    with caplog.at_level("WARNING"):
+        assert model_reach() is None
+    assert "no reachability masks (FileNotFoundError: no masks for calibration abc)" in caplog.text
+    assert model_reach(False) is None

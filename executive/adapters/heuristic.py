@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from executive.adapters.policy import ModelPolicy
+from executive.adapters.policy import ModelPolicy, model_reach
 from executive.ports import SMOOTHED, Action
 
 log = logging.getLogger(__name__)
@@ -160,13 +160,8 @@ class HeuristicPolicy(ModelPolicy):
                                                   template, fling_template=True, unfold_kinds=self.unfold_kinds)
         self._last, self._stale = None, 0
         if self.use_reachability and self.reach is None:
-            try:
-                from skills.motion.reachability import load_or_build
-
-                self.reach = load_or_build()
-            except Exception as e:  # no committed masks for this calibration: all reachable
-                log.warning("no reachability masks (%s: %s); the heuristic policy filters nothing", type(e).__name__, e)
-                self.use_reachability = False
+            self.reach = model_reach()  # None (logged) without masks for this calibration: all reachable
+            self.use_reachability = self.reach is not None
 
     def act(self, observation, ctx, primitive: str | None = None):
         if self.policy is None:

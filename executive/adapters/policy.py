@@ -76,8 +76,9 @@ def _load_net(checkpoint: str | None, name: str):
 
 def model_reach(use_reachability: bool = True):
     """The motion layer's reachability masks ((2 arms, 20, 192, 256) bool, ``skills.motion.reachability``: the
-    committed copy for this calibration, else built once and cached) for a ``models`` policy's value maps, as the
-    paper masks them; None (everything reachable) when ``use_reachability`` is false or no masks can be had."""
+    committed copy for this calibration, else built once and cached) for a policy's candidates (a ``models``
+    network's value maps, as the paper masks them; the heuristic's poses); None (everything reachable) when
+    ``use_reachability`` is false or no masks can be had."""
     if not use_reachability:
         return None
     try:
@@ -85,7 +86,7 @@ def model_reach(use_reachability: bool = True):
 
         return load_or_build()
     except Exception as e:  # no motion layer or no masks for this calibration: every pixel counts as reachable
-        log.warning("no reachability masks (%s: %s); the network's maps are not masked", type(e).__name__, e)
+        log.warning("no reachability masks (%s: %s); every pixel counts as reachable", type(e).__name__, e)
         return None
 
 
