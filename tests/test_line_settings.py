@@ -100,8 +100,9 @@ def test_the_facade_plans_each_line_with_its_own_settings():
     assert a.details["skill_params"] == {"approach_height_step_m": 0.0, "approach_height_m": 0.03}
 
 
-def test_the_skills_loop_folds_each_line_with_its_own_settings(monkeypatch, tmp_path):
-    """InstructionFolder.run plans line i with for_line(alternative, i): the planner sees the line's edge picks."""
+def test_the_skills_loops_line_folder_carries_each_lines_settings(tmp_path):
+    """``InstructionFolder.line_folder(alternative, i)``, the folder ``run`` plans line i with, holds that line's own
+    settings (run itself, on the simulated shirt: tests/test_skills_folding.py's slow loop test)."""
     from skills import instruction_fold as m
 
     inst = load_yaml_instruction(_write(tmp_path, LINES))
