@@ -1,14 +1,17 @@
 """Planning benchmark: wall time to plan a typical two-arm primitive end to end (IK + TOPP-RA + checks), and to
 build the reachability masks.
 
-    python benchmarks/planning.py [--runs 60] [--skip-masks]
+    python benchmarks/planning.py [--runs 60] [--skip-masks] [--zone 0.02]
 
+Each primitive is also planned with its lift and carry waypoints blended (``Waypoint.zone_m``, default the
+reference's z20 = 0.02 m; ``--zone 0`` skips it): the robot time of both and their ratio, primitive by primitive.
 Prints a table, then (last line) one JSON object: plan_ms_median, plan_ms_p95, mask_build_s, ...
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -71,7 +74,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=60)
     ap.add_argument("--skip-masks", action="store_true", help="do not rebuild the reachability masks")
+    ap.add_argument("--zone", type=float, default=0.02,
+                    help="blend radius (m) at the lift and carry waypoints for the blended plans (0: none)")
     args = ap.parse_args(argv)
+    if not args.zone >= 0:
+        ap.error(f"--zone must be a distance >= 0 (m), got {args.zone}")
     t0 = time.perf_counter()
     mp = planner_for()
     init_ms = (time.perf_counter() - t0) * 1e3
@@ -83,9 +90,9 @@ def main(argv=None) -> int:
         except MotionError:
             pass
     phases = _phase_timers(mp)
-    times, cpu, durations, fails = [], [], [], []
+    times, cpu, durations, fails, planned = [], [], [], [], {}  # planned: primitive index -> robot time
     split = {k: [] for k in phases}
-    for p in prims:
+    for i, p in enumerate(prims):
         for k in phases:
             phases[k][0] = 0.0
         t, c = time.perf_counter(), time.process_time()
@@ -97,9 +104,23 @@ def main(argv=None) -> int:
         times.append((time.perf_counter() - t) * 1e3)
         cpu.append((time.process_time() - c) * 1e3)
         durations.append(tr.duration_s)
+        planned[i] = tr.duration_s
         for k in phases:
             split[k].append(phases[k][0] * 1e3)
     times = np.array(times)
+    blended, blend_ratio, blend_ms = [], [], []
+    if args.zone > 0:  # the same primitives, lift -> carry -> lower passed without stopping
+        for i, d in planned.items():
+            q = [dataclasses.replace(w, zone_m=args.zone) if w.label in ("lift", "carry") else w for w in prims[i]]
+            t = time.perf_counter()
+            try:
+                tr = mp.plan_cartesian(q, HOME_Q)
+            except MotionError as e:
+                fails.append(f"blended {type(e).__name__}")
+                continue
+            blend_ms.append((time.perf_counter() - t) * 1e3)
+            blended.append(tr.duration_s)
+            blend_ratio.append(tr.duration_s / d)
     load = os.getloadavg()[0]
     mask_s = mask_cpu_s = None
     if not args.skip_masks:
@@ -119,6 +140,10 @@ def main(argv=None) -> int:
     print(f"{'plan CPU time median (ms)':32s} {np.median(cpu):.1f}   (load average {load:.1f} on {os.cpu_count()} cores)")
     print(f"{'  of which CPU (ms, medians)':32s} " + ", ".join(f"{k} {np.median(v):.1f}" for k, v in split.items()))
     print(f"{'robot time per primitive (s)':32s} {np.median(durations):.2f}")
+    if blended:
+        print(f"{'  lift/carry blended z=' + format(args.zone, 'g'):32s} {np.median(blended):.2f}   (ratio to "
+              f"stopping, per primitive: median {np.median(blend_ratio):.3f}, max {np.max(blend_ratio):.3f}; "
+              f"plan {np.median(blend_ms):.1f} ms)")
     if mask_s is not None:
         print(f"{'mask build, 2 x 20 masks (s)':32s} {mask_s:.1f} wall, {mask_cpu_s:.1f} CPU "
               f"(reachable fraction {mask_fill:.2f})")
@@ -131,7 +156,10 @@ def main(argv=None) -> int:
                       **{f"{k}_cpu_ms_median": round(float(np.median(v)), 2) for k, v in split.items()},
                       "load_average": round(load, 1),
                       "planned": len(times), "refused": len(fails),
-                      "robot_time_s_median": round(float(np.median(durations)), 3)}))
+                      "robot_time_s_median": round(float(np.median(durations)), 3),
+                      "blend_zone_m": args.zone,
+                      "robot_time_s_median_blended": round(float(np.median(blended)), 3) if blended else None,
+                      "blend_time_ratio_median": round(float(np.median(blend_ratio)), 4) if blended else None}))
     return 0
 
 

@@ -28,12 +28,17 @@ class Waypoint:
     """One straight-line Cartesian segment: each given TCP moves from where it is to its 4x4 world pose.
 
     An arm left ``None`` holds its joints. ``speed`` caps the TCP speed of the moving arms on this segment.
+    ``zone_m`` > 0 blends the corner at this waypoint's end into the next segment (an ABB zone, e.g. z50 = 0.05 m):
+    the path leaves the straight lines where its TCPs come within that distance of the waypoint (at most 0.4 of
+    either segment's length) and passes it without stopping, on one spline through the lines' knots either side.
+    A corner is blended only when the same arms move on both segments; the last waypoint always stops.
     """
 
     left: np.ndarray | None = None
     right: np.ndarray | None = None
     speed: Speed = FULL_SPEED
     label: str = ""
+    zone_m: float = 0.0
 
     def targets(self) -> dict[str, np.ndarray]:
         return {a: np.asarray(getattr(self, a), dtype=float) for a in ARMS if getattr(self, a) is not None}
@@ -136,8 +141,7 @@ class MotionPlanner:
             raise PlanRefused("no segments given")
         T_cur = self.fk(q0)
         q_cur = q0
-        knots_s, knots_q, speeds, arms, kept = [], [], [], [], []
-        s_off = 0.0
+        lams, knots_q, speeds, arms, kept, lengths, zones = [], [], [], [], [], [], []
         for k, seg in enumerate(segments):
             if isinstance(seg, dict):
                 seg = Waypoint(**seg)
@@ -149,22 +153,26 @@ class MotionPlanner:
             lam, q = track_line(self.ik_solver, lines, q_cur, segment=k, collisions=careful)
             chord = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(q, axis=0), axis=1))]
             keep = np.r_[True, np.diff(chord) > 1e-7]
-            q, chord = q[keep], chord[keep]
+            lam, q = np.asarray(lam, float)[keep], q[keep]
             if len(q) < 2:  # already there
                 T_cur.update(targets)
                 continue
+            if not np.isfinite(seg.zone_m) or seg.zone_m < 0:
+                raise PlanRefused(f"segment {k}: zone_m must be a distance >= 0 (m), got {seg.zone_m!r}", k)
             kept.append(k)
-            knots_s.append(s_off + chord)
+            lams.append(lam)
             knots_q.append(q)
             speeds.append(seg.speed)
             arms.append(tuple(targets))
-            s_off += chord[-1]
+            lengths.append(max(line.length_m for line in lines.values()))
+            zones.append(float(seg.zone_m))
             q_cur = q[-1]
             T_cur = self.fk(q_cur)
-        if not knots_s:
+        if not knots_q:
             raise PlanRefused("every segment ends where it starts; nothing to plan")
+        knots_s, knots_q, blended = blend_corners(lams, knots_q, lengths, zones, arms)
         try:
-            return self._finish(knots_s, knots_q, speeds, arms, label)
+            return self._finish(knots_s, knots_q, speeds, arms, label, blended=blended)
         except LimitViolation as e:
             if e.segment is not None:
                 e.segment = kept[e.segment]  # index into the caller's segments
@@ -232,18 +240,21 @@ class MotionPlanner:
             raise PlanRefused(f"joint {j} = {q[j]:.4f} rad outside its limits [{lo[j]:.4f}, {hi[j]:.4f}]")
         return q
 
-    def _finish(self, knots_s, knots_q, speeds, arms, label, velocity_scale=1.0, check_workspace=True):
+    def _finish(self, knots_s, knots_q, speeds, arms, label, velocity_scale=1.0, check_workspace=True,
+                blended=None):
+        args = (knots_s, knots_q, speeds, arms, label, velocity_scale, check_workspace)
         try:
-            return self._time_and_check(knots_s, knots_q, speeds, arms, label, velocity_scale, check_workspace, False)
+            return self._time_and_check(*args, False, blended)
         except LimitViolation as e:
             if e.kind != "joint_position":
                 raise
             # the natural spline overshoots between knots that respect the limit: monotone segments cannot
-            return self._time_and_check(knots_s, knots_q, speeds, arms, label, velocity_scale, check_workspace, True)
+            return self._time_and_check(*args, True, blended)
 
-    def _time_and_check(self, knots_s, knots_q, speeds, arms, label, velocity_scale, check_workspace, monotone):
+    def _time_and_check(self, knots_s, knots_q, speeds, arms, label, velocity_scale, check_workspace, monotone,
+                        blended=None):
         timed = time_path(self.batch_fk, knots_s, knots_q, speeds, arms, self.vmax * velocity_scale, self.amax,
-                          self.dt_s, TIMING_SAFETY, monotone=monotone)
+                          self.dt_s, TIMING_SAFETY, monotone=monotone, blended=blended)
         traj = JointTrajectory(timed.t_s, timed.q, timed.qd, label=label)
         limits = {}
         for arm in ARMS:
@@ -258,6 +269,49 @@ class MotionPlanner:
             e.segment = int(np.clip(np.searchsorted(timed.waypoint_samples, e.sample) - 1, 0, len(knots_q) - 1))
             raise
         return PlannedMotion(checked, timed.waypoint_samples, list(knots_q))
+
+
+MAX_ZONE_FRACTION = 0.4  # a zone covers at most this fraction of either segment (ABB: half)
+MIN_ZONE_M = 1e-3  # smaller zones are corners the robot stops at
+BLEND_MARKS = (1.0, 1.5, 2.0, 3.0)  # knots kept at these multiples of a zone's radius from its corner
+
+
+def blend_corners(lams: list[np.ndarray], knots_q: list[np.ndarray], lengths: list[float], zones: list[float],
+                  arms: list[tuple[str, ...]]) -> tuple[list[np.ndarray], list[np.ndarray], list[bool]]:
+    """Cut each blended corner out of the segments' knots and parametrise the path by joint-space chord.
+
+    Segment k has knots ``knots_q[k]`` at line parameters ``lams[k]`` (0 at its start, 1 at its waypoint), TCP length
+    ``lengths[k]`` (its longest line) and zone radius ``zones[k]`` at its end. The corner after k is blended when the
+    zone is at least MIN_ZONE_M (after capping it at MAX_ZONE_FRACTION of both segments) and both move the same arms:
+    then the knots within the zone radius of the corner (in line parameter: the TCPs move straight) are dropped and
+    knots put at BLEND_MARKS times the radius either side (interpolated joint-linearly between the line's knots,
+    which track_line keeps within its tolerance of the line), so the spline through them rounds the corner close
+    to it and runs along the lines outside it. Returns (knots_s, knots_q, blended)."""
+    K = len(knots_q)
+    cut = [0.0] * (K - 1)  # per corner: the zone radius in metres (0: a stop)
+    for k in range(K - 1):
+        r = min(zones[k], MAX_ZONE_FRACTION * lengths[k], MAX_ZONE_FRACTION * lengths[k + 1])
+        cut[k] = r if r >= MIN_ZONE_M and arms[k] == arms[k + 1] else 0.0
+    out_q = []
+    for k in range(K):
+        lam, q = np.asarray(lams[k], float), np.asarray(knots_q[k], float)
+        a = cut[k - 1] / lengths[k] if k > 0 and cut[k - 1] else 0.0  # cut from the start (line parameter)
+        b = cut[k] / lengths[k] if k < K - 1 and cut[k] else 0.0  # cut from the end
+        if a or b:
+            marks = [a * m for m in BLEND_MARKS if a] + [1.0 - b * m for m in BLEND_MARKS if b]
+            marks = [m for m in marks if a - 1e-12 <= m <= 1.0 - b + 1e-12]
+            inside = (lam >= a - 1e-12) & (lam <= 1.0 - b + 1e-12)  # the start / end knot stays where not cut
+            new_lam = np.unique(np.r_[lam[inside], marks])
+            q = np.column_stack([np.interp(new_lam, lam, q[:, j]) for j in range(q.shape[1])])
+            q = q[np.r_[True, np.linalg.norm(np.diff(q, axis=0), axis=1) > 1e-7]]  # marks on top of knots
+        out_q.append(q)
+    knots_s, s_end = [], 0.0
+    for k, q in enumerate(out_q):
+        start = s_end + (float(np.linalg.norm(q[0] - out_q[k - 1][-1])) if k else 0.0)
+        s = start + np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(q, axis=0), axis=1))]
+        knots_s.append(s)
+        s_end = float(s[-1])
+    return knots_s, out_q, [c > 0 for c in cut]
 
 
 ESCAPE_RAD = 0.5  # plan_joint_around: joint-space distance from the start over which the clearance ramps up

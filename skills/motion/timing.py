@@ -1,13 +1,17 @@
 """Time a joint path with TOPP-RA: joint velocity/acceleration limits, a TCP speed limit per segment, rest at every
-waypoint; sample it at the control rate.
+waypoint that is not blended; sample it at the control rate.
 
 The path is piecewise: segment k is a cubic spline through its joint knots (IK solutions along one Cartesian
 straight line), parametrised by joint-space chord length. Segments meet at waypoints with a corner (C0 only);
 TOPP-RA is run **once** for the whole path with x = sdot^2 pinned to 0 at every inner waypoint (an ``xbound``
-constraint), so the robot stops there, which makes the corner harmless. The TCP speed limit is first order in sdot:
+constraint), so the robot stops there, which makes the corner harmless. A **blended** waypoint (an ABB zone: the
+caller has cut the knots within the zone radius of the corner, ``skills.motion.planner``) joins its two segments
+into one spline through the knots either side, C2 across the rounded corner, and the robot passes it without
+stopping. The TCP speed limit is first order in sdot:
 |dp/ds| sdot <= v (and the same for the angular speed), i.e. another ``xbound``, with dp/ds from batched FK by a
-finite difference along q'(s). Each segment's duration is then stretched (slower, limits still met) to a whole
-number of control periods, so every waypoint is an exact sample with zero velocity.
+finite difference along q'(s); it switches from one segment's speed to the next's in the middle of a blend. Each
+run of blended segments (a group) is then stretched (slower, limits still met) to a whole number of control
+periods, so every stop is an exact sample with zero velocity.
 """
 
 from __future__ import annotations
@@ -105,25 +109,54 @@ class MonotoneSpline:
 
 
 class PiecewisePath(ta.interpolator.AbstractGeometricPath):
-    """Concatenated per-segment natural splines q(s); s in [0, S_end]; right-continuous at the waypoints."""
+    """Per-segment splines q(s) concatenated; s in [0, S_end]; right-continuous at the waypoints.
 
-    def __init__(self, knots_s: list[np.ndarray], knots_q: list[np.ndarray], monotone: bool = False):
+    ``blended[k]`` True: the waypoint between segments k and k+1 is blended: their knots form one spline (a group),
+    and the segment boundary (for speeds and waypoint samples) lies midway across the gap the caller cut around the
+    corner. ``bounds`` are the segments' boundaries, ``stops`` the inner boundaries the path comes to rest at."""
+
+    def __init__(self, knots_s: list[np.ndarray], knots_q: list[np.ndarray], monotone: bool = False,
+                 blended: list[bool] | None = None):
         kind = MonotoneSpline if monotone else NaturalSpline
-        self.splines = [kind(s, q) for s, q in zip(knots_s, knots_q)]
+        K = len(knots_s)
+        blended = [False] * (K - 1) if blended is None else [bool(b) for b in blended]
+        if len(blended) != K - 1:
+            raise ValueError(f"blended needs {K - 1} flags (one per inner waypoint), got {len(blended)}")
         self.knots_q = [np.asarray(q, dtype=float) for q in knots_q]
-        self.bounds = np.array([s[0] for s in knots_s] + [knots_s[-1][-1]])
+        bounds = [float(knots_s[0][0])]
+        for k in range(K - 1):
+            a, b = float(knots_s[k][-1]), float(knots_s[k + 1][0])
+            if b < a - 1e-12:
+                raise ValueError(f"segment {k + 1} starts before segment {k} ends")
+            if not blended[k] and b - a > 1e-12:
+                raise ValueError(f"segments {k} and {k + 1} leave a gap but their waypoint is not blended")
+            bounds.append(0.5 * (a + b))
+        bounds.append(float(knots_s[-1][-1]))
+        self.bounds = np.array(bounds)
+        self.blended = blended
+        # groups: runs of segments joined by blends; one spline each
+        self.group_of_segment = np.cumsum([0] + [0 if b else 1 for b in blended])
+        self.splines, gb = [], [self.bounds[0]]
+        for g in range(int(self.group_of_segment[-1]) + 1):
+            members = np.flatnonzero(self.group_of_segment == g)
+            # within a group every join is blended: the segments' knots follow each other across the cut gap
+            self.splines.append(kind(np.concatenate([knots_s[k] for k in members]),
+                                     np.vstack([self.knots_q[k] for k in members])))
+            gb.append(self.bounds[members[-1] + 1])
+        self.group_bounds = np.array(gb)
+        self.stops = np.array([self.bounds[k + 1] for k in range(K - 1) if not blended[k]])
         self._dof = knots_q[0].shape[1]
 
     def __call__(self, ss, order: int = 0):
         ss = np.atleast_1d(np.asarray(ss, dtype=float))
         if len(self.splines) == 1:
             return self.splines[0](ss, order)
-        seg = np.minimum(np.maximum(np.searchsorted(self.bounds, ss, side="right") - 1, 0), len(self.splines) - 1)
+        g = np.minimum(np.maximum(np.searchsorted(self.group_bounds, ss, side="right") - 1, 0), len(self.splines) - 1)
         if len(ss) == 1:
-            return self.splines[int(seg[0])](ss, order)
+            return self.splines[int(g[0])](ss, order)
         out = np.empty((len(ss), self._dof))
-        for k in np.unique(seg):
-            m = seg == k
+        for k in np.unique(g):
+            m = g == k
             out[m] = self.splines[k](ss[m], order)
         return out
 
@@ -140,11 +173,14 @@ class PiecewisePath(ta.interpolator.AbstractGeometricPath):
         return None
 
 
+BLEND_GRID_FRACTIONS = tuple(np.arange(1, 8) / 8)  # grid points between the knots of a blended group
+
 STOP_X = 1e-8  # sdot^2 at an inner waypoint: sdot <= 1e-4, i.e. joint speeds < 1e-4 rad/s; sampled as exactly 0
 
 
 class TcpSpeedAndStops(constraint.LinearConstraint):
-    """xbound: TCP linear/angular speed per segment for the moving arms, and sdot = 0 at the inner waypoints."""
+    """xbound: TCP linear/angular speed per segment for the moving arms, and sdot = 0 at the inner waypoints that
+    are not blended."""
 
     def __init__(self, fk: BatchFK, path: PiecewisePath, speeds: list[Speed], arms: list[tuple[str, ...]],
                  safety: float):
@@ -169,7 +205,7 @@ class TcpSpeedAndStops(constraint.LinearConstraint):
             for rate, lim in ((dp, vlin), (dr, vang)):
                 bound = np.where(rate > 1e-9, (lim / np.maximum(rate, 1e-12)) ** 2, 1e8)
                 xmax = np.where(moving, np.minimum(xmax, bound), xmax)
-        inner = np.isin(gridpoints, self.pp.bounds[1:-1])
+        inner = np.isin(gridpoints, self.pp.stops)
         xmax[inner] = STOP_X  # rest at the waypoint (exact 0 trips the seidel solver's forward pass)
         xb = np.c_[np.zeros(len(gridpoints)), xmax]
         return None, None, None, None, None, None, xb
@@ -192,15 +228,16 @@ def _joint_constraints(vmax: tuple, amax: tuple) -> tuple:
 def time_path(fk: BatchFK, knots_s: list[np.ndarray], knots_q: list[np.ndarray], speeds: list[Speed],
               arms: list[tuple[str, ...]], vmax: np.ndarray, amax: np.ndarray, dt_s: float,
               safety: float, grid_per_rad: float = 8.0, min_grid: int = 5, max_grid: int = 60,
-              monotone: bool = False) -> TimedPath:
-    """TOPP-RA over the piecewise path; rest at every waypoint; samples every ``dt_s``.
+              monotone: bool = False, blended: list[bool] | None = None) -> TimedPath:
+    """TOPP-RA over the piecewise path; rest at every waypoint not ``blended`` (see :class:`PiecewisePath`); samples
+    every ``dt_s``.
 
     ``monotone``: monotone C1 Hermite segments instead of natural C2 splines (no overshoot past the knots; used
     when a natural spline crosses a joint limit the knots respect)."""
-    path = PiecewisePath(knots_s, knots_q, monotone)
+    path = PiecewisePath(knots_s, knots_q, monotone, blended)
     for attempt in range(3):  # a denser grid when the solver trips over a numerical corner case
         try:
-            return _time_path(fk, path, knots_s, speeds, arms, vmax, amax, dt_s, safety,
+            return _time_path(fk, path, speeds, arms, vmax, amax, dt_s, safety,
                               grid_per_rad * (1.7 ** attempt), min_grid + 4 * attempt, max_grid * (attempt + 1))
         except PlanRefused:
             if attempt == 2:
@@ -208,12 +245,21 @@ def time_path(fk: BatchFK, knots_s: list[np.ndarray], knots_q: list[np.ndarray],
     raise AssertionError("unreachable")
 
 
-def _time_path(fk, path, knots_s, speeds, arms, vmax, amax, dt_s, safety, grid_per_rad, min_grid, max_grid):
+def _time_path(fk, path, speeds, arms, vmax, amax, dt_s, safety, grid_per_rad, min_grid, max_grid):
     grid = []
-    for s in knots_s:
-        n = int(np.clip(np.ceil((s[-1] - s[0]) * grid_per_rad) + len(s), min_grid, max_grid))
-        grid.append(np.linspace(s[0], s[-1], n + 1)[:-1])
+    K = len(path.knots_q)
+    for k in range(K):
+        a, b = path.bounds[k], path.bounds[k + 1]
+        n = int(np.clip(np.ceil((b - a) * grid_per_rad) + len(path.knots_q[k]), min_grid, max_grid))
+        grid.append(np.linspace(a, b, n + 1)[:-1])
     grid = np.r_[np.concatenate(grid), path.bounds[-1]]
+    if any(path.blended):  # a rounded corner curves sharply between its knots: grid points on and between them
+        extra = np.unique(np.concatenate([np.r_[sp.s, *(sp.s[:-1] + f * sp.h for f in BLEND_GRID_FRACTIONS)]
+                                          for sp in path.splines]))
+        extra = extra[np.r_[True, np.diff(extra) > 1e-7]]
+        i = np.clip(np.searchsorted(grid, extra), 1, len(grid) - 1)
+        near = np.minimum(np.abs(extra - grid[i - 1]), np.abs(extra - grid[i])) <= 1e-7  # keep the stops exact
+        grid = np.unique(np.r_[grid, extra[~near]])
     cons = [*_joint_constraints(tuple(vmax * safety), tuple(amax * ACCEL_TIMING_SAFETY)),
             TcpSpeedAndStops(fk, path, speeds, arms, safety)]
     inst = algo.TOPPRA(cons, path, gridpoints=grid, solver_wrapper="seidel")
@@ -228,13 +274,14 @@ def _time_path(fk, path, knots_s, speeds, arms, vmax, amax, dt_s, safety, grid_p
         raise PlanRefused("TOPP-RA timing stalls (zero path velocity inside a segment)")
     dt_int = 2.0 * ds / denom  # exact for constant sddot per interval
     u = (x[1:] - x[:-1]) / (2.0 * ds)
-    seg_of_int = np.clip(np.searchsorted(path.bounds, grid[:-1], side="right") - 1, 0, len(knots_s) - 1)
+    seg_of_int = np.clip(np.searchsorted(path.bounds, grid[:-1], side="right") - 1, 0, K - 1)
+    group_of_int = path.group_of_segment[seg_of_int]
     _check_stall(fk, path.knots_q, dt_int, seg_of_int, speeds, arms, vmax * safety)
     ts, qs, qds, wp = [np.zeros(1)], [path(grid[:1])], [np.zeros((1, path.dof))], [0]
-    t_off = 0.0
-    for k in range(len(knots_s)):
-        idx = np.nonzero(seg_of_int == k)[0]
-        tau = np.r_[0.0, np.cumsum(dt_int[idx])]  # interval start times within the segment
+    t_off, n_off = 0.0, 0
+    for g in range(len(path.splines)):
+        idx = np.nonzero(group_of_int == g)[0]
+        tau = np.r_[0.0, np.cumsum(dt_int[idx])]  # interval start times within the group
         n = max(1, int(np.ceil(tau[-1] / dt_s - 1e-9)))
         alpha = n * dt_s / tau[-1]  # >= 1: slower, so every limit still holds
         t_local = np.arange(1, n + 1) * dt_s / alpha  # sample times on the unstretched clock
@@ -244,13 +291,17 @@ def _time_path(fk, path, knots_s, speeds, arms, vmax, amax, dt_s, safety, grid_p
         s = np.minimum(grid[i] + sd[i] * r + 0.5 * u[i] * r * r, grid[i + 1])
         sdot = np.maximum(sd[i] + u[i] * r, 0.0)
         s[-1], sdot[-1] = grid[idx[-1] + 1], 0.0
-        # Evaluate inside segment k (the right end belongs to it too).
-        q, dq = path.splines[k](s), path.splines[k](s, 1)
+        # Evaluate inside group g (its right end belongs to it too).
+        q, dq = path.splines[g](s), path.splines[g](s, 1)
         qs.append(q)
         qds.append(dq * (sdot / alpha)[:, None])
         ts.append(t_off + np.arange(1, n + 1) * dt_s)
+        # the group's inner (blended) waypoints: the first sample at or past the boundary; its end: the last sample
+        for k in np.flatnonzero(path.group_of_segment == g)[:-1]:
+            wp.append(n_off + 1 + int(min(np.searchsorted(s, path.bounds[k + 1] - 1e-12), n - 1)))
         t_off += n * dt_s
-        wp.append(wp[-1] + n)
+        n_off += n
+        wp.append(n_off)
     q_all = np.vstack(qs)
     return TimedPath(np.arange(len(q_all)) * dt_s, q_all, np.vstack(qds), np.array(wp))
 
