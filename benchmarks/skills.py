@@ -1,17 +1,20 @@
 """Robot time (simulator clock) and wall time per primitive on the t-shirt, beside the paper's timings.
 
-    python benchmarks/skills.py [--garment tshirt] [--seeds 0 1 2]
+    python benchmarks/skills.py [--garment tshirt] [--seeds 0 1 2] [--stops]
 
 Each primitive runs from its CLI start state (crumpled for fling / fling_to_fold / reset, flat otherwise) with
 oracle poses; "fold" runs all oracle folding lines of the garment in a row, homing in between, like the paper's
 "Fold" bar. Robot time is the sum of the SkillResult phases (plan + motion + gripper + settle), excluding imaging.
 The paper's "Timings" figure sums each primitive type over a whole episode *including imaging and inference*, so
-only the order of magnitude compares. Prints a table; the LAST line is one JSON object.
+only the order of magnitude compares. ``--stops`` runs every primitive a second time with all its zones 0 (every
+waypoint a stop, as before the nineteenth session) and adds that robot time and the ratio. Prints a table; the LAST
+line is one JSON object.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import statistics
 import sys
@@ -31,7 +34,21 @@ PRIMS = ("fling", "fling_to_fold", "pick_and_place", "drag", "fold", "move", "tw
 FOLD_LINES = {"tshirt": 3, "tshirt_unseen": 3, "towel": 2}
 
 
-def run_one(primitive: str, garment: str, seed: int, motion) -> tuple[float, float, bool, str]:
+def without_zones(params):
+    """A copy of a primitive's params with every ``*zone_m`` field 0, nested params too (fling-to-fold's fling)."""
+    if not dataclasses.is_dataclass(params):
+        return params
+    changes = {}
+    for f in dataclasses.fields(params):
+        v = getattr(params, f.name)
+        if f.name.endswith("zone_m"):
+            changes[f.name] = 0.0
+        elif dataclasses.is_dataclass(v):
+            changes[f.name] = without_zones(v)
+    return dataclasses.replace(params, **changes)
+
+
+def run_one(primitive: str, garment: str, seed: int, motion, stops: bool = False) -> tuple[float, float, bool, str]:
     from skills import SkillContext, make_skill
     from skills.__main__ import oracle_actions, setup_scene
     from skills.home import Home, HomeAction
@@ -52,7 +69,10 @@ def run_one(primitive: str, garment: str, seed: int, motion) -> tuple[float, flo
     for i in range(n):
         actions = oracle_actions(world, primitive, rng, i)
         w0 = time.perf_counter()
-        res = make_skill(primitive).run_first(actions, ctx)
+        skill = make_skill(primitive)
+        if stops:
+            skill = make_skill(primitive, without_zones(skill.params))
+        res = skill.run_first(actions, ctx)
         wall_s += time.perf_counter() - w0
         robot_s += res.robot_time_s
         ok, reason = ok and res.ok, reason or res.reason.value
@@ -68,12 +88,14 @@ def main() -> int:
     ap.add_argument("--garment", default="tshirt")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0])
     ap.add_argument("--only", nargs="*", default=None, help="subset of primitives")
+    ap.add_argument("--stops", action="store_true", help="also run each primitive with every zone 0 (all stops)")
     args = ap.parse_args()
     from skills.planning import make_motion_backend
 
     motion = make_motion_backend()
     out = {}
-    print(f"{'primitive':<16} {'robot s (median)':>16} {'wall s (median)':>16} {'ok':>5}  paper s")
+    print(f"{'primitive':<16} {'robot s (median)':>16} {'wall s (median)':>16} {'ok':>5}  "
+          + (f"{'all stops s':>11} {'ratio':>6}  " if args.stops else "") + "paper s")
     for prim in args.only or PRIMS:
         rs, ws, oks, why = [], [], 0, set()
         for seed in args.seeds:
@@ -86,8 +108,13 @@ def main() -> int:
         out[f"robot_s_{prim}"] = round(statistics.median(rs), 2)
         out[f"wall_s_{prim}"] = round(statistics.median(ws), 2)
         out[f"ok_{prim}"] = f"{oks}/{len(args.seeds)}"
+        extra = ""
+        if args.stops:
+            stop_s = statistics.median(run_one(prim, args.garment, seed, motion, stops=True)[0] for seed in args.seeds)
+            out[f"robot_s_{prim}_stops"] = round(stop_s, 2)
+            extra = f"{stop_s:11.2f} {statistics.median(rs) / stop_s if stop_s else float('nan'):6.3f}  "
         print(f"{prim:<16} {statistics.median(rs):16.2f} {statistics.median(ws):16.2f} {oks:>2}/{len(args.seeds)}  "
-              f"{PAPER_S.get(prim, '-')}{'  (' + ','.join(sorted(why)) + ')' if why else ''}")
+              f"{extra}{PAPER_S.get(prim, '-')}{'  (' + ','.join(sorted(why)) + ')' if why else ''}")
     print(json.dumps(out))
     return 0
 

@@ -34,6 +34,7 @@ class DragParams:
     carry_height_m: float = 0.02  # [2 cm above the pick, 2 cm above the place, the place]
     place_min_z_m: float = 0.05  # reference clamps drag places to z >= 0.05
     speed: Speed = FULL_SPEED  # the reference drags at full speed, not drag_speed
+    zone_m: float = 0.015  # the reference's z15: the drag's waypoints passed without stopping (0: stop at each)
     settle_after_release_s: float = 0.3
     retreat_up_m: float = 0.04
     compensate_push_in: bool = True  # the pick point moves by distance_m (reference: the held point, 18 mm on)
@@ -74,7 +75,8 @@ class Drag(Skill):
             require_in_workspace(f"{arm} place", goals[arm])
         b.plan.notes.update(direction=n, places=places)
         b.grasp(grasps, p.grasp, label="drag: grasp")
-        b.move("drag", p.speed, **{a: carry(grasps[a], goals[a], p.carry_height_m, p.place_min_z_m) for a in picks})
+        b.move("drag", p.speed, zone_m=p.zone_m,
+               **{a: carry(grasps[a], goals[a], p.carry_height_m, p.place_min_z_m) for a in picks})
         for arm in ("left", "right"):
             b.gripper(arm, False, label="release")
         b.wait(p.settle_after_release_s, "cloth settles")

@@ -45,6 +45,10 @@ class FlingParams:
     crossed_margin_m: float = 0.05  # arms count as crossed if left y < right y + this
     lift: tuple[tuple[float, float, float], ...] = ((0.45, 0.35, 0.0), (0.50, 0.50, 0.2))  # (x, z, b)
     lift_speed: Speed = FULL_SPEED
+    # the reference's RAPID zones: the lift's waypoints blended within z20, the fast strokes within z50 (0: stop at
+    # every waypoint, as before 2026-12-25)
+    lift_zone_m: float = 0.02
+    stroke_zone_m: float = 0.05
     settle_before_stretch_s: float = 0.1  # reference sleeps 0.1 s before stretching
     stretch_x_m: float = 0.50
     stretch_z_m: float = 0.50
@@ -115,7 +119,7 @@ class Fling(Skill):
             shifted = [(min(x, cap), z, pb, v) for x, z, pb, v in wps]
             try:
                 for speed, group in _group_by_speed(shifted):
-                    tail.move(f"fling @ {speed.linear_mps:.2f} m/s", speed,
+                    tail.move(f"fling @ {speed.linear_mps:.2f} m/s", speed, zone_m=p.stroke_zone_m,
                               left=[hand_pose(x, y_left, z, pb) for x, z, pb in group],
                               right=[hand_pose(x, y_right, z, pb) for x, z, pb in group])
             except SkillFailure as f:
@@ -179,7 +183,7 @@ def grasp_lift_stretch(b: PlanBuilder, pose_1: PlanarPose, pose_2: PlanarPose, p
     for x, z, pb in p.lift:
         lifts_l.append(hand_pose(x, d / 2, z, pb))
         lifts_r.append(hand_pose(x, -d / 2, z, pb))
-    b.move(f"{label}: lift", p.lift_speed, free_space=True, left=lifts_l, right=lifts_r)
+    b.move(f"{label}: lift", p.lift_speed, free_space=True, zone_m=p.lift_zone_m, left=lifts_l, right=lifts_r)
     b.check_hold("left", "right", label="after lift")
     b.wait(p.settle_before_stretch_s, "before stretch")
     y = min(d / 2 + p.stretch_extra_m, p.stretch_max_half_width_m)

@@ -81,7 +81,7 @@ class FlingToFold(Skill):
             own, oth = raise_[arm], raise_[other[arm]]
             wps[arm] = [hand_pose(x + {"": 0.0, "own": own, "other": oth}[xo], ys[arm], z + (own if zo else 0.0), pb)
                         for x, xo, z, zo, pb in p.lay_down]
-        b.move("fling-to-fold: lay down", FLING_SPEED, **wps)
+        b.move("fling-to-fold: lay down", FLING_SPEED, zone_m=p.fling.stroke_zone_m, **wps)
         release(b, p.settle_after_release_s, 0.0)
         x, z, pb = p.retreat
         b.move("retreat", FLING_SPEED, free_space=True, left=hand_pose(x, ys["left"], z, pb), right=hand_pose(x, ys["right"], z, pb))

@@ -49,6 +49,11 @@ class FoldParams:
     # seeds, before the turn existed) had shown no gain, so the reference's value stayed until then.
     approach_height_step_m: float = 0.015
     carry_speed: Speed = FULL_SPEED
+    # The carry's waypoints (its arc) blended within this radius (the reference carried on z20, without an arc). 0,
+    # a stop at each of them, measured better from flat (nineteenth session): towel 10/12 against 7/12 at z20 (worst
+    # keypoint median 3.1 against 4.9 cm), t-shirt 1/12 against 0/12 (8.2 against 11.7 cm); on the towel's 23 saved
+    # hand-overs 12/23 against 14/23 (docs/evaluation.md)
+    carry_zone_m: float = 0.0
     # Lift the folded part along a half-sine arc whose apex rises this fraction of the carry distance above the
     # straight carry (3 interior waypoints). The reference carried flat at h (ratio 0); in simulation a flat carry
     # drags the whole towel ~9 cm across the mattress; 0.5 folds it in place (measured, see docs/skills.md). With the
@@ -223,7 +228,7 @@ class Fold(Skill):
                 for T in mid:
                     T[2, 3] = max(min(T[2, 3], c0 + slope * (T[0, 3] - x0)), over[2, 3])
             carry[arm] = [start, *mid, over, down(goal.x, goal.y, goal.z + h / 2, yaw_end)]
-        b.move("fold: carry over the line", p.carry_speed, **carry)
+        b.move("fold: carry over the line", p.carry_speed, zone_m=p.carry_zone_m, **carry)
         for arm in by_arm:
             b.gripper(arm, False, label="release")
         b.wait(p.settle_after_release_s, "cloth settles")

@@ -60,6 +60,7 @@ class MoveParams:
     carry_height_m: float = 0.02
     place_min_z_m: float = 0.047  # reference clamps move places to z >= 0.047
     speed: Speed = FULL_SPEED
+    zone_m: float = 0.015  # the reference's z15 for its drags: waypoints passed without stopping (0: stop at each)
     settle_after_release_s: float = 0.3
     retreat_up_m: float = 0.04
     compensate_push_in: bool = True  # the pick points move by exactly shift_xy (reference: 18 mm more)
@@ -97,7 +98,7 @@ class Move(Skill):
             paths = {a: carry(grasps[a], goals[a], p.carry_height_m, p.place_min_z_m) for a in picks}
         else:
             paths = {a: self._turn_path(action, grasps[a], goals[a]) for a in picks}
-        b.move("move: drag to target", p.speed, **paths)
+        b.move("move: drag to target", p.speed, zone_m=p.zone_m, **paths)
         for arm in picks:
             b.gripper(arm, False, label="release")
         b.wait(p.settle_after_release_s, "cloth settles")

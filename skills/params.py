@@ -56,5 +56,8 @@ def with_overrides(params: Any, overrides: Mapping, where: str) -> Any:
             raise BadParamsError(path, f"takes {expected} (default {default!r}), got {value!r}")
         if default is None and value is not None and not got:
             raise BadParamsError(path, f"takes a number, a list, a string or true/false, got {value!r}")
+        if key.endswith("zone_m") and not (isinstance(value, (int, float)) and 0 <= value < float("inf")):
+            raise BadParamsError(path, f"a blend radius takes a distance >= 0 in metres (0: stop at every waypoint), "
+                                       f"got {value!r}")
         kw[key] = tuple(value) if isinstance(value, list) else value
     return dataclasses.replace(params, **kw)

@@ -37,6 +37,7 @@ class PickAndPlaceParams:
     grasp: GraspParams = HOLD_PICK_GRASP  # push-in tilt 0.12 rad (total 0.22), settle 0.4 s after closing
     carry_height_m: float = 0.02  # lift to this above the pick, carry to this above the place
     carry_speed: Speed = MOVE_CLOTHES_SPEED  # 0.22 m/s
+    carry_zone_m: float = 0.02  # the carry's arc blended within z20 (0: stop at each of its waypoints)
     arc_apex_ratio: float = 0.5  # half-sine arc over the garment (reference: flat at 2 cm; see FoldParams)
     hold_press_m: float = 0.003  # the hold fingertips go this far below the cloth surface
     hold_roll_rad: float = 0.5  # roll of the hold gripper about tool x (sign by arm), reference 0.5
@@ -88,8 +89,8 @@ class PickAndPlace(Skill):
         b.wait(p.grasp.close_wait_s, "after closing")
         lift = top_down(g.push[0, 3], g.push[1, 3], action.pick.z + p.carry_height_m, yaw_pick)
         apex = p.arc_apex_ratio * float(np.linalg.norm(place_T[:2, 3] - lift[:2, 3]))
-        b.move("carry", p.carry_speed, **{pick_arm: [lift, *(arc(lift, place_T, apex) if apex > 0.005 else []),
-                                                    place_T]})
+        path = [lift, *(arc(lift, place_T, apex) if apex > 0.005 else []), place_T]
+        b.move("carry", p.carry_speed, zone_m=p.carry_zone_m, **{pick_arm: path})
         b.gripper(pick_arm, False, label="place")
         if hold is not None:
             b.gripper(hold_arm, False, label="release hold")

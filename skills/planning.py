@@ -91,15 +91,16 @@ class PlanBuilder:
         return self.motion.fk(self.q)
 
     def move(self, label: str, speed: Speed, stop_on_tension_n: float | None = None, free_space: bool = False,
-             **waypoints: list[np.ndarray] | np.ndarray) -> TrajectoryStep | None:
+             zone_m: float = 0.0, **waypoints: list[np.ndarray] | np.ndarray) -> TrajectoryStep | None:
         """A synchronised Cartesian move; keyword per arm (``left=[T1, T2]``), a single 4x4 is one waypoint.
+        ``zone_m``: the inner waypoints are passed on corners rounded within this distance, without stopping.
 
         ``free_space``: nothing constrains the path between the poses (approaches, retreats, moves above the
         cloth), so if the straight TCP lines cannot be tracked (IK stuck on a branch, a collision on the way) the
         move falls back to IK at the last waypoints + a joint-space line.
         """
         wps = {arm: tuple([w] if np.ndim(w) == 2 else list(w)) for arm, w in waypoints.items() if w is not None}
-        seg = CartesianSegment(wps, speed, label, stop_on_tension_n)
+        seg = CartesianSegment(wps, speed, label, stop_on_tension_n, zone_m)
         if not free_space:
             return self.add_segment(seg)
         try:
@@ -196,7 +197,8 @@ class NothingToPlan(Exception):
 
 class MotionLayerBackend:
     """:class:`MotionBackend` over ``skills.motion.MotionPlanner``: one CartesianSegment becomes one planned
-    trajectory of straight-line Waypoints (the robot rests at each); an arm with fewer waypoints holds its last."""
+    trajectory of straight-line Waypoints (the robot rests at each, or passes it in the segment's zone); an arm
+    with fewer waypoints holds its last."""
 
     def __init__(self, planner):
         from skills.motion import planner as mp
@@ -216,11 +218,25 @@ class MotionLayerBackend:
     SPEED_RETRY_SCALES = (1.0, 0.9, 0.8)  # a timing that overshoots a speed limit is retried slower
 
     def plan_segment(self, segment: CartesianSegment, q_start: np.ndarray) -> JointTrajectory:
+        """The segment's waypoints as one checked trajectory. A timing that overshoots a speed limit is retried
+        slower; a blended segment that still cannot be planned (its rounded corners cut another way past a
+        collision or the workspace's edge) is planned once more stopping at every waypoint."""
+        try:
+            return self._plan_segment(segment, q_start, segment.zone_m)
+        except Exception as e:
+            # a limit the timed path breaks (it has a kind); IK along the lines is the same with or without zones
+            if segment.zone_m <= 0 or isinstance(e, NothingToPlan) or not getattr(e, "kind", ""):
+                raise
+            log.debug("blended %r refused (%s); planned again with stops", segment.label, e)
+            return self._plan_segment(segment, q_start, 0.0)
+
+    def _plan_segment(self, segment: CartesianSegment, q_start: np.ndarray, zone_m: float) -> JointTrajectory:
         n = max(len(w) for w in segment.waypoints.values())
         for k, scale in enumerate(self.SPEED_RETRY_SCALES):
             speed = self._speed(Speed(segment.speed.linear_mps * scale, segment.speed.angular_radps * scale))
             wps = [self._Waypoint(**{a: (w[i] if i < len(w) else None) for a, w in segment.waypoints.items()},
-                                  speed=speed, label=f"{segment.label} [{i}]") for i in range(n)]
+                                  speed=speed, label=f"{segment.label} [{i}]",
+                                  zone_m=zone_m if i < n - 1 else 0.0) for i in range(n)]
             try:
                 return self.planner.plan_cartesian(wps, q_start, label=segment.label)
             except Exception as e:

@@ -53,13 +53,15 @@ class CartesianSegment:
 
     An arm missing from ``waypoints`` keeps its joints still. Both arms' lists have equal length when both move
     (the reference's SyncMoveOn requirement). ``stop_on_tension_n`` asks the robot to stop once the cloth
-    tension exceeds it (the fling's stretch).
+    tension exceeds it (the fling's stretch). ``zone_m`` > 0 blends the inner waypoints (the reference's RAPID
+    zones, z20 = 0.02 m): the robot passes them on a rounded corner without stopping (``skills.motion.planner``).
     """
 
     waypoints: dict[str, tuple[np.ndarray, ...]]
     speed: Speed
     label: str
     stop_on_tension_n: float | None = None
+    zone_m: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)

@@ -32,3 +32,10 @@ def test_a_none_default_takes_plain_values_only():
     with pytest.raises(BadParamsError, match="near_body_ceiling: takes"):
         with_overrides(FoldParams(), {"near_body_ceiling": {"x": 1}}, "fold")
     assert with_overrides(FlingParams(), {"tension_threshold_n": 1}, "fling").tension_threshold_n == 1  # int for float
+
+
+@pytest.mark.parametrize("value", [-0.01, float("inf"), float("nan")])
+def test_a_blend_radius_must_be_a_distance(value):
+    with pytest.raises(BadParamsError, match=r"fling\.stroke_zone_m: a blend radius takes a distance >= 0"):
+        with_overrides(FlingParams(), {"stroke_zone_m": value}, "fling")
+    assert with_overrides(FoldParams(), {"carry_zone_m": 0.02}, "fold").carry_zone_m == 0.02

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from skills import (SKILLS, Drag, DragAction, Fling, FlingAction, Fold, FoldAction, Home, HomeAction, Move,
+from skills import (SKILLS, Drag, DragAction, Fling, FlingAction, Fold, FoldAction, FoldParams, Home, HomeAction, Move,
                     MoveAction, PickAndPlace, PickAndPlaceAction, PlanarPose, Reason, SkillContext, make_skill)
 from skills.errors import BadActionError, UnknownSkillError
 from skills.fling_to_fold import FlingToFold, FlingToFoldAction
@@ -149,3 +149,33 @@ def test_failed_replan_drops_the_cloth():
     res = Fling().run(FlingAction(P1, P2), c)  # no tension: the stretch runs to its end, then nothing plans
     assert res.reason == Reason.IK_FAILED
     assert res.holding == {"left": False, "right": False}
+
+
+@pytest.mark.parametrize("skill, action, labels, zone", [
+    (Fling(), FlingAction(P1, P2), ("fling: lift",), 0.02),
+    (Fling(), FlingAction(P1, P2), ("fling @ 1.00 m/s", "fling @ 0.10 m/s"), 0.05),
+    (FlingToFold(), FlingToFoldAction(P1, P2), ("fling-to-fold: lay down",), 0.05),
+    (Fold(FoldParams(carry_zone_m=0.02)), FoldAction(P1, P1.moved(dx=-0.15), P2, P2.moved(dx=-0.15), fold_index=1),
+     ("fold: carry",), 0.02),
+    (PickAndPlace(), PickAndPlaceAction(P1, P1.moved(dx=-0.1)), ("carry",), 0.02),
+    (Drag(), DragAction(P1, P2, (0.55, 0.0)), ("drag",), 0.015),
+    (Move(), MoveAction(P1, P2, (-0.1, 0.0)), ("move: drag to target",), 0.015),
+])
+def test_multi_waypoint_moves_are_blended_at_the_reference_zones(skill, action, labels, zone):
+    """The reference's RAPID zones reach the motion layer (z20 lift and carries, z50 fling strokes, z15 drags);
+    the grasps' short moves stay stops."""
+    steps = [s for s in skill.plan(action, ctx()).steps if isinstance(s, TrajectoryStep) and s.segment is not None]
+    blended = {s.label: s.segment.zone_m for s in steps if s.segment.zone_m > 0}
+    for label in labels:
+        assert any(k.startswith(label) and v == zone for k, v in blended.items()), (label, blended)
+    assert not any("grasp" in k or "push in" in k for k in blended), blended
+
+
+def test_zero_zones_stop_at_every_waypoint():
+    from skills.fling import FlingParams
+
+    plan = Fling(FlingParams(lift_zone_m=0.0, stroke_zone_m=0.0)).plan(FlingAction(P1, P2), ctx())
+    assert all(s.segment.zone_m == 0 for s in plan.steps if isinstance(s, TrajectoryStep) and s.segment is not None)
+    # the fold's carry stops at its waypoints by default (measured better from flat than z20)
+    plan = Fold().plan(FoldAction(P1, P1.moved(dx=-0.15), P2, P2.moved(dx=-0.15), fold_index=1), ctx())
+    assert all(s.segment.zone_m == 0 for s in plan.steps if isinstance(s, TrajectoryStep) and s.segment is not None)
