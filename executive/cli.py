@@ -178,6 +178,7 @@ def cmd_run(a) -> int:
         except BadParamsError as e:
             raise ExecutiveError(f"--fold-setting {e.key.removeprefix('override.')}: {e.problem}") from None
     world = open_world(a.backend, a.garment, a.seed, config_path=a.config)
+    judged_by_rule = a.backend == "sim"  # the simulator's ground truth: the bench's fold rule (mock: no physics)
     recorder = RerunRecorder(a.record) if a.record else Recorder()
     try:
         kw = {"checkpoint": a.checkpoint} if a.checkpoint else {}
@@ -213,6 +214,10 @@ def cmd_run(a) -> int:
     for m, v in zip(episodes, verdicts):
         if v:
             print(f"episode {m.episode}: {_verdict_line(v)}")
+    if judged_by_rule:  # the bench's success: the fold rule, not the tree's status
+        judged = [v for v in verdicts if v and "error" not in v]
+        print(f"fold rule: {sum(bool(v['success']) for v in judged)}/{len(episodes)} episodes pass "
+              f"({len(episodes) - len(judged)} not folded or not judged; docs/evaluation.md)")
     if a.json:
         Path(a.json).write_text(json.dumps({"episodes": [{**e.to_dict(), "fold_rule": v}
                                                          for e, v in zip(episodes, verdicts)],

@@ -138,7 +138,7 @@ def format_table(episodes: list[EpisodeMetrics]) -> str:
                     f"{e.duration_s:<11.1f} {e.cycle_time_s:<8.1f} {e.failure[:60]}")
     s = summarise(episodes)
     dur = "-" if s["mean_duration_folded_s"] is None else f"{s['mean_duration_folded_s']:.1f} s"
-    rows.append(f"success {s['success_rate']:.0%}  folds {s['folds']}/{s['episodes']}  mean smoothing actions "
+    rows.append(f"tree success {s['success_rate']:.0%}  folds {s['folds']}/{s['episodes']}  mean smoothing actions "
                 f"{s['mean_smoothing_actions']:.1f}  mean duration (folded) {dur}  cycle time {s['cycle_time_s']:.1f} s  "
                 f"FPH {s['fph']:.1f}  (robot time)")
     return "\n".join(rows)

@@ -173,6 +173,8 @@ def run_episodes(tree_spec: TreeSpec, world, policy, perception, cfg: RunConfig,
             except NotImplementedError:
                 log.info("backend cannot reset the scene; episode %d starts from the current state", i)
         ctx = make_context(world, policy, skills, perception, recorder, seed, i, cfg.garment, tree_spec.name, motion)
-        ctx.metrics.reset_s = world.robot.now() - t0
+        t1 = world.robot.now()
+        # the simulator rebuilds its scene on reset and the new scene's clock starts at 0: then all of it is the reset
+        ctx.metrics.reset_s = t1 - t0 if t1 >= t0 else t1
         out.append(run_episode(tree_spec, ctx, cfg))
     return out

@@ -101,6 +101,7 @@ def test_run_on_the_mock_backend_prints_a_summary_and_records(tmp_path):
     assert "FPH" in r.stdout and "cycle time" in r.stdout and "coverage after each action" in r.stdout
     assert re.search(r"^0\s+5\s+SUCCESS\s+5 ", r.stdout, re.M), r.stdout  # fling (grasp failed), its retry, drag, fling, fling
     assert "episode 1: SUCCESS" in r.stderr
+    assert "tree success 100%" in r.stdout and "fold rule:" not in r.stdout  # the mock world is not judged
     assert rrd.stat().st_size < 50e6
     ents = rrd_entities(rrd)
     for e in ("/bt/tick", "/bt/tree", "/bt/blackboard", "/world/camera/gray", "/world/camera/depth",
@@ -143,5 +144,6 @@ def test_run_judges_the_folded_flat_towel_by_the_fold_rule(tmp_path):
                        timeout=900)
     assert r.returncode == 0, r.stderr[-2000:]
     assert re.search(r"episode 0: fold rule \(sim ground truth\) (PASS|FAIL): IoU 0\.\d\d", r.stdout)
+    assert re.search(r"^fold rule: [01]/1 episodes pass", r.stdout, re.M)
     rule = json.loads(out.read_text())["episodes"][0]["fold_rule"]
     assert rule["iou"] > 0.7 and rule["keypoint_err_max_m"] < 0.08  # measured 0.78 / 5.1 cm (2026-12-15)

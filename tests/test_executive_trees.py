@@ -106,3 +106,24 @@ def test_custom_decorators_survive_the_xml_round_trip(tmp_path):
     root = parse_behaviour_tree_xml(str(f))
     assert isinstance(root, Guard) and (root.abs_key, root.op_text, root.value) == ("/steps", "<", 3)
     assert isinstance(root.children[0], Timeout) and root.children[0].duration_s == 7.0
+
+
+def test_reset_time_counts_from_a_rebuilt_scenes_clock():
+    """The simulator rebuilds its scene on reset and its clock starts again: the reset's robot time is the new
+    clock's, never negative, so the cycle time of a later episode in the same world is not cut short."""
+    from executive_fakes import FakeWorld
+
+    class RebuildingWorld(FakeWorld):
+        def reset_scene(self, seed: int) -> None:
+            self.resets.append(seed)
+            self.robot.t = 0.0  # a new scene, a new clock
+            self.robot.wait(2.5)  # drop and settle
+
+    world = RebuildingWorld()
+    world.robot.wait(40.0)  # an earlier episode ran in this world
+    cfg = RunConfig(episodes=2, seed=0, garment="tshirt", max_ticks=500)
+    eps = run_episodes(load_tree("trees/smooth.yaml", {"horizon": 1}), world, FakePolicy(["fling"] * 4),
+                       FakePerception(), cfg, skills=fake_skills())
+    assert world.resets == [0, 1]
+    assert [e.reset_s for e in eps] == [2.5, 2.5]
+    assert all(e.cycle_time_s >= e.duration_s > 0 for e in eps)
