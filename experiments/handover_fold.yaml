@@ -52,3 +52,17 @@ cells:
     garment: towel
     policy: heuristic
     params: {side_move_before_fold: true}
+  - name: handover-fold-stops
+    method: the same, the fold's carry stopping at each of its waypoints (carry_zone_m 0; moves blended at z15)
+    approach: Instruction
+    tree: trees/instruction_fold.yaml
+    garment: towel
+    policy: heuristic
+    skill_params: {fold: {carry_zone_m: 0.0}}
+  - name: handover-all-stops
+    method: the same, every waypoint a stop (fold and move zones 0, as before the nineteenth session)
+    approach: Instruction
+    tree: trees/instruction_fold.yaml
+    garment: towel
+    policy: heuristic
+    skill_params: {fold: {carry_zone_m: 0.0}, move: {zone_m: 0.0}}
