@@ -167,7 +167,7 @@ def cmd_run(a) -> int:
     if fold_settings and "instruction" not in spec.params:
         raise ExecutiveError(f"--fold-setting: {spec.name} folds no instruction (it has no 'instruction' param)")
     if "instruction" in spec.params:  # the fold instruction and its settings, before a world opens
-        from executive.adapters.perception import check_tree_instruction
+        from executive.adapters.instruction_check import check_tree_instruction
         from perception.errors import InstructionError
         from skills.params import BadParamsError
 

@@ -224,6 +224,25 @@ def make_ctx(world=None, policy=None, skills=None, perception=None, recorder=Non
                           seed=seed, garment=garment)
 
 
+def run_tree_file(name: str, ctx, max_ticks: int = 400, params: dict | None = None):
+    """Tick trees/<name>.yaml (with tree ``params``) on ``ctx`` until it stops; returns its root."""
+    from pathlib import Path
+
+    from py_trees.common import Status
+
+    from executive.build import build_tree
+    from executive.loader import load_tree
+
+    root = build_tree(load_tree(Path(__file__).resolve().parent.parent / f"trees/{name}.yaml", params))
+    tree = py_trees.trees.BehaviourTree(root)
+    tree.setup(context=ctx)
+    for _ in range(max_ticks):
+        tree.tick()
+        if root.status != Status.RUNNING:
+            break
+    return root
+
+
 def _env_outcomes() -> dict:
     out = {}
     for item in filter(None, os.environ.get("FAKE_OUTCOMES", "").split(",")):

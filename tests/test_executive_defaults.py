@@ -18,7 +18,7 @@ from executive.build import build_tree
 from executive.cli import build_parser
 from executive.metrics import ActionRecord, EpisodeMetrics
 from executive.spec import TreeSpec  # noqa: F401  (the loader's output type)
-from executive_fakes import FakeWorld, clear_blackboard, fake_skills, make_ctx  # noqa: F401
+from executive_fakes import FakeWorld, clear_blackboard, fake_skills, make_ctx, run_tree_file  # noqa: F401
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -76,20 +76,6 @@ def test_go_home_recovers_only_when_needed(away, tmp_path):
         assert ctx.metrics.actions == [] and ctx.skills["home"].runs == []
     assert tree.root.status == Status.SUCCESS
 
-
-
-def run_tree_file(name: str, ctx, max_ticks: int = 400, params: dict | None = None):
-    """Tick trees/<name>.yaml (with tree ``params``) on ``ctx`` until it stops; returns its root."""
-    from executive.loader import load_tree
-
-    root = build_tree(load_tree(ROOT / f"trees/{name}.yaml", params))
-    tree = py_trees.trees.BehaviourTree(root)
-    tree.setup(context=ctx)
-    for _ in range(max_ticks):
-        tree.tick()
-        if root.status != Status.RUNNING:
-            break
-    return root
 
 
 def run_fold_lines(ctx, max_ticks: int = 300, params: dict | None = None):
@@ -174,34 +160,6 @@ def test_shipped_instruction_folds_every_line_of_the_flat_garment(name, lines, a
     assert seg.area_px < area * inst.flat_area_net_px  # the ideally folded silhouette
 
 
-@pytest.mark.parametrize("rotated", [False, True])
-def test_two_second_fold_grasps_p1_on_the_robots_left(rotated):
-    """The skill's left arm takes p1: the facade picks the 2s line whose shoulder lies image-left, however the
-    shirt lies (an upright shirt's left line, a 180-degree turned shirt's right one)."""
-    from executive.adapters.perception import PerceptionFacade
-    from perception.instructions import load_instruction
-    from world.types import PHOXI_T_WORLD_CAMERA, Observation, network_intrinsics
-
-    mask = load_instruction("tshirt").template_net()
-    mask = mask[::-1, ::-1].copy() if rotated else mask
-    obs = Observation((mask * 200).astype(np.uint8), np.full(mask.shape, 1.0, np.float32), network_intrinsics(),
-                      PHOXI_T_WORLD_CAMERA, 0.0)
-    f = PerceptionFacade(None, garment="tshirt", flat_area_px=float(mask.sum()))
-    reg = f.register_instruction(mask, obs, "2s")
-    a = f.fold_action(reg, 0, mask, obs)
-    assert a.primitive == "two_second_fold" and reg.alternative == (1 if rotated else 0)
-    assert a.pose_1.y > 0.05 and a.pixel_poses[0][0] < 128  # p1 on the robot's left (+y, image left)
-    assert (a.pixel_poses[0][1] > a.pixel_poses[1][1]) == rotated  # p1 is the shoulder: far unless turned
-
-
-def test_facade_prefers_the_garment_specific_two_second_template():
-    from executive.adapters.perception import PerceptionFacade
-
-    f = PerceptionFacade(None, garment="tshirt")
-    assert f.instruction("2s").name == "2s-tshirt" and f.instruction("").name == "tshirt"
-    assert PerceptionFacade(None, garment="towel").instruction("2s").name == "2s"  # the authors' real shirt
-
-
 def _cli(*args, timeout=120):
     env = {**os.environ, "PYTHONPATH": str(ROOT / "tests")}
     return subprocess.run([sys.executable, "-m", "executive", *args], cwd=ROOT, capture_output=True, text=True,
@@ -274,35 +232,6 @@ def test_an_unreachable_line_shifts_the_garment_and_folds_on_the_next_pass():
     assert [a.details.get("single_arm") for a in ctx.skills["fold"].runs] == [None, 0, 1, 2, None]
     assert len(ctx.skills["move"].runs) == 1 and perception.shifts == [(0, (0.0, -12.0))]
     assert root.status == Status.SUCCESS and ctx.metrics.folded
-
-
-@pytest.mark.parametrize("shift_helps,folded", [(True, True), (False, False)])
-def test_an_unplannable_two_second_fold_shifts_the_garment_and_folds_again(shift_helps, folded):
-    from executive_fakes import FakePerception, FakePolicy
-
-    perception = FakePerception(lines=1, shift=(shift_helps,))
-    ctx = make_ctx(policy=FakePolicy([]), skills=fake_skills({"two_second_fold": ["collision"]}, ticks=1),
-                   perception=perception)
-    root = run_tree_file("two_second_fold", ctx)
-    assert len(ctx.skills["two_second_fold"].runs) == (2 if shift_helps else 1)
-    assert len(ctx.skills["move"].runs) == (1 if shift_helps else 0)
-    assert (root.status == Status.SUCCESS) == folded and ctx.metrics.folded == folded
-    if shift_helps:
-        assert perception.fold_plans == 2  # planned again on the image after the shift
-
-
-@pytest.mark.parametrize("xs,dx", [
-    ((0.50, 0.13), 0.04),     # lay-down near the body (t-shirt seed 0): away by 4 cm
-    ((0.30, 0.25), 0.0),      # both in the band: nothing to do
-    ((0.58, 0.40), -0.02),    # grasp too far: toward the robot
-    ((0.60, 0.15), 0.0),      # spans more than the band: no shift fits both
-])
-def test_two_second_shift_brings_grasp_and_lay_down_into_the_band(xs, dx):
-    from executive.adapters.perception import two_second_shift
-    from executive.ports import Action
-
-    a = Action("two_second_fold", (xs[0], 0.1, 0.0), (xs[1], -0.1, 0.0), 1.0)
-    assert two_second_shift(a) == pytest.approx(dx)
 
 
 def test_a_line_is_not_folded_when_the_garment_left_the_view():

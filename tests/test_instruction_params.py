@@ -181,7 +181,7 @@ def _towel_with(tmp_path, extra: str, name="towel-x.yaml"):
 
 
 def test_a_tree_refuses_a_bad_or_switched_off_setting_before_the_run(tmp_path):
-    from executive.adapters.perception import check_tree_instruction
+    from executive.adapters.instruction_check import check_tree_instruction
     from executive.errors import ExecutiveError
 
     assert check_tree_instruction("towel", {"instruction": ""}).endswith("towel.yaml")

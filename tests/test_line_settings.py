@@ -73,7 +73,7 @@ def test_only_line_mappings_of_our_yaml_take_settings(tmp_path):
 
 def test_the_tshirts_half_fold_holds_its_edge_and_its_side_folds_do_not():
     from perception.types import FoldLine
-    from skills.instruction_fold import fold_plan_params
+    from skills.fold_actions import fold_plan_params
     from test_skills_turn import rectangle_obs
 
     p = instruction_params(load_instruction("tshirt"))

@@ -29,7 +29,8 @@ def test_a_line_across_the_robot_is_a_long_fold_and_plans_in_the_long_band():
     from perception.camera import pixel_to_table
     from perception.types import FoldLine
     from skills.fold_reach import is_long_fold, line_x_at
-    from skills.instruction_fold import InstructionFoldParams, fold_plan_params
+    from skills.fold_actions import fold_plan_params
+    from skills.instruction_fold import InstructionFoldParams
     from skills.pixels import FOLD_REACH_BOX_M, LONG_FOLD_REACH_BOX_M
 
     obs = _blank_obs()
@@ -88,7 +89,8 @@ def test_a_long_fold_moves_the_garment_to_the_band_middle_or_only_when_it_does_n
 
 def test_a_long_fold_that_fits_the_side_folds_band_plans_there_as_before():
     from perception.camera import pixel_to_table
-    from skills.instruction_fold import InstructionFoldParams, fold_plan_params
+    from skills.fold_actions import fold_plan_params
+    from skills.instruction_fold import InstructionFoldParams
     from skills.pixels import FOLD_REACH_BOX_M, LONG_FOLD_REACH_BOX_M
 
     obs = _blank_obs()
@@ -108,7 +110,8 @@ def test_a_long_fold_that_fits_the_side_folds_band_plans_there_as_before():
 
 def test_the_long_bands_x_extent_is_a_param_for_the_quad_and_the_move():
     from perception.camera import pixel_to_table
-    from skills.instruction_fold import InstructionFoldParams, fold_plan_params
+    from skills.fold_actions import fold_plan_params
+    from skills.instruction_fold import InstructionFoldParams
     from skills.pixels import LONG_FOLD_REACH_BOX_M
 
     obs = _blank_obs()

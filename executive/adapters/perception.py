@@ -201,7 +201,8 @@ class PerceptionFacade:
         ``InstructionFoldParams.side_fold_cross_y_m``): the y-only move that brings them toward the middle; its
         details carry the planned image shift the lines follow. ValueError saying why none is needed."""
         from perception.camera import world_to_pixel
-        from skills.instruction_fold import InstructionFolder, side_fold_shift_m
+        from skills.fold_actions import side_fold_shift_m
+        from skills.instruction_fold import InstructionFolder
         from skills.pixels import xy_from_pixel
 
         fold = self.fold_action(registration, index, mask, obs)
@@ -343,7 +344,8 @@ class PerceptionFacade:
             p2 = pose_from_pixel(*g.regrasp_left, None, obs, theta=g.angle)
             return Action("two_second_fold", p1, p2, 1.0, pixel_poses=(g.pick_left, g.regrasp_left))
         from skills.fold import FoldAction
-        from skills.instruction_fold import InstructionFolder, fold_plan_params, fold_skill_params
+        from skills.fold_actions import fold_plan_params
+        from skills.instruction_fold import InstructionFolder, fold_skill_params
 
         settings = self.fold_settings(registration, index=index)
         plan = plan_fold(seg, line, fold_plan_params(obs, line, settings, seg=seg))
@@ -388,27 +390,3 @@ class PerceptionFacade:
                               details={"place_1": one.place_1, "fold_index": index, "single_arm": True,
                                        **(own or {})}))
         return tuple(out)
-
-
-# A tree switches these rules with its own params; an instruction asking for one the tree has off is refused before
-# the run rather than silently ignored (InstructionFoldParams field -> tree param).
-TREE_SWITCHED = {"side_move_before_fold": "side_move_before_fold", "centre_y_m": "centre_before_fold"}
-
-
-def check_tree_instruction(garment: str, tree_params: dict, fold_overrides: dict | None = None) -> str:
-    """Before a run of a tree with an ``instruction`` param on ``garment``: the instruction it will fold (looked up
-    as the facade does) loads, its ``params`` (then ``fold_overrides``) are valid fold settings, and they ask for no
-    rule the tree switches off (``TREE_SWITCHED``). Returns the instruction's source; raises InstructionError /
-    BadParamsError / ExecutiveError saying which file, key or param."""
-    from executive.errors import ExecutiveError
-    from skills.instruction_fold import instruction_params
-
-    inst = PerceptionFacade(None, garment=garment).instruction(str(tree_params.get("instruction", "") or ""))
-    settings = instruction_params(inst, fold_overrides or None)
-    for field_, switch in TREE_SWITCHED.items():
-        asked = getattr(settings, field_)
-        if switch in tree_params and asked not in (None, False) and not tree_params[switch]:
-            where = "fold_settings" if field_ in (fold_overrides or {}) else f"{inst.source}: params"
-            raise ExecutiveError(f"{where}.{field_}: {asked!r} asks for a rule this tree switches with its param "
-                                 f"{switch} (false here); set that param true or drop the setting")
-    return inst.source

@@ -102,13 +102,13 @@ def _empty() -> LDict:
 def check_instruction(tree_params: dict, garment: str, instruction: str, error, fold_settings=None) -> None:
     """A tree with an ``instruction`` param: the instruction its episodes on ``garment`` fold (the cell's, else the
     tree's param, else the garment's own) loads and its fold settings (then the cell's ``fold_settings``) are valid
-    and not switched off by the tree (``executive.adapters.perception.check_tree_instruction``); ``error(why)``
+    and not switched off by the tree (``executive.adapters.instruction_check.check_tree_instruction``); ``error(why)``
     builds the exception to raise."""
     if "instruction" not in tree_params:
         if fold_settings:
             raise error("fold_settings: this tree folds no instruction (it has no 'instruction' param)")
         return
-    from executive.adapters.perception import check_tree_instruction
+    from executive.adapters.instruction_check import check_tree_instruction
     from perception.errors import InstructionError
 
     try:

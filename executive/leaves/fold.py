@@ -154,7 +154,7 @@ class PlanTurnForFolding(_NeedsPerception):
 @leaf
 class PlanSideMoveForFold(_NeedsPerception):
     """Before a side fold (both picks of the line on one side of the body, the towel's gate folds): plan the y-only
-    move that brings the garment toward the middle (skills.instruction_fold.side_fold_shift_m); FAILURE saying why
+    move that brings the garment toward the middle (skills.fold_actions.side_fold_shift_m); FAILURE saying why
     when none is needed. The action's details carry the image shift the fold lines must follow."""
 
     INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask"),
