@@ -77,6 +77,7 @@ def speed(v):
 def fling_params(pairs: list[str]):
     """``FlingParams()`` with NAME=VALUE fields replaced; one line naming the flag and key on a bad value."""
     from skills.fling import FlingParams
+    from skills.params import check_zone  # its BadParamsError is a ValueError
 
     default = FlingParams()
     names = {f.name: getattr(default, f.name) for f in dataclasses.fields(FlingParams)}
@@ -91,6 +92,8 @@ def fling_params(pairs: list[str]):
             raise SystemExit(f"error: --fling-param {p!r}: not YAML ({e.problem})") from None
         try:
             kw[k] = _convert(k, v, names[k])
+            if k.endswith("zone_m"):
+                check_zone(k, kw[k])
         except (TypeError, ValueError) as e:
             raise SystemExit(f"error: --fling-param {p!r}: {e}") from None
     return dataclasses.replace(default, **kw)

@@ -35,6 +35,13 @@ def _kind(v: Any) -> str:
     return ""
 
 
+def check_zone(path: str, value: Any) -> None:
+    """A ``*zone_m`` field's value: a blend radius in metres, >= 0 and finite (BadParamsError naming ``path``)."""
+    if isinstance(value, bool) or not (isinstance(value, (int, float)) and 0 <= value < float("inf")):
+        raise BadParamsError(path, f"a blend radius takes a distance >= 0 in metres (0: stop at every waypoint), "
+                                   f"got {value!r}")
+
+
 def with_overrides(params: Any, overrides: Mapping, where: str) -> Any:
     """``params`` (a dataclass instance) with the fields in ``overrides`` replaced; ``where`` names it in errors."""
     if not dataclasses.is_dataclass(params):
@@ -56,8 +63,7 @@ def with_overrides(params: Any, overrides: Mapping, where: str) -> Any:
             raise BadParamsError(path, f"takes {expected} (default {default!r}), got {value!r}")
         if default is None and value is not None and not got:
             raise BadParamsError(path, f"takes a number, a list, a string or true/false, got {value!r}")
-        if key.endswith("zone_m") and not (isinstance(value, (int, float)) and 0 <= value < float("inf")):
-            raise BadParamsError(path, f"a blend radius takes a distance >= 0 in metres (0: stop at every waypoint), "
-                                       f"got {value!r}")
+        if key.endswith("zone_m"):
+            check_zone(path, value)
         kw[key] = tuple(value) if isinstance(value, list) else value
     return dataclasses.replace(params, **kw)

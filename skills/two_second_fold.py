@@ -58,6 +58,12 @@ class TwoSecondFoldParams:
     put_down: tuple[tuple[float, float], ...] = ((0.31, 0.25), (0.47, 0.06))
     retreat_up_m: float = 0.06
     settle_after_release_s: float = 0.5
+    # the reference's RAPID zones (0: stop at every waypoint): the way to the hang z10, the shake z1, the put-down
+    # sweep z20. The lay of p1 on p2 (the reference's z20) is two moves here (over the middle, then down), which
+    # stop between them; grasps and the retreat stay stops
+    hang_zone_m: float = 0.01
+    shake_zone_m: float = 0.001
+    put_down_zone_m: float = 0.02
 
 
 def _inside_x(T: np.ndarray) -> np.ndarray:
@@ -125,10 +131,11 @@ class TwoSecondFold(Skill):
             b.move("2s: to hang (left)", MOVE_CLOTHES_SPEED, free_space=True,
                    left=top_down(xl, yl, zl, np.pi / 2 + 0.4))
         else:
-            b.move("2s: to hang", MOVE_CLOTHES_SPEED, free_space=True,
+            b.move("2s: to hang", MOVE_CLOTHES_SPEED, free_space=True, zone_m=p.hang_zone_m,
                    left=[over, top_down(xl, yl, zl, np.pi / 2 + 0.4)],
                    right=[tool(rolled, z=-0.05), top_down(xr, yr, zl, -np.pi / 2)])
-        b.move("2s: hang", FULL_SPEED, free_space=True, left=hand_pose(xh, yl, zh, 0.0), right=hand_pose(xh, yr, zh, 0.0))
+        b.move("2s: hang", FULL_SPEED, free_space=True, left=hand_pose(xh, yl, zh, 0.0),
+               right=hand_pose(xh, yr, zh, 0.0))
         b.check_hold("left", "right", label="hanging")
         base_l, base_r = hand_pose(xh, yl, zh, 0.0), hand_pose(xh, yr, zh, 0.0)
         shake_l = base_l @ transform(0, 0, 0, 0.15, 0.1, -0.1)
@@ -139,9 +146,10 @@ class TwoSecondFold(Skill):
         for _ in range(p.shake_cycles):
             wl += [shake_l, base_l]
             wr += [base_r, shake_r]
-        b.move("2s: shake", FLING_SPEED, left=wl, right=wr)
+        b.move("2s: shake", FLING_SPEED, zone_m=p.shake_zone_m, left=wl, right=wr)
         (x1, z1), (x2, z2) = p.put_down
-        b.move("2s: put down", FLING_SPEED, left=[hand_pose(x1, yl, z1, 0.0), hand_pose(x2, yl, z2, 0.0)],
+        b.move("2s: put down", FLING_SPEED, zone_m=p.put_down_zone_m,
+               left=[hand_pose(x1, yl, z1, 0.0), hand_pose(x2, yl, z2, 0.0)],
                right=[hand_pose(x1, yr, z1, 0.0), hand_pose(x2, yr, z2, 0.0)])
         for arm in ("left", "right"):
             b.gripper(arm, False, label="release")

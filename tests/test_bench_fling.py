@@ -35,6 +35,8 @@ def test_fling_params_overrides_waypoints_speeds_and_numbers():
     ("fling=[[0.6, 0.5, 1.2]]", "[x, z, pitch, speed]"),
     ("fling=[[0.6, 0.5, 1.2, warp]]", "expected one of fling, drag"),
     ("grasp=1", "cannot be set"),
+    ("stroke_zone_m=-0.01", "a blend radius takes a distance >= 0"),
+    ("lift_zone_m=.inf", "a blend radius takes a distance >= 0"),
 ])
 def test_fling_params_bad_values_end_with_one_line_naming_the_key(arg, words):
     with pytest.raises(SystemExit) as e:
