@@ -58,11 +58,13 @@ class TwoSecondFoldParams:
     put_down: tuple[tuple[float, float], ...] = ((0.31, 0.25), (0.47, 0.06))
     retreat_up_m: float = 0.06
     settle_after_release_s: float = 0.5
-    # the reference's RAPID zones (0: stop at every waypoint): the way to the hang z10, the shake z1, the put-down
-    # sweep z20. The lay of p1 on p2 (the reference's z20) is two moves here (over the middle, then down), which
-    # stop between them; grasps and the retreat stay stops
+    # the reference's RAPID zones (0: stop at every waypoint): the way to the hang z10 (one move only when not
+    # sequential_to_hang), the put-down sweep z20. The lay of p1 on p2 (the reference's z20) is two moves here (over
+    # the middle, then down), which stop between them; grasps and the retreat stay stops. The shake's reversals
+    # (reference z1) stop: a 1 mm corner barely moves through them and its blended timing took 6.33 s against 6.13
+    # (t-shirt seed 0, 2026-12-25); the put-down's sharp turn gains 0.02 s at z20
     hang_zone_m: float = 0.01
-    shake_zone_m: float = 0.001
+    shake_zone_m: float = 0.0
     put_down_zone_m: float = 0.02
 
 

@@ -161,7 +161,6 @@ def test_failed_replan_drops_the_cloth():
     (Drag(), DragAction(P1, P2, (0.55, 0.0)), ("drag",), 0.015),
     (Move(), MoveAction(P1, P2, (-0.1, 0.0)), ("move: drag to target",), 0.015),
     (TwoSecondFold(), TwoSecondFoldAction(P1.moved(dx=-0.1), P2.moved(dx=-0.1)), ("2s: put down",), 0.02),
-    (TwoSecondFold(), TwoSecondFoldAction(P1.moved(dx=-0.1), P2.moved(dx=-0.1)), ("2s: shake",), 0.001),
 ])
 def test_multi_waypoint_moves_are_blended_at_the_reference_zones(skill, action, labels, zone):
     """The reference's RAPID zones reach the motion layer (z20 lift and carries, z50 fling strokes, z15 drags);
