@@ -145,6 +145,8 @@ class PiecewisePath(ta.interpolator.AbstractGeometricPath):
             gb.append(self.bounds[members[-1] + 1])
         self.group_bounds = np.array(gb)
         self.stops = np.array([self.bounds[k + 1] for k in range(K - 1) if not blended[k]])
+        # per blended corner: the gap cut around it, (last knot of segment k, first of k + 1) in s
+        self.corner_gaps = [(float(knots_s[k][-1]), float(knots_s[k + 1][0])) for k in range(K - 1) if blended[k]]
         self._dof = knots_q[0].shape[1]
 
     def __call__(self, ss, order: int = 0):
@@ -174,6 +176,33 @@ class PiecewisePath(ta.interpolator.AbstractGeometricPath):
 
 
 BLEND_GRID_FRACTIONS = tuple(np.arange(1, 8) / 8)  # grid points between the knots of a blended group
+
+# TOPP-RA grid: points per radian of joint-space path (plus one per knot), at most MAX_GRID per segment. TOPP-RA holds
+# the limits at the grid points and interpolates between them, so a coarse grid is conservative in one place and
+# loose in another: at 8/rad (until 2026-12-25) the 60 primitives of benchmarks/planning.py took 3.57 s of robot
+# time (median) with joint accelerations up to 0.99 x the limit (timed at 0.85 x); at 32/rad 3.40 s, up to 0.88 x,
+# converging (3.37 s at 128/rad), for ~1.5 ms more planning.
+GRID_PER_RAD = 32.0
+MAX_GRID = 240
+
+CORNER_MARGIN = 1.5  # a corner's region reaches this many times its gap's length beyond the gap on either side
+
+
+def _corner_grid(path: "PiecewisePath", sp) -> np.ndarray:
+    """Extra TOPP-RA grid points for spline ``sp``: its knots and BLEND_GRID_FRACTIONS between them, in the
+    intervals that meet a blended corner's region (the gap cut around the corner, widened by CORNER_MARGIN of its
+    length each side: the knots put at the zone's marks, where the spline turns); none elsewhere (the spline runs
+    along the straight lines' knots there, timed as a stopping path is)."""
+    lo, hi = sp.s[:-1], sp.s[1:]
+    near = np.zeros(len(lo), bool)
+    for a, b in path.corner_gaps:
+        m = CORNER_MARGIN * (b - a)
+        near |= (hi > a - m) & (lo < b + m)
+    if not near.any():
+        return np.zeros(0)
+    i = np.flatnonzero(near)
+    return np.r_[sp.s[i], sp.s[i + 1], *(sp.s[i] + f * sp.h[i] for f in BLEND_GRID_FRACTIONS)]
+
 
 STOP_X = 1e-8  # sdot^2 at an inner waypoint: sdot <= 1e-4, i.e. joint speeds < 1e-4 rad/s; sampled as exactly 0
 
@@ -227,7 +256,7 @@ def _joint_constraints(vmax: tuple, amax: tuple) -> tuple:
 
 def time_path(fk: BatchFK, knots_s: list[np.ndarray], knots_q: list[np.ndarray], speeds: list[Speed],
               arms: list[tuple[str, ...]], vmax: np.ndarray, amax: np.ndarray, dt_s: float,
-              safety: float, grid_per_rad: float = 8.0, min_grid: int = 5, max_grid: int = 60,
+              safety: float, grid_per_rad: float = GRID_PER_RAD, min_grid: int = 5, max_grid: int = MAX_GRID,
               monotone: bool = False, blended: list[bool] | None = None) -> TimedPath:
     """TOPP-RA over the piecewise path; rest at every waypoint not ``blended`` (see :class:`PiecewisePath`); samples
     every ``dt_s``.
@@ -254,8 +283,7 @@ def _time_path(fk, path, speeds, arms, vmax, amax, dt_s, safety, grid_per_rad, m
         grid.append(np.linspace(a, b, n + 1)[:-1])
     grid = np.r_[np.concatenate(grid), path.bounds[-1]]
     if any(path.blended):  # a rounded corner curves sharply between its knots: grid points on and between them
-        extra = np.unique(np.concatenate([np.r_[sp.s, *(sp.s[:-1] + f * sp.h for f in BLEND_GRID_FRACTIONS)]
-                                          for sp in path.splines]))
+        extra = np.unique(np.concatenate([_corner_grid(path, sp) for sp in path.splines]))
         extra = extra[np.r_[True, np.diff(extra) > 1e-7]]
         i = np.clip(np.searchsorted(grid, extra), 1, len(grid) - 1)
         near = np.minimum(np.abs(extra - grid[i - 1]), np.abs(extra - grid[i])) <= 1e-7  # keep the stops exact
