@@ -264,7 +264,8 @@ class CornerFlingPolicy:
     def __init__(self, params, template: np.ndarray, length_tol: float = 0.12, corner_fling_below: float = 0.92,
                  right_angles: bool = True, corner_inset_px: float = 0.0, unfolds: bool = False,
                  done_gap_px: float | None = None, max_shape_fixes: int = 2, unfold_kinds: tuple[str, ...] | None = None,
-                 pair_edge_deg: float | None = None, short_edges_first: bool = True):
+                 pair_edge_deg: float | None = None, short_edges_first: bool = True,
+                 done_max_raised: float | None = None):
         from models.heuristic import HeuristicSmoothingPolicy
         from models.heuristic_template import UNFOLD_KINDS, TemplateSmoothingPolicy
 
@@ -281,6 +282,10 @@ class CornerFlingPolicy:
         # else a fling by two right-angle corners, else done.
         self.template, self.done_gap_px, self.max_shape_fixes = np.asarray(template, bool), done_gap_px, max_shape_fixes
         self.shape_fixes = 0
+        # done_max_raised: Sufficiently Smoothed also needs at most this fraction of the mask standing more than
+        # perception.segmentation.RAISED_ABOVE_M above the garment's median height (depth): a spread towel whose fold
+        # or ridge stands up is fixed as a shape error is (the same max_shape_fixes, the same candidates)
+        self.done_max_raised = done_max_raised
         self.right_angles = right_angles
         # right-angle corners paired only along an edge (right_angle_pairs' edge_deg; None: any two, the default:
         # on the second fling of 19 crumpled towels, benchmarks/fling.py --flings 2, 20 deg left the median landing
@@ -303,8 +308,10 @@ class CornerFlingPolicy:
         prop = self.base.propose(obs, reach, primitive=primitive)
         cov = float(prop.info.get("coverage", 0.0))
         seg = segment_observation(obs)
-        if prop.primitive == Primitive.DONE and primitive is None and self.done_gap_px is not None and not seg.empty:
-            fix = self._shape_fix(obs, seg, reach, prop)
+        if prop.primitive == Primitive.DONE and primitive is None and not seg.empty:
+            fix = self._shape_fix(obs, seg, reach, prop) if self.done_gap_px is not None else None
+            if fix is None and self.done_max_raised is not None:
+                fix = self._raised_fix(obs, seg, reach, prop)
             if fix is not None:
                 return fix
         if seg.empty or prop.primitive == Primitive.DONE or primitive not in (None, Primitive.FLING):
@@ -322,13 +329,31 @@ class CornerFlingPolicy:
     def _shape_fix(self, obs, seg, reach, done):
         """When the spread garment's outline is off the template's by more than ``done_gap_px``: a proposal that fixes
         it (the template's unfolds, else right-angle corner flings), or None to accept Sufficiently Smoothed."""
-        from models.heuristic_template import TemplateSmoothingPolicy, fit_template, outline_gap_px
-        from models.policy import Proposal
+        from models.heuristic_template import fit_template, outline_gap_px
 
         gap = outline_gap_px(seg.mask, fit_template(seg.mask, self.template))
         done.info["outline_gap_px"] = gap
         if gap <= self.done_gap_px or self.shape_fixes >= self.max_shape_fixes:
             return None
+        return self._fix(obs, seg, reach, done, "shape_fix")
+
+    def _raised_fix(self, obs, seg, reach, done):
+        """When more than ``done_max_raised`` of the spread garment's mask stands up (depth): a proposal that fixes it
+        (as ``_shape_fix``), or None to accept Sufficiently Smoothed."""
+        from perception.segmentation import raised_fraction
+
+        raised = raised_fraction(seg.mask, obs)
+        done.info["raised_fraction"] = raised
+        if raised <= self.done_max_raised or self.shape_fixes >= self.max_shape_fixes:
+            return None
+        return self._fix(obs, seg, reach, done, "raised_fix")
+
+    def _fix(self, obs, seg, reach, done, kind: str):
+        """The template's unfolds, else flings by two right-angle corners (at most ``max_shape_fixes`` an episode,
+        counted together), or None when there is none."""
+        from models.heuristic_template import TemplateSmoothingPolicy
+        from models.policy import Proposal
+
         unfolder = self.base if self.unfolds else TemplateSmoothingPolicy(self.params, self.template,
                                                                           unfold_kinds=self.unfold_kinds)
         unfold = unfolder.propose(obs, reach, primitive=Primitive.PICK_AND_PLACE)
@@ -340,7 +365,7 @@ class CornerFlingPolicy:
         if not cands:
             return None
         self.shape_fixes += 1
-        info = {**done.info, "shape_fix": self.shape_fixes}
+        info = {**done.info, kind: self.shape_fixes}
         return Proposal(cands[0].primitive, None, iter([replace(a, rank=i) for i, a in enumerate(cands)]),
                         len(cands), info)
 

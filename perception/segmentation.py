@@ -94,6 +94,20 @@ def height_above_mattress(depth_m: np.ndarray, K: CameraIntrinsics, T_world_came
     return np.where(np.isfinite(d) & (d > 0), h, np.nan)
 
 
+RAISED_ABOVE_M = 0.008  # a garment pixel this much above the garment's median height stands up (a fold, a ridge)
+
+
+def raised_fraction(mask: np.ndarray, obs: Observation, above_m: float = RAISED_ABOVE_M) -> float:
+    """Fraction of the garment ``mask``'s pixels with valid depth that lie more than ``above_m`` above the mask's
+    median height over the mattress: 0 for a garment lying flat in one layer, the share of a ridge, a crease loop or
+    a flap standing on the rest otherwise (depth only; 0.0 for an empty mask or no valid depth)."""
+    h = height_above_mattress(obs.depth_m, obs.intrinsics, obs.T_world_camera)[np.asarray(mask, bool)]
+    h = h[np.isfinite(h)]
+    if h.size == 0:
+        return 0.0
+    return float(np.count_nonzero(h > np.median(h) + above_m)) / h.size
+
+
 def segmentation_from_mask(mask: np.ndarray, min_area_px: int = 1) -> Segmentation:
     """Largest connected component of ``mask`` with its holes filled, plus contour, centroid and bbox."""
     m = np.ascontiguousarray(mask, dtype=np.uint8)

@@ -64,6 +64,10 @@ def test_per_garment_policy_and_threshold():
     assert _policy("towel", done_gap_px=9).policy.done_gap_px == 9 and towel.policy.done_gap_px is None
     with pytest.raises(ValueError, match="done_gap_px must be a number of pixels > 0"):
         _policy("towel", done_gap_px=0)
+    assert _policy("towel", done_max_raised=0.01).policy.done_max_raised == 0.01
+    assert towel.policy.done_max_raised is None
+    with pytest.raises(ValueError, match=r"done_max_raised must be a fraction in \[0, 1\]"):
+        _policy("towel", done_max_raised=2)
     assert _policy("tshirt", done_coverage=0.9).policy.params.done_coverage == 0.9  # --policy-param wins
     assert not isinstance(_policy("tshirt", use_template=False).policy, TemplateSmoothingPolicy)
 

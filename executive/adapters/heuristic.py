@@ -74,12 +74,13 @@ class HeuristicPolicy(ModelPolicy):
                  corner_flings: bool = True, corner_inset_px: float = 0.0, corner_unfolds: bool = True,
                  done_gap_px: float | None = None, unfold_kinds: list | tuple | None = None,
                  corner_fling_below: float = 0.92, corner_pair_edge_deg: float | None = None,
-                 corner_short_edges_first: bool = True):
+                 corner_short_edges_first: bool = True, done_max_raised: float | None = None):
         super().__init__(None)
         for name, v in (("done_coverage", done_coverage), ("fling_below", fling_below),
-                        ("corner_fling_below", corner_fling_below)):
+                        ("corner_fling_below", corner_fling_below), ("done_max_raised", done_max_raised)):
             if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0):
-                raise ValueError(f"{name} must be a coverage in [0, 1], got {v!r}")
+                what = "fraction" if name == "done_max_raised" else "coverage"
+                raise ValueError(f"{name} must be a {what} in [0, 1], got {v!r}")
         for name, v in (("place_px", place_px), ("inset_px", inset_px), ("corner_inset_px", corner_inset_px)):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0:
                 raise ValueError(f"{name} must be a number of pixels >= 0, got {v!r}")
@@ -109,6 +110,7 @@ class HeuristicPolicy(ModelPolicy):
         self.corner_short_edges_first = corner_short_edges_first  # towel: a short edge's corner pairs flung first
         self.corner_flings, self.corner_inset_px, self.corner_unfolds = corner_flings, corner_inset_px, corner_unfolds
         self.done_gap_px = done_gap_px
+        self.done_max_raised = done_max_raised  # towel: done also needs the mask lying flat by depth (None: off)
         self.garment, self.done_coverage, self.fling_below, self.place_px = garment, done_coverage, fling_below, place_px
         self.inset_px = inset_px
         self.use_reachability, self.use_template, self.recentre = use_reachability, use_template, recentre
@@ -149,7 +151,8 @@ class HeuristicPolicy(ModelPolicy):
                                             corner_fling_below=self.corner_fling_below, unfolds=self.corner_unfolds,
                                             done_gap_px=self.done_gap_px, unfold_kinds=self.unfold_kinds,
                                             pair_edge_deg=self.corner_pair_edge_deg,
-                                            short_edges_first=self.corner_short_edges_first)
+                                            short_edges_first=self.corner_short_edges_first,
+                                            done_max_raised=self.done_max_raised)
             self._cornered = True
         template = template if self.use_template and garment in TEMPLATE_GARMENTS else None
         self._templated = template is not None
