@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from executive.adapters.heuristic import DONE_COVERAGE, DONE_COVERAGE_BY_GARMENT, HeuristicPolicy
+from models.corner_geometry import template_sides_px
 from models.heuristic import HeuristicSmoothingPolicy
-from models.heuristic_corners import CornerFlingPolicy, template_sides_px
+from models.heuristic_corners import CornerFlingPolicy
 from models.heuristic_template import TemplateSmoothingPolicy, _affine
 from perception.instructions import load_instruction
 from perception.segmentation import segment_observation

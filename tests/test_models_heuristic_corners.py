@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from models.action import Primitive
+from models.corner_geometry import corner_pairs, template_sides_px
 from models.heuristic import HeuristicParams
-from models.heuristic_corners import CornerFlingPolicy, corner_pairs, template_sides_px
+from models.heuristic_corners import CornerFlingPolicy
 from perception.instructions import load_instruction
 from perception.synthetic import observation_from_mask
 
@@ -123,7 +124,7 @@ def _heights(obs):
 
 @pytest.mark.parametrize("angle", [0.0, 23.0, -40.0])
 def test_a_flat_rectangle_has_four_right_angle_corners_pointing_inwards(angle):
-    from models.heuristic_corners import right_angle_corners
+    from models.corner_geometry import right_angle_corners
 
     mask, box = _rect((128, 96), 110, 70, angle)
     obs = _obs(mask)
@@ -138,7 +139,7 @@ def test_a_flat_rectangle_has_four_right_angle_corners_pointing_inwards(angle):
 
 
 def test_raised_sharp_or_reflex_vertices_are_not_corners():
-    from models.heuristic_corners import right_angle_corners
+    from models.corner_geometry import right_angle_corners
 
     mask, _ = _rect((128, 96), 110, 70, 10.0)
     assert right_angle_corners(mask, _heights(observation_from_mask(mask, height_m=0.05))) == []  # a heap's top
@@ -156,7 +157,7 @@ def test_raised_sharp_or_reflex_vertices_are_not_corners():
 
 
 def test_corner_pairs_need_room_for_two_grippers():
-    from models.heuristic_corners import Corner, right_angle_pairs
+    from models.corner_geometry import Corner, right_angle_pairs
 
     a, b, c = (Corner((u, 50.0), ang, 0.0, (0.0, 1.0)) for u, ang in ((50.0, 90.0), (70.0, 91.0), (150.0, 95.0)))
     pairs = right_angle_pairs([a, b, c], min_dist_px=30.0)
@@ -165,7 +166,7 @@ def test_corner_pairs_need_room_for_two_grippers():
 
 @pytest.mark.parametrize("angle", [0.0, 23.0, -40.0])
 def test_edge_pairs_leave_out_the_diagonals(angle):
-    from models.heuristic_corners import right_angle_corners, right_angle_pairs
+    from models.corner_geometry import right_angle_corners, right_angle_pairs
 
     mask, box = _rect((128, 96), 150, 90, angle)  # the towel's 5:3
     corners = right_angle_corners(mask, _heights(_obs(mask)))
@@ -179,7 +180,7 @@ def test_edge_pairs_leave_out_the_diagonals(angle):
 
 @pytest.mark.parametrize("angle", [0.0, 23.0, -40.0])
 def test_short_edge_pairs_come_first_then_long_edges_then_diagonals(angle):
-    from models.heuristic_corners import pair_kind, right_angle_corners, right_angle_pairs
+    from models.corner_geometry import pair_kind, right_angle_corners, right_angle_pairs
 
     mask, box = _rect((128, 96), 150, 90, angle)  # the towel's 5:3, short side 90 px
     corners = right_angle_corners(mask, _heights(_obs(mask)))
@@ -207,7 +208,7 @@ def test_the_policy_flings_a_towel_by_its_short_edge_first(template):
 
 
 def test_a_diagonal_corner_pair_is_flung_only_after_the_edges(template):
-    from models.heuristic_corners import right_angle_corners
+    from models.corner_geometry import right_angle_corners
 
     short, long_ = template_sides_px(template)
     mask, box = _rect((128, 100), long_ * 0.9, short * 0.9, 0.0)
@@ -234,7 +235,7 @@ def test_a_diagonal_corner_pair_is_flung_only_after_the_edges(template):
 
 @pytest.mark.parametrize("angle", [0.0, 17.0, -35.0])
 def test_a_corner_is_paired_with_the_far_corner_of_its_short_edge(angle):
-    from models.heuristic_corners import edge_partner, right_angle_corners
+    from models.corner_geometry import edge_partner, right_angle_corners
 
     mask, box = _rect((128, 96), 150, 90, angle)  # short side 90 px
     for corner in right_angle_corners(mask, _heights(_obs(mask))):
@@ -245,7 +246,7 @@ def test_a_corner_is_paired_with_the_far_corner_of_its_short_edge(angle):
 
 
 def test_an_edge_that_runs_into_the_crumple_gives_its_longer_walk():
-    from models.heuristic_corners import Corner, edge_partner
+    from models.corner_geometry import Corner, edge_partner
 
     mask = np.zeros((192, 256), bool)
     mask[50:110, 40:200] = True  # a 160 x 60 px strip: from its corner, 60 px down is short of a 90 px edge
@@ -254,7 +255,7 @@ def test_an_edge_that_runs_into_the_crumple_gives_its_longer_walk():
 
 
 def test_a_diagonal_pair_across_a_crumple_is_not_an_edge():
-    from models.heuristic_corners import Corner, edge_aligned
+    from models.corner_geometry import Corner, edge_aligned
 
     # two corners whose sides run along x and y: a -> b along a's x side and b's -x side is an edge; a -> c (45 deg)
     # is not; a side pointing away from the other corner does not count
