@@ -68,9 +68,12 @@ def test_fold_planned_by_the_motion_layer_runs_on_the_fake_controller(tmp_path):
             sub = JointTrajectory(step.traj.t_s, step.traj.q[:, sl], step.traj.qd[:, sl])
             ok, worst = _matches_within_one_period(recs, arm.session_tm0[i], sub)
             assert ok, f"{name} arm, step {i} ({step.label}): worst {worst:.2e} rad"
-    # the two arms stream in lockstep: their sessions start on the same ticks and their records cover the same
-    # ticks, but for a period one side's thread missed (seen twice while a two-worker bench run loaded both cores)
-    assert arms["left"].session_tm0 == arms["right"].session_tm0
+    # the two arms stream in lockstep: their sessions start on the same tick (or the next: one side's thread late by a
+    # period, seen in the full suite while a two-worker bench run loaded both cores, 2026-12-25) and their records
+    # cover the same ticks, but for a period one side's thread missed (seen twice under the same load)
+    period = arms["left"].period_ms
+    assert all(abs(a - b) <= period for a, b in zip(arms["left"].session_tm0, arms["right"].session_tm0)), \
+        (arms["left"].session_tm0, arms["right"].session_tm0)
     left, right = ({tm for tm, _ in arms[a].records} for a in ("left", "right"))
     assert len(left ^ right) <= max(2, len(left) // 100), sorted(left ^ right)[:10]
     cmds = [c[2]["value"] for c in rws.calls if c[1].endswith("TRobSG/command_input")]
