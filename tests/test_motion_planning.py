@@ -153,6 +153,19 @@ def test_random_primitives_respect_every_limit(mp, seed):
             assert v[arm][a:b + 1].max() <= segs[k].speed.linear_mps * 1.001
 
 
+def test_accelerations_stay_near_the_timing_margin(mp):
+    """TOPP-RA holds the acceleration limit (timed at ACCEL_TIMING_SAFETY x) at its grid points only; on a fine
+    enough grid the samples between them stay within 0.03 of it (at the old 8 points per radian, seed 8's primitive
+    reached 0.897 x; 0.99 x over the planning bench's 60)."""
+    from skills.motion.speeds import ACCEL_TIMING_SAFETY
+
+    worst = []
+    for segs in [primitive()] + [random_primitive(np.random.default_rng(s)) for s in range(1, 9)]:
+        tr = mp.plan_cartesian_detailed(segs, HOME_Q).trajectory
+        worst.append(float((np.abs(np.diff(tr.qd, axis=0)) / mp.dt_s / mp.amax).max()))
+    assert max(worst) <= ACCEL_TIMING_SAFETY + 0.03, worst
+
+
 def test_a_colliding_fast_plan_is_replanned_collision_free(mp):
     """Retreating close to the body folds the left wrist onto its shoulder (link_6 vs link_1) with the fast IK; the
     planner re-plans with PlaCo's collision constraint and the result passes the check."""
