@@ -148,6 +148,8 @@ class MotionPlanner:
             targets = {a: _validate_pose(T, f"segment {k} {a}") for a, T in seg.targets().items()}
             if not targets:
                 raise PlanRefused("segment has no target (give left and/or right)", k)
+            if not np.isfinite(seg.zone_m) or seg.zone_m < 0:  # before any IK is spent on the segment
+                raise PlanRefused(f"segment {k}: zone_m must be a distance >= 0 (m), got {seg.zone_m!r}", k)
             lines = {a: Line(T_cur[a], targets[a]) for a in targets}
             careful = collisions if isinstance(collisions, bool) else k in collisions
             lam, q = track_line(self.ik_solver, lines, q_cur, segment=k, collisions=careful)
@@ -157,8 +159,6 @@ class MotionPlanner:
             if len(q) < 2:  # already there
                 T_cur.update(targets)
                 continue
-            if not np.isfinite(seg.zone_m) or seg.zone_m < 0:
-                raise PlanRefused(f"segment {k}: zone_m must be a distance >= 0 (m), got {seg.zone_m!r}", k)
             kept.append(k)
             lams.append(lam)
             knots_q.append(q)
