@@ -22,7 +22,11 @@ the fold against that instruction's own target on this garment (``executive.benc
 ``--save-states DIR`` folds nothing: it saves each flat pose as a hand-over state (``flat-seed<i>.npz``) for the
 bench's ``--start-states DIR``, so a tree folds from the same poses. Prints a row per pose,
 and as the LAST line one JSON object: pass count, the medians of IoU, worst keypoint and highest node, how many
-poses fail each criterion, robot and wall time (with ``--per-line``, ``line_kp_m_median``: one per line).
+poses fail each criterion, robot and wall time (with ``--per-line``, ``line_kp_m_median``: one per line). Each row also
+gives ``raised``, the share of the start's mask standing more than 8 mm above its median height
+(``perception.segmentation.raised_fraction``), and the JSON splits the passes by it (``passed_by_start``: starts
+at most ``FLAT_START_RAISED`` raised, and the rest): a towel handed over with its held edge bunched folds far worse
+than one handed over flat (twenty-first session: 1/14 against 21/30 on 44 saved hand-overs).
 """
 
 from __future__ import annotations
@@ -41,6 +45,20 @@ import yaml
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 RANGES = {"x": (0.40, 0.48), "y": (-0.05, 0.05), "yaw": (-0.08, 0.08)}
+FLAT_START_RAISED = 0.01  # the heuristic's done_max_raised: at most 1 % of the mask standing up counts as flat
+
+
+def passed_by_start(rows: list[dict], flat_max: float = FLAT_START_RAISED) -> dict:
+    """Judged rows' passes split by how much of the start stood up: {"flat": [passed, n], "raised": [passed, n]}
+    (flat: ``raised_start`` at most ``flat_max``)."""
+    out = {"flat": [0, 0], "raised": [0, 0]}
+    for r in rows:
+        if r.get("error"):
+            continue
+        k = out["flat" if r["raised_start"] <= flat_max else "raised"]
+        k[0] += bool(r["success"])
+        k[1] += 1
+    return out
 
 
 def poses(n: int, seed: int, yaw_offset: float = 0.0, ranges: dict | None = None) -> list[tuple[float, float, float]]:
@@ -140,6 +158,7 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_lin
     from executive.adapters.perception import PerceptionFacade
     from executive.bench.episode import judge
     from executive.bench.fold_success import fold_target, partial_fold_errors
+    from perception.segmentation import raised_fraction, segment_observation
     from skills import SkillContext
     from skills.instruction_fold import fold_instruction
     from world.errors import WorldError
@@ -153,6 +172,8 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_lin
             world.lay_nodes(nodes)
         else:
             world.lay_flat(FlatPose(*pose))
+        obs = world.camera.capture()
+        raised = raised_fraction(segment_observation(obs).mask, obs)
         ctx = SkillContext(robot=world.robot, motion=motion, world=world, garment=garment)
         w0 = time.perf_counter()
         line_kp = []
@@ -167,10 +188,11 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_lin
             rep = fold_instruction(ctx, instruction, params, after_line if per_line else None)
             verdict, _ = judge(world, PerceptionFacade(world, garment=garment), garment, instruction, motion)
         except WorldError as e:  # the cloth blew up (seen with --sim self_collision=true): this pose is not judged
-            return {"pose": pose, "error": f"{type(e).__name__}: {e}", "wall_s": time.perf_counter() - w0}
+            return {"pose": pose, "error": f"{type(e).__name__}: {e}", "wall_s": time.perf_counter() - w0,
+                    "raised_start": raised}
         single = sum(1 for r in rep.lines if r.result is not None and r.result.plan is not None
                      and len(r.result.plan.notes.get("arms", ())) == 1)
-        return {"pose": pose, "lines_ok": sum(r.ok for r in rep.lines), "lines": len(rep.lines),
+        return {"pose": pose, "raised_start": raised, "lines_ok": sum(r.ok for r in rep.lines), "lines": len(rep.lines),
                 "single_arm_lines": single, "moves": sum(len(r.moves) for r in rep.lines),
                 "turned": rep.turn is not None, "robot_s": rep.robot_time_s,
                 "wall_s": time.perf_counter() - w0, **{k: verdict.get(k) for k in ("success", "iou",
@@ -268,7 +290,7 @@ def main() -> int:
         return 0
     motion = make_motion_backend()
     print(f"{'start' if args.states else '    x      y    yaw':<19} {'lines':>6} {'1-arm':>5} {'IoU':>5} {'kp cm':>6} "
-          f"{'high cm':>7} {'robot s':>7} {'wall s':>6}  verdict")
+          f"{'high cm':>7} {'raised':>6} {'robot s':>7} {'wall s':>6}  verdict")
     rows = []
     for label, g, pose, nodes in starts:
         r = run_one(g, pose, settings[g], motion, sim, args.per_line, nodes, args.instruction)
@@ -278,7 +300,7 @@ def main() -> int:
             continue
         print(f"{label:<19} {r['lines_ok']:>3}/{r['lines']:<2} "
               f"{r['single_arm_lines']:5d} {r['iou']:5.2f} {100 * r['keypoint_err_max_m']:6.1f} "
-              f"{100 * r['height_max_m']:7.1f} {r['robot_s']:7.1f} {r['wall_s']:6.1f}  "
+              f"{100 * r['height_max_m']:7.1f} {r['raised_start']:6.3f} {r['robot_s']:7.1f} {r['wall_s']:6.1f}  "
               + ("PASS" if r["success"] else "fail: " + "; ".join(r["reasons"])), flush=True)
         if args.per_line:
             print("      after each line, worst keypoint: " + ", ".join(
@@ -292,6 +314,7 @@ def main() -> int:
                       "iou_median": med("iou"), "keypoint_err_m_median": med("keypoint_err_max_m"),
                       "height_m_median": med("height_max_m"), "fail_iou": fails("IoU"),
                       "fail_keypoint": fails("keypoint"), "fail_height": fails("resting"),
+                      "start_raised_median": med("raised_start"), "passed_by_start": passed_by_start(judged),
                       "robot_s_median": med("robot_s"), "wall_s_median": med("wall_s"),
                       "moves_median": med("moves"),
                       **({"line_kp_m_median": [round(statistics.median(r["line_kp"][i][0] for r in judged

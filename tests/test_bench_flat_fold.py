@@ -78,3 +78,13 @@ def test_a_flat_pose_saved_as_a_state_lays_the_garment_there(tmp_path):
     assert np.ptp(xy[:, 1]) == pytest.approx(0.50, abs=0.03)  # the towel's 0.50 m across the robot at yaw 0
     with np.load(p) as z:
         assert int(z["seed"]) == 3
+
+
+def test_passes_are_split_by_how_much_of_the_start_stood_up():
+    from benchmarks.flat_fold import FLAT_START_RAISED, passed_by_start
+
+    rows = [{"raised_start": 0.0, "success": True}, {"raised_start": FLAT_START_RAISED, "success": False},
+            {"raised_start": 0.05, "success": True}, {"raised_start": 0.03, "success": False},
+            {"raised_start": 0.0, "error": "ClothUnstable: blew up"}]  # not judged: in neither count
+    assert passed_by_start(rows) == {"flat": [1, 2], "raised": [1, 2]}
+    assert passed_by_start(rows, flat_max=0.04) == {"flat": [1, 3], "raised": [1, 1]}
