@@ -22,7 +22,8 @@ the fold against that instruction's own target on this garment (``executive.benc
 ``--save-states DIR`` folds nothing: it saves each flat pose as a hand-over state (``flat-seed<i>.npz``) for the
 bench's ``--start-states DIR``, so a tree folds from the same poses. Prints a row per pose,
 and as the LAST line one JSON object: pass count, the medians of IoU, worst keypoint and highest node, how many
-poses fail each criterion, robot and wall time (with ``--per-line``, ``line_kp_m_median``: one per line). Each row also
+poses fail each criterion, robot and wall time (with ``--per-line``, ``line_kp_m_median`` and
+``line_height_m_median``, the highest node after each line: one per line). Each row also
 gives ``raised``, the share of the start's mask standing more than 8 mm above its median height
 (``perception.segmentation.raised_fraction``), and the JSON splits the passes by it (``passed_by_start``: starts
 at most ``FLAT_START_RAISED`` raised, and the rest): a towel handed over with its held edge bunched folds far worse
@@ -46,6 +47,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 RANGES = {"x": (0.40, 0.48), "y": (-0.05, 0.05), "yaw": (-0.08, 0.08)}
 FLAT_START_RAISED = 0.01  # the heuristic's done_max_raised: at most 1 % of the mask standing up counts as flat
+
+
+def per_line_medians(rows: list[dict], k: int) -> list[float]:
+    """Per line, the median over ``rows`` of item ``k`` of their ``line_kp`` entries (rows that folded fewer lines
+    count for the lines they folded)."""
+    n = max((len(r["line_kp"]) for r in rows), default=0)
+    return [round(statistics.median(r["line_kp"][i][k] for r in rows if len(r["line_kp"]) > i), 3) for i in range(n)]
 
 
 def passed_by_start(rows: list[dict], flat_max: float = FLAT_START_RAISED) -> dict:
@@ -153,8 +161,8 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_lin
             nodes: np.ndarray | None = None, instruction: str | None = None) -> dict:
     """Lay ``garment`` flat at ``pose`` (or, with ``nodes``, its cloth nodes there: a saved state), fold its
     instruction (or ``instruction``), judge it against that instruction's target. With ``per_line``, ``line_kp``
-    lists after each line the worst named keypoint's distance (m) from where the lines so far put it, and its name
-    (``executive.bench.fold_success.partial_fold_errors``)."""
+    lists after each line the worst named keypoint's distance (m) from where the lines so far put it, its name
+    (``executive.bench.fold_success.partial_fold_errors``) and the highest node above the mattress (m)."""
     from executive.adapters.perception import PerceptionFacade
     from executive.bench.episode import judge
     from executive.bench.fold_success import fold_target, partial_fold_errors
@@ -164,6 +172,7 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_lin
     from world.errors import WorldError
     from world.garments import FlatPose
     from world.sim import make_sim_world
+    from world.types import MATTRESS_TOP_Z_M
 
     instruction = instruction or garment
     world = make_sim_world(garment, seed=0, **(sim or {}))
@@ -182,7 +191,8 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_lin
             err = partial_fold_errors(fold_target(garment, instruction), alternative, i + 1,
                                       world.ground_truth.node_positions())
             worst = max(err, key=err.get)
-            line_kp.append((round(err[worst], 4), worst))
+            high = float(world.ground_truth.node_positions()[:, 2].max() - MATTRESS_TOP_Z_M)
+            line_kp.append((round(err[worst], 4), worst, round(high, 4)))
 
         try:
             rep = fold_instruction(ctx, instruction, params, after_line if per_line else None)
@@ -303,8 +313,9 @@ def main() -> int:
               f"{100 * r['height_max_m']:7.1f} {r['raised_start']:6.3f} {r['robot_s']:7.1f} {r['wall_s']:6.1f}  "
               + ("PASS" if r["success"] else "fail: " + "; ".join(r["reasons"])), flush=True)
         if args.per_line:
-            print("      after each line, worst keypoint: " + ", ".join(
-                f"{i + 1}: {100 * e:.1f} cm {name}" for i, (e, name) in enumerate(r["line_kp"])), flush=True)
+            print("      after each line, worst keypoint (highest node): " + ", ".join(
+                f"{i + 1}: {100 * e:.1f} cm {name} ({100 * hi:.1f} cm)"
+                for i, (e, name, hi) in enumerate(r["line_kp"])), flush=True)
     judged = [r for r in rows if not r.get("error")]
     med = (lambda k: round(statistics.median(r[k] for r in judged), 3)) if judged else (lambda k: None)
     fails = lambda word: sum(any(word in s for s in r["reasons"]) for r in judged)  # noqa: E731
@@ -317,10 +328,8 @@ def main() -> int:
                       "start_raised_median": med("raised_start"), "passed_by_start": passed_by_start(judged),
                       "robot_s_median": med("robot_s"), "wall_s_median": med("wall_s"),
                       "moves_median": med("moves"),
-                      **({"line_kp_m_median": [round(statistics.median(r["line_kp"][i][0] for r in judged
-                                                                       if len(r["line_kp"]) > i), 3)
-                                               for i in range(max(len(r["line_kp"]) for r in judged))]}
-                         if args.per_line and judged else {}),
+                      **({"line_kp_m_median": per_line_medians(judged, 0),
+                          "line_height_m_median": per_line_medians(judged, 2)} if args.per_line and judged else {}),
                       "instruction": args.instruction or garment, "yaw_offset": args.yaw_offset,
                       "ranges": dict(RANGES, **ranges),
                       "params": dict(kv.split("=", 1) for kv in args.param + args.fold_param + args.sim)}))

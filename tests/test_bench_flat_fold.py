@@ -88,3 +88,13 @@ def test_passes_are_split_by_how_much_of_the_start_stood_up():
             {"raised_start": 0.0, "error": "ClothUnstable: blew up"}]  # not judged: in neither count
     assert passed_by_start(rows) == {"flat": [1, 2], "raised": [1, 2]}
     assert passed_by_start(rows, flat_max=0.04) == {"flat": [1, 3], "raised": [1, 1]}
+
+
+def test_per_line_medians_count_each_line_over_the_rows_that_folded_it():
+    from benchmarks.flat_fold import per_line_medians
+
+    rows = [{"line_kp": [(0.01, "a", 0.03), (0.05, "b", 0.06)]}, {"line_kp": [(0.03, "a", 0.02)]},
+            {"line_kp": [(0.02, "c", 0.04), (0.07, "a", 0.05)]}]
+    assert per_line_medians(rows, 0) == [0.02, 0.06]
+    assert per_line_medians(rows, 2) == [0.03, 0.055]
+    assert per_line_medians([], 0) == []
