@@ -2,7 +2,7 @@
 
     python benchmarks/flat_fold.py [--garment towel] [--poses 12] [--seed 7] [--yaw-offset RAD] [--range KEY LO HI]
         [--fold-param NAME=VALUE ...] [--param NAME=VALUE ...] [--sim NAME=VALUE ...] [--per-line]
-        [--states FILE ...] [--instruction NAME_OR_FILE] [--save-states DIR]
+        [--states FILE ...] [--instruction NAME_OR_FILE] [--save-states DIR] [--repeat K [--shift-m M]]
 
 The garment is laid flat at ``--poses`` poses drawn from ``--seed`` (x 0.40-0.48 m, y -0.05-0.05 m, yaw -0.08-0.08
 rad: what a smoothing policy hands over at its best; ``--yaw-offset`` turns every pose, e.g. by pi/2 so that the
@@ -27,7 +27,9 @@ poses fail each criterion, robot and wall time (with ``--per-line``, ``line_kp_m
 gives ``raised``, the share of the start's mask standing more than 8 mm above its median height
 (``perception.segmentation.raised_fraction``), and the JSON splits the passes by it (``passed_by_start``: starts
 at most ``FLAT_START_RAISED`` raised, and the rest): a towel handed over with its held edge bunched folds far worse
-than one handed over flat (twenty-first session: 1/14 against 21/30 on 44 saved hand-overs).
+than one handed over flat (twenty-first session: 1/14 against 21/30 on 44 saved hand-overs). ``--repeat K`` folds
+each start K times, the copies moved rigidly by ``--shift-m`` (0.5 mm): the cloth is chaotic, so one verdict per start
+says little about a setting (docs/evaluation.md, twenty-first session); the passes of the copies do.
 """
 
 from __future__ import annotations
@@ -47,6 +49,24 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 RANGES = {"x": (0.40, 0.48), "y": (-0.05, 0.05), "yaw": (-0.08, 0.08)}
 FLAT_START_RAISED = 0.01  # the heuristic's done_max_raised: at most 1 % of the mask standing up counts as flat
+
+
+def repeated(starts: list[tuple], repeat: int, shift_m: float, seed: int = 0) -> list[tuple]:
+    """Each start, then ``repeat - 1`` copies of it moved rigidly by ``shift_m`` in a seeded random direction (a flat
+    pose's x, y; a saved state's nodes): the same start a hair elsewhere. The cloth is chaotic, so a copy's verdict
+    can differ; their pass rate says how likely the start is to pass, which one verdict does not."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for label, g, pose, nodes in starts:
+        out.append((label, g, pose, nodes))
+        for r in range(1, repeat):
+            a = rng.uniform(0.0, 2.0 * np.pi)
+            dx, dy = shift_m * np.cos(a), shift_m * np.sin(a)
+            if nodes is None:
+                out.append((f"{label[:16]} ~{r}", g, (pose[0] + dx, pose[1] + dy, pose[2]), None))
+            else:
+                out.append((f"{label[:16]} ~{r}", g, None, nodes + np.array([dx, dy, 0.0])))
+    return out
 
 
 def per_line_medians(rows: list[dict], k: int) -> list[float]:
@@ -259,6 +279,10 @@ def main() -> int:
     ap.add_argument("--states", nargs="+", type=Path, default=[], metavar="FILE",
                     help="fold from these saved cloth states (python -m executive bench --save-handover DIR: "
                          "DIR/*.npz, an episode's hand-over to the fold) instead of flat poses")
+    ap.add_argument("--repeat", type=int, default=1, metavar="K",
+                    help="fold each start K times, copies 2..K moved rigidly by --shift-m (a pass rate per start)")
+    ap.add_argument("--shift-m", type=float, default=0.0005, metavar="M",
+                    help="how far --repeat moves each copy (m, default 0.5 mm)")
     ap.add_argument("--instruction", default=None, metavar="NAME_OR_FILE",
                     help="fold with this instruction (a name or a .yaml/.json file) instead of the garment's own, "
                          "judged against its own target")
@@ -286,6 +310,12 @@ def main() -> int:
     starts = [(f"{x:5.2f} {y:6.3f} {yaw:6.3f}", args.garment or "towel", (x, y, yaw), None)
               for x, y, yaw in poses(args.poses, args.seed, args.yaw_offset, ranges)] if not args.states else \
         [load_state(f, args.garment) for f in args.states]
+    if args.repeat < 1 or not 0.0 <= args.shift_m <= 0.05:
+        raise SystemExit(f"error: --repeat {args.repeat} --shift-m {args.shift_m}: expected K >= 1 and 0 <= M <= 0.05")
+    if args.repeat > 1:
+        if args.save_states:
+            raise SystemExit("error: --save-states saves each pose once; it does not take --repeat")
+        starts = repeated(starts, args.repeat, args.shift_m, args.seed)
     garment = starts[0][1] if starts else (args.garment or "towel")
     settings = {}  # garment -> the InstructionFoldParams its fold runs with
     for g in dict.fromkeys(st[1] for st in starts):  # every garment the starts hold (--states may mix them)
@@ -321,6 +351,7 @@ def main() -> int:
     fails = lambda word: sum(any(word in s for s in r["reasons"]) for r in judged)  # noqa: E731
     print(json.dumps({"garment": garment, "poses": len(rows), "judged": len(judged),
                       "passed": sum(bool(r["success"]) for r in judged),
+                      "repeat": args.repeat, "shift_m": args.shift_m if args.repeat > 1 else 0.0,
                       "all_lines_folded": sum(r["lines_ok"] == r["lines"] for r in judged),
                       "iou_median": med("iou"), "keypoint_err_m_median": med("keypoint_err_max_m"),
                       "height_m_median": med("height_max_m"), "fail_iou": fails("IoU"),

@@ -98,3 +98,20 @@ def test_per_line_medians_count_each_line_over_the_rows_that_folded_it():
     assert per_line_medians(rows, 0) == [0.02, 0.06]
     assert per_line_medians(rows, 2) == [0.03, 0.055]
     assert per_line_medians([], 0) == []
+
+
+def test_repeated_starts_are_the_start_then_rigid_copies_a_hair_away():
+    from benchmarks.flat_fold import repeated
+
+    nodes = np.arange(12, dtype=float).reshape(4, 3)
+    starts = [("pose", "towel", (0.44, 0.0, 0.05), None), ("state", "towel", None, nodes)]
+    out = repeated(starts, 3, 0.0005, seed=1)
+    assert [s[0] for s in out] == ["pose", "pose ~1", "pose ~2", "state", "state ~1", "state ~2"]
+    assert out[0] == starts[0] and out[3][3] is nodes  # the start itself first, unchanged
+    for copy in out[1:3]:
+        assert np.hypot(copy[2][0] - 0.44, copy[2][1]) == pytest.approx(0.0005) and copy[2][2] == 0.05
+    for copy in out[4:]:
+        d = copy[3] - nodes
+        assert np.allclose(d, d[0]) and d[0, 2] == 0.0 and np.hypot(*d[0, :2]) == pytest.approx(0.0005)
+    assert repeated(starts, 3, 0.0005, seed=1)[1][2] == out[1][2]  # seeded
+    assert repeated(starts, 1, 0.0005) == starts
