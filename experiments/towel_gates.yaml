@@ -2,7 +2,8 @@
 # 30-59, against the shipped instruction (the first cell of experiments/raised_done.yaml, the twentieth session's
 # run at commit a19d578: the smoothing is the same trial for trial, only the fold differs):
 #   python -m executive bench experiments/towel_gates.yaml --workers 2
-# Twenty-first session: 14/30, 20.4 FPH against 16/30, 23.3 (results/sim-2026-12-25-s21-gates003-towel).
+# Twenty-first session: 14/30, 20.4 FPH against 16/30, 23.3 (results/sim-2026-12-25-s21-gates003-towel). These
+# settings ship since (trees/instructions/towel.yaml), so the cell now folds as the default does.
 name: towel_gates
 doc: The towel's gates carried and released at 0.03 m, full episodes on seeds 30-59.
 backend: sim

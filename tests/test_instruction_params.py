@@ -174,6 +174,11 @@ def test_flat_folds_settings_are_the_instructions_under_its_flags():
 
 # ---- checked before a run ----------------------------------------------------------------------------------------
 
+def _towel_line(k: int) -> int:
+    """The file line of line ``k`` (1-based) of what ``_towel_with`` appends to the shipped towel instruction."""
+    return len((Path(__file__).parents[1] / "trees" / "instructions" / "towel.yaml").read_text().splitlines()) + k
+
+
 def _towel_with(tmp_path, extra: str, name="towel-x.yaml"):
     p = tmp_path / name
     p.write_text((Path(__file__).parents[1] / "trees" / "instructions" / "towel.yaml").read_text() + extra)
@@ -212,8 +217,8 @@ def test_run_and_bench_say_so_in_one_line_before_anything_runs(tmp_path):
     exp = tmp_path / "exp.yaml"
     exp.write_text(f"backend: mock\ncells:\n  - tree: trees/instruction_fold.yaml\n    garment: towel\n"
                    f"    policy: heuristic\n    instruction: {bad}\n")
-    with pytest.raises(BenchConfigError,
-                       match=r"exp.yaml:6: instruction: towel: .*towel-x.yaml:19: params.fold.approach_height_step_m"):
+    with pytest.raises(BenchConfigError, match=rf"exp.yaml:6: instruction: towel: .*towel-x.yaml:{_towel_line(2)}: "
+                                               r"params.fold.approach_height_step_m"):
         load_experiment(str(exp))
 
 
@@ -319,5 +324,5 @@ def test_validate_checks_fold_instructions_and_their_settings(tmp_path):
     assert r.returncode == 1 and "Traceback" not in r.stderr
     assert "ok  trees/smooth.yaml" in r.stdout
     assert "ok  trees/instructions/tshirt.yaml  (instruction 'tshirt': 2 alternative(s) of 3 lines" in r.stdout
-    assert r.stderr.strip() == (f"{bad}:19: params.long_fold_band_x_m: takes [lo, hi] with 0.0 <= lo < hi <= 1.0, "
-                                "got [0.6, 0.2]")
+    assert r.stderr.strip() == (f"{bad}:{_towel_line(2)}: params.long_fold_band_x_m: takes [lo, hi] with "
+                                "0.0 <= lo < hi <= 1.0, got [0.6, 0.2]")

@@ -2,7 +2,9 @@
 # released at 0.03 m instead of the defaults' 0.055 / 0.07 m (the half fold keeps 0.04 m). Twenty-first session:
 # on the 30 saved towel hand-overs that lay flat the skills' fold loop passes 25/30 against 21/30
 # (results/flat-fold-handovers-s21); in full episodes on seeds 30-59 (experiments/towel_gates.yaml) the tree's fold
-# passed 14/30 against 16/30. Not shipped.
+# passed 14/30 against 16/30; on 10 flat hand-overs x 3 copies the tree's fold 24/30 against 18/30
+# (experiments/handover_jitter.yaml). Shipped since as trees/instructions/towel.yaml's gate settings; this file keeps
+# the run reproducible.
 name: towel-gates-003
 template:
   garment: towel
