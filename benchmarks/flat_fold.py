@@ -208,11 +208,10 @@ def run_one(garment: str, pose, params, motion, sim: dict | None = None, per_lin
         line_kp = []
 
         def after_line(i, alternative, _rep):
-            err = partial_fold_errors(fold_target(garment, instruction), alternative, i + 1,
-                                      world.ground_truth.node_positions())
+            now = world.ground_truth.node_positions()
+            err = partial_fold_errors(fold_target(garment, instruction), alternative, i + 1, now)
             worst = max(err, key=err.get)
-            high = float(world.ground_truth.node_positions()[:, 2].max() - MATTRESS_TOP_Z_M)
-            line_kp.append((round(err[worst], 4), worst, round(high, 4)))
+            line_kp.append((round(err[worst], 4), worst, round(float(now[:, 2].max() - MATTRESS_TOP_Z_M), 4)))
 
         try:
             rep = fold_instruction(ctx, instruction, params, after_line if per_line else None)
@@ -307,15 +306,14 @@ def main() -> int:
             ranges[key] = (float(lo), float(hi))
         except ValueError:
             raise SystemExit(f"error: --range {key} {lo} {hi}: LO and HI must be numbers") from None
+    if args.repeat < 1 or not 0.0 <= args.shift_m <= 0.05:
+        raise SystemExit(f"error: --repeat {args.repeat} --shift-m {args.shift_m}: expected K >= 1 and 0 <= M <= 0.05")
+    if args.repeat > 1 and args.save_states:
+        raise SystemExit("error: --save-states saves each pose once; it does not take --repeat")
     starts = [(f"{x:5.2f} {y:6.3f} {yaw:6.3f}", args.garment or "towel", (x, y, yaw), None)
               for x, y, yaw in poses(args.poses, args.seed, args.yaw_offset, ranges)] if not args.states else \
         [load_state(f, args.garment) for f in args.states]
-    if args.repeat < 1 or not 0.0 <= args.shift_m <= 0.05:
-        raise SystemExit(f"error: --repeat {args.repeat} --shift-m {args.shift_m}: expected K >= 1 and 0 <= M <= 0.05")
-    if args.repeat > 1:
-        if args.save_states:
-            raise SystemExit("error: --save-states saves each pose once; it does not take --repeat")
-        starts = repeated(starts, args.repeat, args.shift_m, args.seed)
+    starts = repeated(starts, args.repeat, args.shift_m, args.seed)
     garment = starts[0][1] if starts else (args.garment or "towel")
     settings = {}  # garment -> the InstructionFoldParams its fold runs with
     for g in dict.fromkeys(st[1] for st in starts):  # every garment the starts hold (--states may mix them)
