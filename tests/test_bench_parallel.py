@@ -3,11 +3,19 @@
 from __future__ import annotations
 
 import io
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
 
 from executive.bench.episode import Trial
-from executive.bench.parallel import ProgressBar, RayUnavailableError, import_ray, run_trials
+from executive.bench.parallel import (ProgressBar, RayConnectError, RayUnavailableError, import_ray,
+                                      parse_ray_address, probe_ray_address, run_trials)
+
+ROOT = Path(__file__).resolve().parents[1]
 
 KEYS = ("status", "steps", "smoothing_actions", "smoothing_actions_executed", "coverage", "coverage_after_action",
         "duration_s", "sufficiently_smoothed", "folded", "success", "failure")
@@ -69,3 +77,39 @@ def test_ray_missing_is_one_clear_error_with_the_install_hint():
         pass
     with pytest.raises(RayUnavailableError, match=r'pip install "ray\[default\]==2.60.0"'):
         import_ray()
+
+
+def test_ray_addresses_parse_and_bad_ones_name_the_valid_forms():
+    assert parse_ray_address("local") is None and parse_ray_address("auto") is None
+    assert parse_ray_address("head:6379") == ("head", 6379)
+    assert parse_ray_address("ray://10.0.0.5:10001") == ("10.0.0.5", 10001)
+    for bad in ("bogus", "head:", ":6379", "head:port", "head:70000", "ray://head", "http://head:80/x"):
+        with pytest.raises(RayConnectError, match=r"not a Ray address; valid addresses: local .*ray://HOST:PORT"):
+            parse_ray_address(bad)
+
+
+def closed_port() -> int:
+    with socket.socket() as s:  # a port just freed: nothing listens there
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_an_address_where_nothing_listens_fails_in_seconds_with_one_line():
+    port = closed_port()
+    t0 = time.monotonic()
+    with pytest.raises(RayConnectError, match=rf"--ray 127.0.0.1:{port}: nothing answers at 127.0.0.1:{port} .*"
+                                              r"ray start --head"):
+        probe_ray_address(f"127.0.0.1:{port}", timeout_s=2.0)
+    assert time.monotonic() - t0 < 5.0  # ray.init would retry for minutes, then exit the process
+    r = subprocess.run([sys.executable, "-m", "executive", "bench", "experiments/paper.yaml", "--quick",
+                        "--ray", f"127.0.0.1:{port}"], capture_output=True, text=True, cwd=ROOT, timeout=60)
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert r.stderr.strip().splitlines()[-1].startswith(f"error: --ray 127.0.0.1:{port}: nothing answers")
+
+
+@pytest.mark.slow
+def test_ray_results_match_one_worker():
+    """The trials as Ray tasks on a Ray instance this test starts (--ray local): the same records as inline."""
+    pytest.importorskip("ray")
+    ts = trials("mock", horizon=1)
+    same(run_trials(ts, workers=1, progress=False), run_trials(ts, ray_address="local", progress=False))

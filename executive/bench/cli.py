@@ -22,7 +22,8 @@ def add_parser(sub) -> None:
     b.add_argument("--seed", type=int, help="the first trial's seed (overrides the file's seed:)")
     b.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="local worker processes "
                    "(default: the number of cores)")
-    b.add_argument("--ray", metavar="ADDRESS", help="run the trials on this Ray cluster instead (needs ray)")
+    b.add_argument("--ray", metavar="ADDRESS", help="run the trials as Ray tasks (needs ray): 'local' starts Ray on this machine, 'auto' joins the "
+                   "cluster `ray start` runs here, HOST:PORT or ray://HOST:PORT a remote one")
     b.add_argument("--out", help="results folder (default: results/<experiment>-<quick|full>-<UTC date>)")
     b.add_argument("--cells", action="append", default=[], metavar="TEXT",
                    help="only cells whose name contains TEXT (repeatable)")
@@ -163,15 +164,16 @@ def _commit() -> str:
 def cmd_bench(a) -> int:
     from executive.bench.episode import Trial
     from executive.bench.experiment import load_experiment
-    from executive.bench.parallel import import_ray, run_trials
+    from executive.bench.parallel import import_ray, probe_ray_address, run_trials
     from executive.errors import ExecutiveError
 
     if a.episodes is not None and a.episodes < 1:
         raise ExecutiveError("--episodes must be >= 1")
     if a.seed is not None and a.seed < 0:
         raise ExecutiveError("--seed must be >= 0")
-    if a.ray:
-        import_ray()  # fail before any work when ray is missing
+    if a.ray:  # fail before any work when the address is wrong, nothing answers there or ray is missing
+        probe_ray_address(a.ray)
+        import_ray()
     exp = load_experiment(a.experiment, quick=a.quick, episodes=a.episodes, seed=a.seed)
     backend = a.backend or exp.backend
     for flag, value in (("--save-handover", a.save_handover), ("--start-states", a.start_states)):

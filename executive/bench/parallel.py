@@ -8,20 +8,68 @@ import concurrent.futures as cf
 import contextlib
 import multiprocessing
 import os
+import socket
 import sys
 import time
+from pathlib import Path
 from typing import Callable, Iterable
 
 from executive.bench.episode import Trial, close_worlds, init_worker, run_trial
 from executive.errors import ExecutiveError
 
 RAY_HINT = 'pip install "ray[default]==2.60.0"'
+RAY_ADDRESSES = ("local (start a Ray instance on this machine)", "auto (the cluster `ray start` runs here)",
+                 "HOST:PORT (a cluster's head, e.g. head:6379)", "ray://HOST:PORT (Ray Client, e.g. ray://head:10001)")
+REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
 class RayUnavailableError(ExecutiveError):
     def __init__(self, cause: str):
         self.cause = cause
         super().__init__(f"--ray needs the optional dependency ray ({cause}); install it with: {RAY_HINT}")
+
+
+class RayConnectError(ExecutiveError):
+    def __init__(self, address: str, problem: str):
+        self.address, self.problem = address, problem
+        super().__init__(f"--ray {address}: {problem}; valid addresses: {'; '.join(RAY_ADDRESSES)}")
+
+
+def parse_ray_address(address: str) -> tuple[str, int] | None:
+    """(host, port) of a HOST:PORT or ray://HOST:PORT address; None for 'local' and 'auto'."""
+    if address in ("local", "auto"):
+        return None
+    rest = address[len("ray://"):] if address.startswith("ray://") else address
+    host, sep, port = rest.rpartition(":")
+    if not sep or not host or "/" in rest or not port.isdigit() or not 0 < int(port) < 65536:
+        raise RayConnectError(address, "not a Ray address")
+    return host.strip("[]"), int(port)
+
+
+def probe_ray_address(address: str, timeout_s: float = 3.0) -> None:
+    """Fail in seconds, with one line, when nothing listens at the address (ray.init itself retries for minutes
+    and then exits the process)."""
+    hp = parse_ray_address(address)
+    if hp is None:
+        return
+    try:
+        with socket.create_connection(hp, timeout=timeout_s):
+            pass
+    except OSError as e:
+        raise RayConnectError(address, f"nothing answers at {hp[0]}:{hp[1]} ({e.strerror or e}); start a cluster "
+                              "with `ray start --head`, or pass --ray local") from None
+
+
+def connect_ray(address: str):
+    """Check the address, import ray and connect (or start a local instance); every failure one line."""
+    probe_ray_address(address)
+    ray = import_ray()
+    kw = {"include_dashboard": False} if address == "local" else {}
+    try:
+        ray.init(address=address, ignore_reinit_error=True, log_to_driver=False, **kw)
+    except (ConnectionError, ValueError, RuntimeError) as e:
+        raise RayConnectError(address, f"{type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}") from None
+    return ray
 
 
 def import_ray():
@@ -122,15 +170,23 @@ def run_trials(trials: list[Trial], workers: int = 1, ray_address: str | None = 
 
 
 def _run_ray(trials: Iterable[Trial], address: str, take: Callable[[dict], None]) -> None:
-    ray = import_ray()
-    ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    ray = connect_ray(address)
     remote = ray.remote(num_cpus=1)(_ray_trial)
     pending = [remote.remote(t) for t in trials]
-    while pending:
-        ready, pending = ray.wait(pending, num_returns=1)
-        take(ray.get(ready[0]))
+    try:
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            take(ray.get(ready[0]))
+    except KeyboardInterrupt:  # the finished trials are kept by the caller; stop the others on the cluster
+        for ref in pending:
+            ray.cancel(ref, force=True)
+        raise
 
 
 def _ray_trial(trial: Trial) -> dict:
+    """A trial as a Ray task. Its paths (trees, instructions, start states) are relative to the repository root, as
+    on the driver; a worker starts where `ray start` ran, so it moves to this node's checkout first."""
+    if (REPO_ROOT / "trees").is_dir():
+        os.chdir(REPO_ROOT)
     init_worker()
     return run_trial(trial)
