@@ -24,4 +24,5 @@ alternatives:
 # stands lower and the flap's corners land nearer their places. Measured (twenty-first session, docs/evaluation.md)
 # on 10 saved flat towel hand-overs x 3 copies half a millimetre apart: the tree's fold 24/30 against 18/30 at the
 # defaults (experiments/handover_jitter.yaml), the skills' loop 25/30 against 17/30 (benchmarks/flat_fold.py
-# --repeat 3); in 30 full episodes on seeds 30-59 14/30 against 16/30 (experiments/towel_gates.yaml; within noise).
+# --repeat 3); in 30 full episodes on seeds 30-59 14/30 against 16/30 (experiments/towel_gates.yaml; within noise);
+# from the bench's 12 flat poses lying across (not turned) x 3 copies 27/36 against 28/36 (twenty-second session).
