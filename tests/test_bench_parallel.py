@@ -113,3 +113,15 @@ def test_ray_results_match_one_worker():
     pytest.importorskip("ray")
     ts = trials("mock", horizon=1)
     same(run_trials(ts, workers=1, progress=False), run_trials(ts, ray_address="local", progress=False))
+
+
+def test_a_ray_task_started_elsewhere_finds_the_trees(tmp_path, monkeypatch):
+    """A Ray worker starts in the directory `ray start` ran in; the task moves to its node's checkout first, so the
+    trial's relative paths (trees/, experiments/) resolve. Run here without ray: the task function itself."""
+    import executive.bench.parallel as par
+
+    monkeypatch.setattr(par, "init_worker", lambda: None)  # it would send this process's stdout to /dev/null
+    monkeypatch.chdir(tmp_path)
+    r = par._ray_trial(trials("mock", horizon=1)[0])
+    assert r["status"] != "ERROR", r.get("traceback")
+    assert Path.cwd() == par.REPO_ROOT
