@@ -40,14 +40,17 @@ class TwoSecondFoldParams:
     pinch_approach_m: float = 0.06
     pinch_roll_rad: float = 0.85  # right wrist roll about tool x after pinching
     carry_height_m: float = 0.25  # left arm passes this high above the midpoint (reference 0.10) ...
-    carry_side_m: float = 0.12  # ... and this far beside it, away from the pinch (our capsule model is fatter)
+    carry_side_m: float = 0.18  # ... and this far beside it, away from the pinch (our capsule model is fatter; 0.12
+    # met the pinching wrist laying p1 down: results/sim-2026-12-25-s22-2s-alone/probe_2s_plan.py)
     sequential_to_hang: bool = True  # reference: both arms in one synchronised move (collides in our model)
     regrasp_open_offset_m: float = 0.01  # release p1 at p2 + this along tool x, rolled by ...
     regrasp_open_roll_rad: float = 0.2
-    regrasp_close_offset_m: float = 0.04  # ... then close this far along tool x, pitched by ...
+    regrasp_close_offset_m: float = 0.0  # ... then close this far along tool x, pitched by ... (reference 0.04: toward
+    # the robot, where the left arm self-collides for p2 at x <= 0.24 m)
     regrasp_close_pitch_rad: float = 0.1
     regrasp_wait_s: float = 0.25
-    hang_half_width_inset_m: float = 0.035  # hands hang at y = +-(d/2 - inset)
+    hang_half_width_inset_m: float = 0.0  # hands hang at y = +-(d/2 - inset) (reference 0.035: 8-11 cm apart, where
+    # our grippers collide)
     hang_low: tuple[float, float, float] = (0.456, 0.466, 0.10)  # (x left, x right, z) ...
     hang_high: tuple[float, float] = (0.40, 0.43)  # (x, z) of the hang
     shake_cycles: int = 10

@@ -343,3 +343,18 @@ def test_without_masks_for_this_calibration_every_pixel_counts_as_reachable(monk
         assert model_reach() is None
     assert "no reachability masks (FileNotFoundError: no masks for calibration abc)" in caplog.text
     assert model_reach(False) is None
+
+
+def test_two_second_insets_fit_the_band_only_when_needed():
+    from executive.adapters.two_second import (TWO_SECOND_BAND_MARGIN_M, TWO_SECOND_INSET_MAX_M,
+                                               TWO_SECOND_P1_INSET_MAX_M, TWO_SECOND_X_M, two_second_insets)
+
+    width = TWO_SECOND_X_M[1] - TWO_SECOND_X_M[0] - TWO_SECOND_BAND_MARGIN_M
+    assert two_second_insets((0.60, 0.1), (0.60 - width, 0.1)) == (0.0, 0.0)  # fits: the contour's points
+    # the simulated shirt's 0.50 m line along x: p1 moves in first (at most its cap), p2 the rest
+    a, b = two_second_insets((0.69, 0.1), (0.19, 0.1))
+    assert a == pytest.approx(TWO_SECOND_P1_INSET_MAX_M) and a + b == pytest.approx(0.50 - width)
+    # a slanted line: the inset along it is longer than the x it saves
+    a, b = two_second_insets((0.69, 0.1), (0.19, -0.1))
+    assert (a + b) * 0.5 / np.hypot(0.5, 0.2) == pytest.approx(0.50 - width)
+    assert two_second_insets((0.70, 0.1), (0.70 - width - TWO_SECOND_INSET_MAX_M - 0.01, 0.1)) is None  # too long

@@ -54,13 +54,13 @@ def test_an_unplannable_two_second_fold_shifts_the_garment_and_folds_again(shift
 
 
 @pytest.mark.parametrize("xs,dx", [
-    ((0.50, 0.13), 0.04),     # lay-down near the body (t-shirt seed 0): away by 4 cm
+    ((0.50, 0.13), 0.07),     # lay-down near the body (t-shirt seed 0): away by 7 cm, to x 0.20 m
     ((0.30, 0.25), 0.0),      # both in the band: nothing to do
-    ((0.58, 0.40), -0.02),    # grasp too far: toward the robot
-    ((0.60, 0.15), 0.0),      # spans more than the band: no shift fits both
+    ((0.66, 0.40), -0.04),    # grasp too far: toward the robot
+    ((0.64, 0.15), 0.0),      # spans more than the band: no shift fits both
 ])
 def test_two_second_shift_brings_grasp_and_lay_down_into_the_band(xs, dx):
-    from executive.adapters.perception import two_second_shift
+    from executive.adapters.two_second import two_second_shift
     from executive.ports import Action
 
     a = Action("two_second_fold", (xs[0], 0.1, 0.0), (xs[1], -0.1, 0.0), 1.0)

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from executive.adapters.two_second import TWO_SECOND_X_M, two_second_insets, two_second_shift, x_of
 from executive.ports import Action
 
 
@@ -18,27 +19,6 @@ class FacadeRegistration:
     alternative: int
     fold_lines: list = field(default_factory=list)  # perception.types.FoldLine in network pixels
     fold_area_px: dict = field(default_factory=dict)  # line index -> area of its fold part when first planned
-
-
-# The 2-second fold's grasp (p1) and lay-down (p2) must lie in this world-x band (m): nearer the body the left arm
-# laying p1 down self-collides (t-shirt seed 0: p2 at x = 0.13 m; after a 4 cm shift the fold runs), farther it
-# cannot reach at table height (the fold reach box, skills.pixels.FOLD_REACH_BOX_M, ends at 0.57 m).
-TWO_SECOND_X_M = (0.17, 0.56)
-
-
-def _x(pose) -> float:
-    return float(pose.x if hasattr(pose, "x") else pose[0])
-
-
-def two_second_shift(action) -> float:
-    """World-x shift (m, rounded up to 5 mm) that brings the 2-second fold's p1 and p2 into ``TWO_SECOND_X_M``; 0
-    when they are in it, or when no shift fits both."""
-    xs = [_x(q) for q in (action.pose_1, action.pose_2)]
-    lo, hi = TWO_SECOND_X_M
-    need = lo - min(xs) if min(xs) < lo else (hi - max(xs) if max(xs) > hi else 0.0)
-    if need == 0.0 or not (lo <= min(xs) + need and max(xs) + need <= hi):
-        return 0.0
-    return float(np.sign(need) * np.ceil(abs(need) / 0.005 - 1e-9) * 0.005)
 
 
 class PerceptionFacade:
@@ -254,7 +234,7 @@ class PerceptionFacade:
         if getattr(fold_action, "primitive", "fold") == "two_second_fold":
             dx = two_second_shift(fold_action)
             if dx == 0.0:
-                xs = ", ".join(f"{_x(q):.2f}" for q in (fold_action.pose_1, fold_action.pose_2))
+                xs = ", ".join(f"{x_of(q):.2f}" for q in (fold_action.pose_1, fold_action.pose_2))
                 raise ValueError(f"no shift helps the 2-second fold: grasp and lay-down at x = {xs} m, band "
                                  f"{TWO_SECOND_X_M[0]:.2f}-{TWO_SECOND_X_M[1]:.2f} m (already in it, or wider)")
         else:
@@ -340,9 +320,18 @@ class PerceptionFacade:
             g = two_second_grasps(seg, line)
             if not g.ok:
                 raise ValueError(f"no 2-second-fold grasps: {g.reason}")
-            p1 = pose_from_pixel(*g.pick_left, None, obs, theta=g.angle)
-            p2 = pose_from_pixel(*g.regrasp_left, None, obs, theta=g.angle)
-            return Action("two_second_fold", p1, p2, 1.0, pixel_poses=(g.pick_left, g.regrasp_left))
+            px1, px2 = np.asarray(g.pick_left, float), np.asarray(g.regrasp_left, float)
+            p1 = pose_from_pixel(*px1, None, obs, theta=g.angle)
+            p2 = pose_from_pixel(*px2, None, obs, theta=g.angle)
+            insets, details = two_second_insets(p1.xy, p2.xy), {}
+            if insets and any(insets):  # inward along the line, in the image too (the depth read where they land)
+                length = float(np.linalg.norm(p2.xy - p1.xy))
+                px1, px2 = px1 + insets[0] / length * (px2 - px1), px2 + insets[1] / length * (px1 - px2)
+                p1 = pose_from_pixel(*px1, None, obs, theta=g.angle)
+                p2 = pose_from_pixel(*px2, None, obs, theta=g.angle)
+                details["insets_m"] = tuple(round(x, 4) for x in insets)
+            return Action("two_second_fold", p1, p2, 1.0, details=details,
+                          pixel_poses=(tuple(map(float, px1)), tuple(map(float, px2))))
         from skills.fold import FoldAction
         from skills.fold_actions import fold_plan_params
         from skills.instruction_fold import InstructionFolder, fold_skill_params

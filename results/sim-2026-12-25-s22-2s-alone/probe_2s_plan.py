@@ -1,5 +1,7 @@
+"""Plan the 2-second fold skill for each P1X,P2X,Y (a line along x at y) and print ok or the failure."""
 import sys, numpy as np
-sys.path.insert(0, "/work/main")
+import pathlib
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2]))
 from world.sim import make_sim_world
 from skills import SkillContext
 from skills.planning import make_motion_backend
