@@ -112,14 +112,23 @@ class TwoSecondFold(Skill):
         lyaw = float(np.arctan2(gl.approach[1, 0], gl.approach[0, 0]))
         away = mid - pinch[:2, 3]  # pass beside the pinching gripper, not straight above it
         away = away / np.linalg.norm(away) if np.linalg.norm(away) > 1e-6 else np.array([0.0, 1.0])
-        o = mid + p.carry_side_m * away
-        over = top_down(o[0], o[1], z_mid + p.carry_height_m, lyaw)
         regrasp = top_down(action.p2.x, action.p2.y, action.p2.z, lyaw)
         b.move("2s: lift p1 high", MOVE_CLOTHES_SPEED, free_space=True,
                left=top_down(action.p1.x, action.p1.y, z_mid + p.carry_height_m, lyaw))
-        b.move("2s: over the middle", FULL_SPEED, free_space=True, left=over)
-        b.move("2s: lay p1 on p2", MOVE_CLOTHES_SPEED, free_space=True,
-               left=_inside_x(tool(regrasp, x=p.regrasp_open_offset_m, a=p.regrasp_open_roll_rad)))
+
+        def carry_over(side: float):
+            o = mid + side * away
+            over = top_down(o[0], o[1], z_mid + p.carry_height_m, lyaw)
+            b.move("2s: over the middle", FULL_SPEED, free_space=True, left=over)
+            b.move("2s: lay p1 on p2", MOVE_CLOTHES_SPEED, free_space=True,
+                   left=_inside_x(tool(regrasp, x=p.regrasp_open_offset_m, a=p.regrasp_open_roll_rad)))
+            return over
+
+        # beside the middle away from the pinch; when that side lies out of reach (a line across the robot puts it
+        # toward the body), nearer the middle, then on the pinch's side
+        sides = (p.carry_side_m, 0.5 * p.carry_side_m, -p.carry_side_m)
+        k, over, _ = b.first_that_plans([lambda side=side: carry_over(side) for side in sides], "2s carry side")
+        b.plan.notes["carry_side_m"] = sides[k]
         b.gripper("left", False, label="lay p1")
         b.move("2s: regrasp both layers", FULL_SPEED, free_space=True,
                left=_inside_x(tool(regrasp, x=p.regrasp_close_offset_m, b=p.regrasp_close_pitch_rad)))

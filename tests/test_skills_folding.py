@@ -353,3 +353,29 @@ def test_the_swapped_pairing_at_the_normal_comes_before_a_turned_push_in():
     action = FoldAction(near, PlanarPose(0.26, 0.05, 0.5 * np.pi, 0.04), far, PlanarPose(0.52, 0.0, 0.5 * np.pi, 0.04))
     plan = Fold().plan(action, SkillContext(robot=FakeRobot(), motion=LeftNearOnlyTurned()))
     assert plan.notes["arms_swapped"] and plan.notes["grasp_yaw_offset_rad"] == 0.0
+
+
+def test_two_second_fold_tries_other_carry_sides_when_the_first_does_not_plan():
+    """Beside the middle away from the pinch first; where that does not plan, nearer the middle or on the pinch's
+    side (a line along x at y = 0: the first side's carry self-collides, a later one passes, and the plan then fails
+    further on, at the hang). Planning only."""
+    pytest.importorskip("placo")
+    pytest.importorskip("pybullet")
+    from skills import SkillFailure, TwoSecondFold, TwoSecondFoldAction
+    from skills.planning import make_motion_backend
+    from world.sim import make_sim_world
+    from world.types import MATTRESS_TOP_Z_M
+
+    z = MATTRESS_TOP_Z_M + 0.005
+    w = make_sim_world("tshirt", seed=0)
+    try:
+        c = SkillContext(robot=w.robot, motion=make_motion_backend(), world=w, garment="tshirt")
+        def line(p1x: float, p2x: float, y: float) -> TwoSecondFoldAction:
+            return TwoSecondFoldAction(PlanarPose(p1x, y, np.pi, z), PlanarPose(p2x, y, 0.0, z))
+
+        plan = TwoSecondFold().plan(line(0.60, 0.24, 0.11), c)
+        assert plan.notes["carry_side_m"] == TwoSecondFold().params.carry_side_m
+        with pytest.raises(SkillFailure, match="2s: to hang"):
+            TwoSecondFold().plan(line(0.56, 0.20, 0.0), c)
+    finally:
+        w.close()
