@@ -3,7 +3,8 @@
 Perception gives the template's '2s' line as where it enters (p1) and leaves (p2) the garment contour. The left arm
 grasps p1, the right arm pinches the middle of the line and rolls its wrist; the left arm carries p1 over to p2,
 releases and regrasps both layers there; both arms lift the shirt to hang it, shake it (10 short cycles), and lay it
-down in one sweep away from the robot. Every number is the reference's.
+down in one sweep away from the robot. The numbers are the reference's except where a field's comment says why our
+arm model (fatter links than the real YuMi's) needs another (measured with results/sim-2026-12-25-s22-2s-alone).
 """
 
 from __future__ import annotations
