@@ -65,3 +65,19 @@ def test_two_second_shift_brings_grasp_and_lay_down_into_the_band(xs, dx):
 
     a = Action("two_second_fold", (xs[0], 0.1, 0.0), (xs[1], -0.1, 0.0), 1.0)
     assert two_second_shift(a) == pytest.approx(dx)
+
+
+@pytest.mark.parametrize("outcomes,runs,folded", [
+    (["grasp_failed"], 2, True),                                  # one failed grasp: planned again, folded
+    (["grasp_failed", "grasp_failed", "grasp_failed"], 3, False),  # the fold_retries (2) spent: the episode fails
+])
+def test_a_two_second_fold_whose_grasp_fails_is_planned_again_and_retried(outcomes, runs, folded):
+    from executive_fakes import FakePerception, FakePolicy
+
+    perception = FakePerception(lines=1)
+    ctx = make_ctx(policy=FakePolicy([]), skills=fake_skills({"two_second_fold": outcomes}, ticks=1),
+                   perception=perception)
+    root = run_tree_file("two_second_fold", ctx)
+    assert len(ctx.skills["two_second_fold"].runs) == runs and not ctx.skills["move"].runs
+    assert (root.status == Status.SUCCESS) == folded and ctx.metrics.folded == folded
+    assert perception.fold_plans == runs  # each retry on a fresh image

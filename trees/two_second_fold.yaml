@@ -3,6 +3,7 @@ doc: The paper's 2-second fold. Smooth, register the '2s' template, then one fas
 params:
   horizon: {default: 10, doc: "H"}
   instruction: {default: "2s", doc: "the 2-second-fold template"}
+  fold_retries: {default: 2, doc: "retries of the 2-second fold after a grasp failure"}
 root:
   type: Sequence
   name: TwoSecondFold
@@ -49,4 +50,30 @@ root:
                observation: "{observation}", mask: "{mask}", action: "{fold_action}"}
             - {type: RunPrimitive, name: TwoSecondFoldAfterShift, action: "{fold_action}",
                primitive: two_second_fold, result: "{fold_result}"}
+        - type: Sequence
+          name: On2sGraspFailure
+          doc: >
+            a grasp or hold of the fold failed (p1, the pinch, the regrasp, or the shirt slipping while it hangs):
+            look again, register and plan on the fresh image, and fold again
+          memory: true
+          children:
+            - {type: IsOutcome, name: If2sGraspFailed, result: "{fold_result}", outcomes: grasp_failed}
+            - type: Retry
+              name: TwoSecondRetries
+              num_failures: $fold_retries
+              child:
+                type: Sequence
+                name: Retry2sFromFreshImage
+                memory: true
+                children:
+                  - {type: GoHome, name: HomeBeforeRetry2s}
+                  - {type: CaptureObservation, name: CaptureRetry2s, observation: "{observation}"}
+                  - {type: SegmentGarment, name: SegmentRetry2s, observation: "{observation}", mask: "{mask}",
+                     coverage: "{coverage}"}
+                  - {type: RegisterInstruction, name: Register2sRetry, observation: "{observation}", mask: "{mask}",
+                     instruction: $instruction, registration: "{registration}", fold_index: "{fold_index}"}
+                  - {type: PlanFoldLine, name: Plan2sFoldRetry, registration: "{registration}",
+                     fold_index: "{fold_index}", observation: "{observation}", mask: "{mask}", action: "{fold_action}"}
+                  - {type: RunPrimitive, name: TwoSecondFoldRetry, action: "{fold_action}", primitive: two_second_fold,
+                     result: "{fold_result}"}
     - {type: RecordMetrics, name: RecordFolded, event: folded}
