@@ -29,28 +29,6 @@ root:
         - {type: RunPrimitive, name: TwoSecondFold, action: "{fold_action}", primitive: two_second_fold,
            result: "{fold_result}"}
         - type: Sequence
-          name: ShiftAndFoldAgain
-          doc: >
-            the fold did not plan (its grasp or lay-down too near the body or too far): drag the garment along x
-            until both lie in reach, then register and plan again on a fresh image
-          memory: true
-          children:
-            - {type: IsOutcome, name: If2sUnreachable, result: "{fold_result}", outcomes: "unreachable,collision"}
-            - {type: PlanShiftForFold, name: PlanShiftFor2s, fold_action: "{fold_action}",
-               observation: "{observation}", mask: "{mask}", action: "{shift_action}"}
-            - {type: RunPrimitive, name: RunShiftFor2s, action: "{shift_action}", primitive: move,
-               result: "{move_result}"}
-            - {type: GoHome, name: HomeAfterShift}
-            - {type: CaptureObservation, name: CaptureAfterShift, observation: "{observation}"}
-            - {type: SegmentGarment, name: SegmentAfterShift, observation: "{observation}", mask: "{mask}",
-               coverage: "{coverage}"}
-            - {type: RegisterInstruction, name: Register2sAgain, observation: "{observation}", mask: "{mask}",
-               instruction: $instruction, registration: "{registration}", fold_index: "{fold_index}"}
-            - {type: PlanFoldLine, name: Plan2sFoldAgain, registration: "{registration}", fold_index: "{fold_index}",
-               observation: "{observation}", mask: "{mask}", action: "{fold_action}"}
-            - {type: RunPrimitive, name: TwoSecondFoldAfterShift, action: "{fold_action}",
-               primitive: two_second_fold, result: "{fold_result}"}
-        - type: Sequence
           name: On2sGraspFailure
           doc: >
             a grasp or hold of the fold failed (p1, the pinch, the regrasp, or the shirt slipping while it hangs):
@@ -76,4 +54,26 @@ root:
                      fold_index: "{fold_index}", observation: "{observation}", mask: "{mask}", action: "{fold_action}"}
                   - {type: RunPrimitive, name: TwoSecondFoldRetry, action: "{fold_action}", primitive: two_second_fold,
                      result: "{fold_result}"}
+        - type: Sequence
+          name: ShiftAndFoldAgain
+          doc: >
+            the fold did not plan (its grasp or lay-down too near the body or too far): drag the garment along x
+            until both lie in reach, then register and plan again on a fresh image
+          memory: true
+          children:
+            - {type: IsOutcome, name: If2sUnreachable, result: "{fold_result}", outcomes: "unreachable,collision"}
+            - {type: PlanShiftForFold, name: PlanShiftFor2s, fold_action: "{fold_action}",
+               observation: "{observation}", mask: "{mask}", action: "{shift_action}"}
+            - {type: RunPrimitive, name: RunShiftFor2s, action: "{shift_action}", primitive: move,
+               result: "{move_result}"}
+            - {type: GoHome, name: HomeAfterShift}
+            - {type: CaptureObservation, name: CaptureAfterShift, observation: "{observation}"}
+            - {type: SegmentGarment, name: SegmentAfterShift, observation: "{observation}", mask: "{mask}",
+               coverage: "{coverage}"}
+            - {type: RegisterInstruction, name: Register2sAgain, observation: "{observation}", mask: "{mask}",
+               instruction: $instruction, registration: "{registration}", fold_index: "{fold_index}"}
+            - {type: PlanFoldLine, name: Plan2sFoldAgain, registration: "{registration}", fold_index: "{fold_index}",
+               observation: "{observation}", mask: "{mask}", action: "{fold_action}"}
+            - {type: RunPrimitive, name: TwoSecondFoldAfterShift, action: "{fold_action}",
+               primitive: two_second_fold, result: "{fold_result}"}
     - {type: RecordMetrics, name: RecordFolded, event: folded}
