@@ -51,6 +51,10 @@ def test_an_unplannable_two_second_fold_shifts_the_garment_and_folds_again(shift
     assert (root.status == Status.SUCCESS) == folded and ctx.metrics.folded == folded
     if shift_helps:
         assert perception.fold_plans == 2  # planned again on the image after the shift
+    else:  # the episode ends with the shift's reason, not the grasp-failure branch's guard
+        from executive.runner import failure_reason
+
+        assert failure_reason(root).startswith("PlanShiftFor2s")
 
 
 @pytest.mark.parametrize("xs,dx", [
