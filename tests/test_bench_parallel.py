@@ -125,3 +125,23 @@ def test_a_ray_task_started_elsewhere_finds_the_trees(tmp_path, monkeypatch):
     r = par._ray_trial(trials("mock", horizon=1)[0])
     assert r["status"] != "ERROR", r.get("traceback")
     assert Path.cwd() == par.REPO_ROOT
+
+
+def test_a_refused_ray_connection_is_one_line(monkeypatch):
+    """What ray.init raises when it reaches a head but cannot join (here: ray's own error type, as for a wrong
+    authentication token) ends as one RayConnectError naming the address, not a traceback."""
+    import types
+
+    import executive.bench.parallel as par
+
+    class RayError(Exception):
+        pass
+
+    def init(**_):
+        raise RayError("RPC error: InvalidAuthToken: Authentication token is missing or incorrect.\nmore lines")
+
+    fake = types.SimpleNamespace(init=init, exceptions=types.SimpleNamespace(RayError=RayError))
+    monkeypatch.setattr(par, "import_ray", lambda: fake)
+    with pytest.raises(RayConnectError, match=r"^--ray auto: RayError: RPC error: InvalidAuthToken: .*incorrect\.; "
+                                              r"valid addresses"):
+        par.connect_ray("auto")

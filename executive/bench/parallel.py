@@ -67,7 +67,7 @@ def connect_ray(address: str):
     kw = {"include_dashboard": False} if address == "local" else {}
     try:
         ray.init(address=address, ignore_reinit_error=True, log_to_driver=False, **kw)
-    except (ConnectionError, ValueError, RuntimeError) as e:
+    except (ConnectionError, ValueError, RuntimeError, ray.exceptions.RayError) as e:  # e.g. a wrong auth token
         raise RayConnectError(address, f"{type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}") from None
     return ray
 
