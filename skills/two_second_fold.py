@@ -42,7 +42,7 @@ class TwoSecondFoldParams:
     pinch_roll_rad: float = 0.85  # right wrist roll about tool x after pinching
     carry_height_m: float = 0.25  # left arm passes this high above the midpoint (reference 0.10) ...
     carry_side_m: float = 0.18  # ... and this far beside it, away from the pinch (our capsule model is fatter; 0.12
-    # met the pinching wrist laying p1 down: results/sim-2026-12-25-s22-2s-alone/probe_2s_plan.py)
+    # met the pinching wrist laying p1 down: results/sim-2026-12-25-s22-2s-alone/probe_2s_grid.py)
     sequential_to_hang: bool = True  # reference: both arms in one synchronised move (collides in our model)
     regrasp_open_offset_m: float = 0.01  # release p1 at p2 + this along tool x, rolled by ...
     regrasp_open_roll_rad: float = 0.2
