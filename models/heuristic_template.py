@@ -228,6 +228,26 @@ def fling_points(mask: np.ndarray, fit: RigidFit, points: np.ndarray) -> np.ndar
     return np.array([_nearest(mpts, q) for q in placed])
 
 
+def fling_to_fold_points(template: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The fling-to-fold grasps of a t-shirt's flat template (bool, collar up): for the image-left side and the
+    image-right side, (2, 2) = (the sleeve's cuff middle, the bottom corner on that side), template pixels. The cuff
+    is the stretch of outline furthest out along the sleeve (its axis drops 30 degrees below horizontal in
+    ``world.garments``); the corner the pixel furthest out and down among those below the centroid."""
+    v, u = np.nonzero(template)
+    cu, cv = u.mean(), v.mean()
+    pts = np.stack([u, v], axis=1).astype(float)
+    out = []
+    for sgn in (-1.0, 1.0):
+        side = (u - cu) * sgn > 0
+        along = sgn * (u - cu) * math.cos(math.radians(30.0)) + (v - cv) * math.sin(math.radians(30.0))
+        upper = side & (v < cv)
+        cuff = upper & (along >= along[upper].max() - 1.5)
+        lower = side & (v > cv)
+        corner = np.flatnonzero(lower)[np.argmax(sgn * (u[lower] - cu) + (v[lower] - cv))]
+        out.append(np.array([pts[cuff].mean(axis=0), pts[corner]]))
+    return out[0], out[1]
+
+
 class TemplateSmoothingPolicy:
     """``models.heuristic.HeuristicSmoothingPolicy`` with template-guided pick-and-places: between ``fling_below``
     and ``done_coverage`` the candidates are, best first, the unfolds of the registered template's missing parts
@@ -238,7 +258,7 @@ class TemplateSmoothingPolicy:
 
     def __init__(self, params, template: np.ndarray, min_missing_px: int = 120, fling_template: bool = False,
                  min_fling_iou: float = 0.4, min_fling_spread: float = 0.9,
-                 unfold_kinds: tuple[str, ...] = UNFOLD_KINDS):
+                 unfold_kinds: tuple[str, ...] = UNFOLD_KINDS, min_f2f_iou: float = 0.6):
         from models.heuristic import HeuristicSmoothingPolicy
 
         self.unfold_kinds = check_unfold_kinds(unfold_kinds)
@@ -246,6 +266,8 @@ class TemplateSmoothingPolicy:
         self.params, self.template, self.min_missing_px = params, np.asarray(template, bool), min_missing_px
         self.fling_template, self.min_fling_iou, self.min_fling_spread = fling_template, min_fling_iou, min_fling_spread
         self._top = top_points(self.template)
+        self._f2f = fling_to_fold_points(self.template)
+        self.min_f2f_iou = min_f2f_iou  # fling-to-fold only on a shirt the template fits this well (rigid IoU)
         self.last_fit: RigidFit | None = None
 
     def propose(self, obs, reach=None, *, primitive=None):
@@ -291,6 +313,45 @@ class TemplateSmoothingPolicy:
         allc = [replace(a, rank=i) for i, a in enumerate(cands + rest)]
         info = {**prop.info, "template_iou": fit.iou, "unfolds": len(cands)}
         return Proposal(Primitive.PICK_AND_PLACE, None, iter(allc), len(allc), info)
+
+    def propose_fling_to_fold(self, obs, reach=None):
+        """Fling-to-fold candidates (a sleeve and the bottom corner on its side, code facts 4.2) where the template
+        placed on the mask shows them: the fit's IoU at least ``min_f2f_iou`` and, per side, the two mask points
+        nearest the placed sleeve and corner at least ``min_fling_spread`` of their template distance apart (the
+        shirt is not bunched between them), both reachable; the side whose spread is nearest its template's first.
+        None when neither side qualifies (the caller goes on with its usual proposal)."""
+        from dataclasses import replace
+
+        from models.action import Action, Primitive
+        from models.heuristic import _arms, _pose, _reachable
+        from models.policy import Proposal, full_masks
+        from perception.segmentation import coverage, segment_observation
+
+        seg = segment_observation(obs)
+        if seg.empty:
+            return None
+        fit = self.last_fit = fit_template(seg.mask, self.template)
+        if fit.iou < self.min_f2f_iou:
+            return None
+        H, W = seg.mask.shape
+        reach = full_masks(1, H, W) if reach is None else np.asarray(reach)
+        cov = coverage(seg, self.params.flat_area_px)
+        c = np.asarray(seg.centroid, float)
+        cands = []
+        for side, pair in zip(("image-left", "image-right"), self._f2f):
+            sleeve, corner = fling_points(seg.mask, fit, pair)
+            ratio = float(np.hypot(*(sleeve - corner)) / max(np.hypot(*(pair[0] - pair[1])), 1e-9))
+            if ratio < self.min_fling_spread:
+                continue
+            p1, p2 = _pose(sleeve, c - sleeve, self.params.inset_px), _pose(corner, c - corner, self.params.inset_px)
+            act = Action(Primitive.FLING_TO_FOLD, p1, p2, 1.0 - cov, _arms(p1, p2), source=f"template_f2f_{side}")
+            if all(_reachable(reach, p, m) for p, m in zip((p1, p2), act.arms)):
+                cands.append((abs(ratio - 1.0), len(cands), act))
+        if not cands:
+            return None
+        allc = [replace(a, rank=i) for i, (_, _, a) in enumerate(sorted(cands))]
+        return Proposal(Primitive.FLING_TO_FOLD, None, iter(allc), len(allc),
+                        {"template_iou": fit.iou, "template_f2f": len(allc)})
 
     def _fling(self, seg, fit, cov, reach, prop):
         """The template's top points (shoulders) first when the fit is good enough, then the plain flings."""

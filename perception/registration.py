@@ -312,3 +312,43 @@ def choose_alternative(instruction: Instruction, reg: Registration, tie_px: floa
     i = int(np.nonzero(keys >= keys.max() - tie_px)[0][0])
     return i, alts[i]
 
+
+
+@lru_cache(maxsize=16)
+def prefolded(instruction: Instruction, alternative: int, n_lines: int) -> Instruction:
+    """``instruction`` as it stands after its alternative ``alternative``'s first ``n_lines`` lines were folded:
+    the template folded ideally along them (``perception.folding.apply_fold``, in the template's own frame) and that
+    alternative alone, with its remaining lines (and their own settings). For a garment a primitive has already
+    folded in part (a fling-to-fold lands a t-shirt with one side folded over), registration then matches what the
+    camera sees. Cached per instruction object (``load_instruction`` returns one per file)."""
+    from perception.folding import apply_fold
+
+    alts = instruction.alternatives
+    if not 0 <= alternative < len(alts):
+        raise ValueError(f"instruction {instruction.name!r} has alternatives 0..{len(alts) - 1}, not {alternative}")
+    alt = alts[alternative]
+    if not 0 <= n_lines < len(alt.lines):
+        raise ValueError(f"instruction {instruction.name!r}, alternative {alternative}: prefold 0..{len(alt.lines) - 1}"
+                         f" of its {len(alt.lines)} lines (one must remain), not {n_lines}")
+    template = np.asarray(instruction.template, bool)
+    for ln in alt.lines[:n_lines]:
+        template = apply_fold(template, ln)
+    rest = replace(alt, lines=alt.lines[n_lines:], line_params=alt.line_params[n_lines:],
+                   line_param_lines=alt.line_param_lines[n_lines:])
+    name = f"{instruction.name}[{alt.name or alternative}, {n_lines} folded]"
+    return replace(instruction, name=name, template=template, alternatives=(rest,))
+
+
+def register_prefolded(seg: Segmentation, instruction: Instruction, n_lines: int,
+                       params: RegisterParams = RegisterParams()) -> tuple[int, Instruction, Registration]:
+    """Register, for each alternative, the template folded along its first ``n_lines`` lines (:func:`prefolded`)
+    and keep the best match (highest IoU; the first on ties): which alternative's first folds the garment shows
+    decides how it goes on (a t-shirt whose left side is folded over goes on with the right side). Returns (the
+    alternative's index in ``instruction``, the prefolded instruction, its registration)."""
+    best = None
+    for i in range(len(instruction.alternatives)):
+        inst = prefolded(instruction, i, n_lines)
+        reg = register(seg, inst, params)
+        if best is None or reg.iou > best[2].iou:
+            best = (i, inst, reg)
+    return best

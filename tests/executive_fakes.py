@@ -88,7 +88,10 @@ class FakePolicy:
             script = [s for s in os.environ.get("FAKE_POLICY", "fling,fling").split(",") if s]
         self.script, self.calls = list(script), 0
 
-    def act(self, observation, ctx, primitive=None):
+    OFFERABLE = ("fling_to_fold",)
+
+    def act(self, observation, ctx, primitive=None, offer=()):
+        self.offers = getattr(self, "offers", []) + [tuple(offer)]
         p = self.script[self.calls] if self.calls < len(self.script) else SMOOTHED
         p = primitive or p
         self.calls += 1
@@ -127,8 +130,9 @@ class FakePerception:
     def move_closer_action(self, mask, obs):
         return Action("move", (0.5, 0.0, 0.0), (0.3, 0.0, 0.0), 1.0)
 
-    def register_instruction(self, mask, obs, instruction):
-        return FakeRegistration([f"{instruction}-line{i}" for i in range(self.lines)])
+    def register_instruction(self, mask, obs, instruction, prefolded=0):
+        self.prefolded_asked = getattr(self, "prefolded_asked", []) + [prefolded]
+        return FakeRegistration([f"{instruction}-line{i}" for i in range(prefolded, self.lines)])
 
     def too_far_for_folding(self, mask, obs):
         return bool(self.fold_far_script.pop(0)) if self.fold_far_script else False

@@ -146,3 +146,27 @@ def test_unreachable_fling_to_fold_is_replaced_by_a_fling():
     assert ctx.policy.forced == ["fling"]
     assert [a.primitive for a in ctx.metrics.actions] == ["fling_to_fold"] * 3 + ["fling"]
     assert nodes["ExecuteFling"].status == S and nodes["MoveToCentreFallback"].status == I
+
+
+def test_the_policy_is_offered_fling_to_fold_only_when_the_tree_says_so():
+    tree, ctx, nodes, skills = setup_tree({"offer": "fling_to_fold"}, script=["fling"])
+    assert run_to_end(tree) == S
+    assert ctx.policy.offers == [("fling_to_fold",), ("fling_to_fold",)]
+    tree, ctx, nodes, skills = setup_tree(script=["fling"])
+    assert run_to_end(tree) == S
+    assert ctx.policy.offers == [(), ()]
+
+
+def test_an_offer_the_policy_cannot_take_is_not_passed_on():
+    tree, ctx, nodes, skills = setup_tree({"offer": "fling_to_fold"}, script=["fling"])
+    ctx.policy.OFFERABLE = ()
+    assert run_to_end(tree) == S
+    assert ctx.policy.offers == [(), ()]
+
+
+def test_an_unknown_offer_is_one_message_naming_the_valid_ones():
+    from executive.errors import ExecutiveError
+
+    with pytest.raises(ExecutiveError) as e:
+        load_tree("trees/smooth.yaml", {"offer": "origami"})
+    assert "'origami' not allowed" in str(e.value) and "fling_to_fold" in str(e.value)

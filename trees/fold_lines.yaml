@@ -6,6 +6,7 @@ doc: >
   more than a quarter of its fold part is still on its side.
 params:
   instruction: {default: "", doc: "instruction name ('' = the episode's garment)"}
+  prefolded_lines: {default: 0, doc: "lines a primitive has already folded (a fling-to-fold folds the first): the instruction's template folded along them is registered and the remaining lines are folded"}
   max_fold_lines: {default: 6, doc: "upper bound on lines in one instruction"}
   fold_retries: {default: 2, doc: "retries of a fold line after a grasp failure"}
   fold_passes: {default: 3, doc: "folds of one line at most (a one-arm fold may leave part of it behind)"}
@@ -46,7 +47,8 @@ root:
           - {type: SegmentGarment, name: SegmentAfterTurn, observation: "{observation}", mask: "{mask}",
              coverage: "{coverage}"}
     - {type: RegisterInstruction, name: RegisterInstruction, observation: "{observation}", mask: "{mask}",
-       instruction: $instruction, registration: "{registration}", fold_index: "{fold_index}"}
+       instruction: $instruction, prefolded: $prefolded_lines, registration: "{registration}",
+       fold_index: "{fold_index}"}
     - type: Repeat
       name: FoldEachLine
       num_success: $max_fold_lines

@@ -9,6 +9,7 @@ params:
   grasp_retries: {default: 2, doc: "tries of the same action after a grasp failure"}
   candidates: {default: 20, doc: "next-best candidates tried after IK/collision failures (reference: 20)"}
   exit_after: {default: "none", doc: "primitives that end smoothing once executed (fling_to_fold for F2F)"}
+  offer: {default: "none", doc: "primitives offered to the policy beyond smoothing (fling_to_fold for F2F: the image-only heuristic proposes one only when offered; BiMaMa-Net chooses it by its own head)"}
   action_timeout_s: {default: 120.0, doc: "robot seconds one action may take"}
 root:
   type: Selector
@@ -28,7 +29,8 @@ root:
           - {type: CaptureObservation, name: Capture, observation: "{observation}"}
           - {type: SegmentGarment, name: Segment, observation: "{observation}", mask: "{mask}",
              coverage: "{coverage}"}
-          - {type: AskPolicy, name: AskPolicy, observation: "{observation}", mask: "{mask}", action: "{action}"}
+          - {type: AskPolicy, name: AskPolicy, observation: "{observation}", mask: "{mask}", action: "{action}",
+             offer: $offer}
           - type: Selector
             name: DoneOrAct
             memory: true

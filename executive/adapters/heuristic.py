@@ -166,7 +166,12 @@ class HeuristicPolicy(ModelPolicy):
             self.reach = model_reach()  # None (logged) without masks for this calibration: all reachable
             self.use_reachability = self.reach is not None
 
-    def act(self, observation, ctx, primitive: str | None = None):
+    OFFERABLE = ("fling_to_fold",)  # primitives a tree may offer (AskPolicy's ``offer``)
+
+    def act(self, observation, ctx, primitive: str | None = None, offer: tuple[str, ...] = ()):
+        """``offer`` ('fling_to_fold'): the strategy lets the policy fling-to-fold; a t-shirt then gets one as soon
+        as the template placed on its mask shows a sleeve and the bottom corner on its side spread apart
+        (``TemplateSmoothingPolicy.propose_fling_to_fold``), before any other action or a done."""
         if self.policy is None:
             self.bind(ctx)
         forced = primitive or self._unstick(observation)
@@ -175,6 +180,11 @@ class HeuristicPolicy(ModelPolicy):
                 self._centre_for_corners(observation) if self._cornered else None
             if move is not None:
                 return self._moving(observation, move)
+        if forced is None and "fling_to_fold" in offer and self._templated:
+            prop = self.policy.propose_fling_to_fold(observation, self.reach)
+            if prop is not None:
+                self._last = (self._mask(observation), "fling_to_fold")
+                return self.to_action(prop, observation)
         primitive = forced
         # filtered by reachability; else unfiltered (the skill reports unreachable, the tree moves the garment);
         # else a fling: a pick-and-place whose place lies outside the image has no candidate at all, and failing

@@ -19,6 +19,10 @@ class FacadeRegistration:
     alternative: int
     fold_lines: list = field(default_factory=list)  # perception.types.FoldLine in network pixels
     fold_area_px: dict = field(default_factory=dict)  # line index -> area of its fold part when first planned
+    # registered folded along its first lines (``register_instruction(prefolded=...)``): the alternative of the
+    # instruction as written whose first lines the garment showed folded; ``instruction`` is then the prefolded one
+    # (its single alternative, 0, holds the remaining lines)
+    prefolded_from: int | None = None
 
 
 class PerceptionFacade:
@@ -282,11 +286,18 @@ class PerceptionFacade:
                 pass
         return load_instruction(name or self.garment)
 
-    def register_instruction(self, mask, obs, instruction: str) -> FacadeRegistration:
-        from perception.registration import choose_alternative, register
+    def register_instruction(self, mask, obs, instruction: str, prefolded: int = 0) -> FacadeRegistration:
+        """``prefolded`` > 0: the garment already shows the first ``prefolded`` lines folded (a fling-to-fold folds
+        a t-shirt's first side); each alternative's template folded along them is registered and the best match
+        goes on with its remaining lines (``perception.registration.register_prefolded``)."""
+        from perception.registration import choose_alternative, register, register_prefolded, transform_alternative
 
         inst = self.instruction(instruction)
         seg = self._seg_of(mask, obs)
+        if prefolded:
+            src, inst, reg = register_prefolded(seg, inst, int(prefolded))
+            alt = transform_alternative(inst.alternatives[0], reg.transform)
+            return FacadeRegistration(inst, reg, 0, list(alt.lines), prefolded_from=src)
         reg = register(seg, inst)
         idx, alt = choose_alternative(inst, reg)
         if inst.name.startswith("2s") and len(inst.alternatives) > 1:

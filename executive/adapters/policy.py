@@ -29,14 +29,19 @@ class ModelPolicy:
         self.policy, self.max_candidates, self.reach = policy, max_candidates, reach
 
     def act(self, observation, ctx, primitive: str | None = None) -> Action:
-        from skills.pixels import pose_from_pixel_pose
-
         if primitive:
             from models.action import primitive_from_name
 
             prop = self.policy.propose(observation, self.reach, primitive=primitive_from_name(primitive))
         else:
             prop = self.policy.propose(observation, self.reach)
+        return self.to_action(prop, observation)
+
+    def to_action(self, prop, observation) -> Action:
+        """A ``models.policy.Proposal`` as the executive's Action: its first ``max_candidates`` candidates in world
+        poses, the best with the others as alternatives."""
+        from skills.pixels import pose_from_pixel_pose
+
         prim = _name(prop.primitive)
         cands = list(itertools.islice(iter(prop), self.max_candidates))
         if prim != SMOOTHED and not cands:  # never read "no candidate" as "smoothed"

@@ -23,20 +23,34 @@ def primitive_of(action) -> str:
 class AskPolicy(Leaf):
     """Ask the policy for the next action (or 'sufficiently_smoothed')."""
 
-    PORT_CHOICES = {"primitive": ("", "fling", "pick_and_place", "drag", "fling_to_fold")}
+    PORT_CHOICES = {"primitive": ("", "fling", "pick_and_place", "drag", "fling_to_fold"),
+                    "offer": ("", "none", "fling_to_fold")}
     INPUT_PORTS = {"observation": port(Observation, "current frame"),
                    "mask": port(np.ndarray, "garment mask (for the recording)", required=False),
-                   "primitive": port(str, "force this primitive ('' = the policy decides)", default="")}
+                   "primitive": port(str, "force this primitive ('' = the policy decides)", default=""),
+                   "offer": port(str, "primitives the strategy lets the policy choose beyond smoothing (comma "
+                                      "separated: fling_to_fold; '' or none: nothing); a policy that chooses among "
+                                      "every primitive itself (BiMaMa-Net) ignores it", default="")}
     OUTPUT_PORTS = {"action": port(ActionLike, "the chosen action with its next-best alternatives")}
 
     def connect(self) -> None:
         if self.ctx.policy is None:
             raise ComponentUnavailableError("policy", "?", None, f"leaf {self.name} needs a policy")
 
+    def _offer(self) -> tuple[str, ...]:
+        raw = str(self.inp("offer") or "")
+        return tuple(o.strip() for o in raw.split(",") if o.strip() and o.strip() != "none")
+
     def step(self) -> Status:
         forced = self.inp("primitive")
         obs = self.inp("observation")
-        action = self.ctx.policy.act(obs, self.ctx, primitive=forced) if forced else self.ctx.policy.act(obs, self.ctx)
+        offer = tuple(o for o in self._offer() if o in getattr(self.ctx.policy, "OFFERABLE", ()))
+        if forced:
+            action = self.ctx.policy.act(obs, self.ctx, primitive=forced)
+        elif offer:
+            action = self.ctx.policy.act(obs, self.ctx, offer=offer)
+        else:
+            action = self.ctx.policy.act(obs, self.ctx)
         self.out("action", action)
         self.recorder.log_action(action, "policy")
         self.feedback_message = f"{primitive_of(action)} (score {float(action.score):.3f})"
@@ -113,6 +127,8 @@ class IsOutcome(Leaf):
 
     def step(self) -> Status:
         wanted = {o.strip() for o in self.inp("outcomes").split(",")}
+        if not self.has_input("result"):  # nothing has run yet (smoothed at the first look)
+            return self.fail("no skill has run yet")
         res = self.inp("result")
         if res.status not in wanted:
             return self.fail(f"outcome {res.status}, not {'/'.join(sorted(wanted))}")

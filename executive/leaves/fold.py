@@ -17,17 +17,26 @@ class RegisterInstruction(_NeedsPerception):
     """Register the garment's fold instruction (template + folding lines) onto the current mask."""
 
     INPUT_PORTS = {"observation": port(Observation, "current frame"), "mask": port(np.ndarray, "garment mask"),
-                   "instruction": port(str, "instruction name; '' = the episode's garment", default="")}
+                   "instruction": port(str, "instruction name; '' = the episode's garment", default=""),
+                   "prefolded": port(int, "lines already folded by a primitive (a fling-to-fold folds the first): "
+                                          "the template folded along them is registered, the rest are folded",
+                                     default=0)}
     OUTPUT_PORTS = {"registration": port(object, "the registered instruction (has .fold_lines)"),
                     "fold_index": port(int, "index of the next line to fold (0)")}
 
     def step(self) -> Status:
         name = self.inp("instruction") or self.ctx.garment
-        reg = self.ctx.perception.register_instruction(self.inp("mask"), self.inp("observation"), name)
+        prefolded = int(self.inp("prefolded"))
+        if prefolded < 0:
+            return self.fail(f"prefolded must be >= 0 lines, got {prefolded}")
+        args = (self.inp("mask"), self.inp("observation"), name)
+        reg = self.ctx.perception.register_instruction(*args, prefolded=prefolded) if prefolded else \
+            self.ctx.perception.register_instruction(*args)
         self.ctx.metrics.begin_folding()  # moves from here on belong to the fold, not to smoothing
         self.out("registration", reg)
         self.out("fold_index", 0)
-        self.feedback_message = f"instruction {name!r}: {len(reg.fold_lines)} lines"
+        self.feedback_message = f"instruction {name!r}: {len(reg.fold_lines)} lines" + (
+            f" (after {prefolded} folded by the primitive)" if prefolded else "")
         return Status.SUCCESS
 
 
