@@ -82,6 +82,12 @@ cells:
     tree: trees/instruction_fold.yaml
     garment: [tshirt, towel, tshirt_unseen]
     policy: heuristic
+  - name: heuristic-f2f
+    method: Heuristic (image only)
+    approach: Fling-to-fold
+    tree: trees/fling_to_fold.yaml
+    garment: tshirt
+    policy: heuristic
   - name: oracle-instruction
     method: Oracle (sim ground truth)
     approach: Instruction
