@@ -41,6 +41,9 @@ def test_a_failed_fold_after_a_fling_to_fold_does_not_start_over_with_every_line
     root, ctx, perception = _run(["fling_to_fold"], outcomes={"fold": ["unreachable"] * 50})
     assert root.status == Status.FAILURE and not ctx.metrics.folded
     assert perception.prefolded_asked == [1]  # never registered again as a flat shirt
+    from executive.runner import failure_reason
+
+    assert failure_reason(root).startswith("PlanShiftForFold")  # the fold's own end, not a branch guard's
 
 
 # ---- the prefolded template ---------------------------------------------------------------------------------------
@@ -112,18 +115,30 @@ def _flat_obs(mask):
 
 
 def test_fling_to_fold_points_are_a_sleeve_and_the_bottom_corner_on_its_side():
-    """On the t-shirt's template: within 10 px (3 cm) of the garment model's cuff middle and hem corner as the
-    camera sees the flat shirt, image-left side first."""
+    """On the t-shirt's template: within 10 px (3 cm) of the garment model's cuff middle (0 of the way to the
+    shoulder), shoulder (all the way) and hem corner as the camera sees the flat shirt, image-left side first; the
+    halfway grasp on the outline lies between cuff and shoulder, on the template's edge."""
+    import cv2
+
     from executive.adapters.heuristic import _template
     from models.heuristic_template import fling_to_fold_points
 
-    left, right = fling_to_fold_points(_template("tshirt"))
+    t = _template("tshirt")
     # the flat shirt's keypoints (world.garments, as the world lays it) projected into the network view
     expected = {"sleeve_left": (32.6, 56.6), "bottom_left": (57.1, 168.4), "sleeve_right": (214.4, 54.7),
-                "bottom_right": (181.7, 174.1)}
-    for got, names in ((left, ("sleeve_left", "bottom_left")), (right, ("sleeve_right", "bottom_right"))):
-        for p, n in zip(got, names):
-            assert np.hypot(*(p - expected[n])) < 10.0, (n, p)
+                "bottom_right": (181.7, 174.1), "shoulder_left": (59.6, 16.8), "shoulder_right": (184.5, 13.0)}
+    for f, top in ((0.0, "sleeve"), (1.0, "shoulder")):
+        left, right = fling_to_fold_points(t, f)
+        for got, side in ((left, "left"), (right, "right")):
+            for p, n in zip(got, (f"{top}_{side}", f"bottom_{side}")):
+                assert np.hypot(*(p - expected[n])) < 10.0, (f, n, p)
+    contours, _ = cv2.findContours(t.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    outline = np.concatenate([c.reshape(-1, 2) for c in contours]).astype(float)
+    for side, pair in zip(("left", "right"), fling_to_fold_points(t, 0.5, on_edge=True)):
+        g = pair[0]
+        assert np.min(np.hypot(*(outline - g).T)) == 0.0  # on the outline
+        cuff, shoulder = (np.array(expected[f"{k}_{side}"]) for k in ("sleeve", "shoulder"))
+        assert min(cuff[0], shoulder[0]) - 5 < g[0] < max(cuff[0], shoulder[0]) + 5 and g[1] < cuff[1]
 
 
 def test_the_heuristic_flings_to_fold_a_spread_shirt_and_not_a_bunched_one():
@@ -137,7 +152,9 @@ def test_the_heuristic_flings_to_fold_a_spread_shirt_and_not_a_bunched_one():
     prop = pol.propose_fling_to_fold(_flat_obs(t))
     assert prop is not None and prop.primitive == Primitive.FLING_TO_FOLD
     cands = list(prop)
-    assert len(cands) == 2 and {c.source for c in cands} == {"template_f2f_image-left", "template_f2f_image-right"}
+    kinds = [c.source.split("_")[2] for c in cands]
+    assert kinds == sorted(kinds, key=["sleevetop", "cuff"].index) and set(kinds) == {"sleevetop", "cuff"}
+    assert {c.source.split("_")[-1] for c in cands} == {"image-left", "image-right"}
     for c in cands:  # the sleeve above (far from the robot), the corner below, on one side of the shirt
         assert c.pose1.v < 100 < c.pose2.v and (c.pose1.u < 128) == (c.pose2.u < 128)
     bunched = np.zeros_like(t)

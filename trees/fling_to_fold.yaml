@@ -4,8 +4,8 @@ doc: >
   heuristic takes it as soon as the template placed on the shirt shows a sleeve and the bottom corner on its side);
   smoothing stops once one was executed, and the shirt, which it landed with that side folded over (the
   instruction's first line), is folded along the instruction's remaining lines, registered with the template
-  folded along the first. Smoothed without one (Sufficiently Smoothed), every line is folded, as in the
-  instruction fold.
+  folded along the first (LinesFoldedByFlingToFold counts it). Smoothed without one (Sufficiently Smoothed),
+  every line is folded, as in the instruction fold.
 params:
   horizon: {default: 10, doc: "H"}
   instruction: {default: "", doc: "instruction for the lines after the F2F ('' = the episode's garment)"}
@@ -23,36 +23,12 @@ root:
       name: Smooth
       remap: {observation: observation, mask: mask, coverage: coverage, action: action, steps: steps, result: result}
       params: {horizon: $horizon, exit_after: fling_to_fold, offer: fling_to_fold}
-    - type: Selector
-      name: FoldRestOrAll
-      memory: true
-      children:
-        - type: Sequence
-          name: AfterFlingToFold
-          doc: a fling-to-fold ended smoothing; it folded the first line, so fold the rest
-          memory: true
-          children:
-            - {type: IsOutcome, name: IfFlungToFold, result: "{result}", outcomes: ok, primitives: fling_to_fold}
-            - type: Include
-              file: fold_lines.yaml
-              name: FoldRest
-              remap: {observation: observation, mask: mask, coverage: coverage}
-              params: {instruction: $instruction, prefolded_lines: 1, turn_before_fold: $turn_before_fold,
-                       side_move_before_fold: $side_move_before_fold, centre_before_fold: $centre_before_fold,
-                       long_fold_move: $long_fold_move}
-        - type: Sequence
-          name: SmoothedWithoutFlingToFold
-          doc: Sufficiently Smoothed (or the horizon's last look) without a fling-to-fold; fold every line
-          memory: true
-          children:
-            - type: Inverter
-              name: IfNotFlungToFold
-              child: {type: IsOutcome, name: IfFlungToFoldToo, result: "{result}", outcomes: ok,
-                      primitives: fling_to_fold}
-            - type: Include
-              file: fold_lines.yaml
-              name: Fold
-              remap: {observation: observation, mask: mask, coverage: coverage}
-              params: {instruction: $instruction, turn_before_fold: $turn_before_fold,
-                       side_move_before_fold: $side_move_before_fold, centre_before_fold: $centre_before_fold,
-                       long_fold_move: $long_fold_move}
+    - {type: CountPrefoldedLines, name: LinesFoldedByFlingToFold, result: "{result}", primitives: fling_to_fold,
+       lines: 1, prefolded: "{prefolded}"}
+    - type: Include
+      file: fold_lines.yaml
+      name: Fold
+      remap: {observation: observation, mask: mask, coverage: coverage, prefolded: prefolded}
+      params: {instruction: $instruction, prefolded_lines: "{prefolded}", turn_before_fold: $turn_before_fold,
+               side_move_before_fold: $side_move_before_fold, centre_before_fold: $centre_before_fold,
+               long_fold_move: $long_fold_move}

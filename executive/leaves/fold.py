@@ -8,7 +8,7 @@ from py_trees.ports import NoDataAvailable
 
 from executive.leaves.observe import _NeedsPerception
 from executive.nodes import Leaf, leaf, port
-from executive.ports import ActionLike
+from executive.ports import ActionLike, SkillResult
 from world.types import Observation
 
 
@@ -37,6 +37,27 @@ class RegisterInstruction(_NeedsPerception):
         self.out("fold_index", 0)
         self.feedback_message = f"instruction {name!r}: {len(reg.fold_lines)} lines" + (
             f" (after {prefolded} folded by the primitive)" if prefolded else "")
+        return Status.SUCCESS
+
+
+@leaf
+class CountPrefoldedLines(Leaf):
+    """How many lines of the instruction a primitive has already folded: ``lines`` when the last skill result is a
+    successful run of one of ``primitives`` (a fling-to-fold lands a t-shirt with its first side folded), else 0
+    (nothing ran yet, or smoothing ended otherwise). Always SUCCESS; feeds RegisterInstruction's ``prefolded``."""
+
+    INPUT_PORTS = {"result": port(SkillResult, "the last skill result", required=False),
+                   "primitives": port(str, "comma-separated primitives that fold lines", default="fling_to_fold"),
+                   "lines": port(int, "lines such a primitive folds", default=1)}
+    OUTPUT_PORTS = {"prefolded": port(int, "lines already folded")}
+
+    def step(self) -> Status:
+        prims = {p.strip() for p in str(self.inp("primitives")).split(",") if p.strip()}
+        res = self.inp("result") if self.has_input("result") else None
+        n = int(self.inp("lines")) if res is not None and res.status == "ok" and res.primitive in prims else 0
+        self.out("prefolded", n)
+        self.feedback_message = (f"{n} line(s) folded by {res.primitive}" if n else
+                                 "no line folded yet" + (f" (last primitive {res.primitive})" if res else ""))
         return Status.SUCCESS
 
 
