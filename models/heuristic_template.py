@@ -346,7 +346,10 @@ class TemplateSmoothingPolicy:
         placed on the mask shows them: the fit's IoU at least ``min_f2f_iou`` and, per side, the two mask points
         nearest the placed sleeve and corner at least ``min_fling_spread`` of their template distance apart (the
         shirt is not bunched between them), both reachable; the side whose spread is nearest its template's first.
-        None when neither side qualifies (the caller goes on with its usual proposal)."""
+        None when neither side qualifies, or when the shirt is Sufficiently Smoothed by the usual rule (the caller
+        goes on with its usual proposal): a fling-to-fold there would fling a smoothed shirt up again, and when it
+        is out of reach the tree's fallback, a fling, throws it back to a pile (t-shirt seed 0: proposed at coverage
+        0.72, refused by IK, flung to 0.36, the horizon spent; twenty-third session)."""
         from dataclasses import replace
 
         from models.action import Action, Primitive
@@ -355,8 +358,8 @@ class TemplateSmoothingPolicy:
         from perception.segmentation import coverage, segment_observation
 
         seg = segment_observation(obs)
-        if seg.empty:
-            return None
+        if seg.empty or self.base.propose(obs, reach).primitive == Primitive.DONE:
+            return None  # a smoothed shirt is folded as it lies (see the docstring)
         fit = self.last_fit = fit_template(seg.mask, self.template)
         if fit.iou < self.min_f2f_iou:
             return None

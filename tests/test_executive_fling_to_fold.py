@@ -148,8 +148,12 @@ def test_the_heuristic_flings_to_fold_a_spread_shirt_and_not_a_bunched_one():
     from models.heuristic_template import TemplateSmoothingPolicy
 
     t = _template("tshirt")
-    pol = TemplateSmoothingPolicy(HeuristicParams(flat_area_px=float(t.sum())), t, fling_template=True)
-    prop = pol.propose_fling_to_fold(_flat_obs(t))
+    pol = TemplateSmoothingPolicy(HeuristicParams(flat_area_px=float(t.sum()), done_coverage=0.9), t,
+                                  fling_template=True)
+    assert pol.propose_fling_to_fold(_flat_obs(t)) is None  # Sufficiently Smoothed: folded as it lies
+    spread = t.copy()
+    spread[:45, 85:165] = False  # the collar and shoulders folded under: not done (the flat shirt reads 0.94)
+    prop = pol.propose_fling_to_fold(_flat_obs(spread))
     assert prop is not None and prop.primitive == Primitive.FLING_TO_FOLD
     cands = list(prop)
     kinds = [c.source.split("_")[2] for c in cands]
