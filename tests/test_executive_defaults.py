@@ -105,6 +105,20 @@ def test_a_fold_retried_after_a_grasp_failure_is_planned_again_on_a_fresh_image(
     assert perception.fold_plans == 3  # line 1, its retry, line 2
 
 
+def test_a_retried_fold_refused_in_planning_goes_to_the_fallbacks_not_the_same_retry_again():
+    """After a grasp failure the line is planned again; when that plan is refused (unreachable) the retry does not
+    repeat it identically (one wasted home-and-look before the twenty-third session): the one-arm fallback takes
+    it."""
+    from executive_fakes import FakePerception
+
+    perception = FakePerception(lines=2)
+    ctx = make_ctx(skills=fake_skills({"fold": ["grasp_failed", "unreachable", "ok", "ok"]}, ticks=1),
+                   perception=perception)
+    assert run_fold_lines(ctx).status == Status.SUCCESS
+    assert [a.details.get("single_arm") for a in ctx.skills["fold"].runs] == [None, None, 0, None]
+    assert perception.fold_plans == 3  # line 1, its one replan, line 2
+
+
 @pytest.fixture(scope="module")
 def mock_towel():
     from world.backends import make_world

@@ -71,6 +71,17 @@ def test_two_second_shift_brings_grasp_and_lay_down_into_the_band(xs, dx):
     assert two_second_shift(a) == pytest.approx(dx)
 
 
+def test_a_retried_two_second_fold_that_does_not_plan_goes_to_the_shift():
+    from executive_fakes import FakePerception, FakePolicy
+
+    perception = FakePerception(lines=1, shift=(True,))
+    ctx = make_ctx(policy=FakePolicy([]), skills=fake_skills({"two_second_fold": ["grasp_failed", "collision"]},
+                                                             ticks=1), perception=perception)
+    root = run_tree_file("two_second_fold", ctx)
+    assert root.status == Status.SUCCESS and len(ctx.skills["move"].runs) == 1  # the shift, not a second retry
+    assert len(ctx.skills["two_second_fold"].runs) == 3 and perception.fold_plans == 3
+
+
 @pytest.mark.parametrize("outcomes,runs,folded", [
     (["grasp_failed"], 2, True),                                  # one failed grasp: planned again, folded
     (["grasp_failed", "grasp_failed", "grasp_failed"], 3, False),  # the fold_retries (2) spent: the episode fails

@@ -162,6 +162,9 @@ root:
                                 name: RetryFoldFromFreshImage
                                 memory: true
                                 children:
+                                  - {type: IsOutcome, name: IfStillGraspFailed, result: "{fold_result}",
+                                     outcomes: grasp_failed, doc: "a replanned fold refused (unreachable) is not
+                                     retried identically: the fallbacks below take it"}
                                   - {type: GoHome, name: HomeBeforeRetry}
                                   - {type: CaptureObservation, name: CaptureRetry, observation: "{observation}"}
                                   - {type: SegmentGarment, name: SegmentRetry, observation: "{observation}",

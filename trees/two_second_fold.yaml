@@ -44,6 +44,7 @@ root:
                 name: Retry2sFromFreshImage
                 memory: true
                 children:
+                  - {type: IsOutcome, name: If2sStillGraspFailed, result: "{fold_result}", outcomes: grasp_failed}
                   - {type: GoHome, name: HomeBeforeRetry2s}
                   - {type: CaptureObservation, name: CaptureRetry2s, observation: "{observation}"}
                   - {type: SegmentGarment, name: SegmentRetry2s, observation: "{observation}", mask: "{mask}",
