@@ -40,6 +40,9 @@ class FlingToFoldParams:
         (0.76, "", 0.55, True, 1.5), (0.52, "", 0.33, True, 1.1), (0.40, "", 0.10, True, 0.8),
         (0.20, "other", 0.07, True, 0.0), (0.10, "other", 0.07, True, 0.0), (0.20, "", 0.12, True, 0.0),
         (0.27, "own", 0.13, True, -0.8), (0.33, "own", 0.07, False, -1.1)))
+    # the sleeve arm's extra x at the flip (the lay-down waypoints whose x takes the arm's own raise): 0, the
+    # reference's; more lays the sleeve's end further over the body (measured: docs/evaluation.md, twenty-third session)
+    sleeve_flip_extra_m: float = 0.0
     retreat: tuple[float, float, float] = (0.47, 0.20, -0.6)  # (x, z, b) after opening, at fling speed
     settle_after_release_s: float = 0.5
 
@@ -79,7 +82,8 @@ class FlingToFold(Skill):
         wps = {}
         for arm in ("left", "right"):
             own, oth = raise_[arm], raise_[other[arm]]
-            wps[arm] = [hand_pose(x + {"": 0.0, "own": own, "other": oth}[xo], ys[arm], z + (own if zo else 0.0), pb)
+            own_x = own + (p.sleeve_flip_extra_m if arm == sleeve_arm else 0.0)
+            wps[arm] = [hand_pose(x + {"": 0.0, "own": own_x, "other": oth}[xo], ys[arm], z + (own if zo else 0.0), pb)
                         for x, xo, z, zo, pb in p.lay_down]
         b.move("fling-to-fold: lay down", FLING_SPEED, zone_m=p.fling.stroke_zone_m, **wps)
         release(b, p.settle_after_release_s, 0.0)
