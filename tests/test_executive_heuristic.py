@@ -70,6 +70,10 @@ def test_per_garment_policy_and_threshold():
     with pytest.raises(ValueError, match=r"done_max_raised must be a fraction in \[0, 1\]"):
         _policy("towel", done_max_raised=2)
     assert _policy("tshirt", done_coverage=0.9).policy.params.done_coverage == 0.9  # --policy-param wins
+    assert _policy("tshirt").policy.min_f2f_iou == 0.6
+    assert _policy("tshirt", fling_to_fold_min_iou=0.8).policy.min_f2f_iou == 0.8
+    with pytest.raises(ValueError, match=r"fling_to_fold_min_iou must be a template IoU in \[0, 1\]"):
+        _policy("tshirt", fling_to_fold_min_iou=-0.1)
     assert not isinstance(_policy("tshirt", use_template=False).policy, TemplateSmoothingPolicy)
 
 

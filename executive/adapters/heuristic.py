@@ -74,12 +74,14 @@ class HeuristicPolicy(ModelPolicy):
                  corner_flings: bool = True, corner_inset_px: float = 0.0, corner_unfolds: bool = True,
                  done_gap_px: float | None = None, unfold_kinds: list | tuple | None = None,
                  corner_fling_below: float = 0.92, corner_pair_edge_deg: float | None = None,
-                 corner_short_edges_first: bool = True, done_max_raised: float | None = None):
+                 corner_short_edges_first: bool = True, done_max_raised: float | None = None,
+                 fling_to_fold_min_iou: float = 0.6):
         super().__init__(None)
         for name, v in (("done_coverage", done_coverage), ("fling_below", fling_below),
-                        ("corner_fling_below", corner_fling_below), ("done_max_raised", done_max_raised)):
+                        ("corner_fling_below", corner_fling_below), ("done_max_raised", done_max_raised),
+                        ("fling_to_fold_min_iou", fling_to_fold_min_iou)):
             if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0):
-                what = "fraction" if name == "done_max_raised" else "coverage"
+                what = {"done_max_raised": "fraction", "fling_to_fold_min_iou": "template IoU"}.get(name, "coverage")
                 raise ValueError(f"{name} must be a {what} in [0, 1], got {v!r}")
         for name, v in (("place_px", place_px), ("inset_px", inset_px), ("corner_inset_px", corner_inset_px)):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0:
@@ -111,6 +113,8 @@ class HeuristicPolicy(ModelPolicy):
         self.corner_flings, self.corner_inset_px, self.corner_unfolds = corner_flings, corner_inset_px, corner_unfolds
         self.done_gap_px = done_gap_px
         self.done_max_raised = done_max_raised  # towel: done also needs the mask lying flat by depth (None: off)
+        # t-shirt, when the tree offers it: a fling-to-fold only where the rigidly placed template fits this well
+        self.fling_to_fold_min_iou = fling_to_fold_min_iou
         self.garment, self.done_coverage, self.fling_below, self.place_px = garment, done_coverage, fling_below, place_px
         self.inset_px = inset_px
         self.use_reachability, self.use_template, self.recentre = use_reachability, use_template, recentre
@@ -160,7 +164,8 @@ class HeuristicPolicy(ModelPolicy):
             from models.heuristic_template import TemplateSmoothingPolicy
 
             self.policy = TemplateSmoothingPolicy(replace(params, fling_below=self._fling_below(FLING_BELOW_TEMPLATE)),
-                                                  template, fling_template=True, unfold_kinds=self.unfold_kinds)
+                                                  template, fling_template=True, unfold_kinds=self.unfold_kinds,
+                                                  min_f2f_iou=self.fling_to_fold_min_iou)
         self._last, self._stale = None, 0
         if self.use_reachability and self.reach is None:
             self.reach = model_reach()  # None (logged) without masks for this calibration: all reachable
