@@ -1,8 +1,7 @@
 """Run a tree for one trial (a saved state, or "" and a seed: the seed's crumpled reset); the camera image after every
 action (taken at the next home) and the keypoints against the lines folded so far (a fling-to-fold counts as the first;
 a second pass of a line is counted as the next line, so read the labels with the action list).
-  python trace_episode.py STATE OUTPREFIX [TREE] [SEED]
-and each fold line: trace.py STATE OUTPREFIX [tree]"""
+  python trace_episode.py STATE OUTPREFIX [TREE] [SEED]"""
 import sys, numpy as np, cv2
 sys.path.insert(0, ".")
 from executive.bench.episode import Trial, run_trial
