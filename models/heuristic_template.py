@@ -228,50 +228,6 @@ def fling_points(mask: np.ndarray, fit: RigidFit, points: np.ndarray) -> np.ndar
     return np.array([_nearest(mpts, q) for q in placed])
 
 
-# The fling-to-fold's sleeve grasps, in the order tried: (share of the way from the cuff's middle to the shoulder, on
-# the outline). Measured on 23 saved shirts (12 flat, 11 hand-overs; docs/evaluation.md, twenty-third session): held
-# at the cuff (the reference's sleeve point) the side's first fold leaves the worst keypoint 14.3 cm off at the
-# median (16 of 21 planned); held halfway to the shoulder on the sleeve's top edge, 6.1 cm (4 of 11 planned).
-F2F_SLEEVE_GRASPS: dict[str, tuple[float, bool]] = {"sleevetop": (0.5, True), "cuff": (0.0, False)}
-
-
-def fling_to_fold_points(template: np.ndarray, toward_shoulder: float = 0.5, on_edge: bool = False
-                         ) -> tuple[np.ndarray, np.ndarray]:
-    """The fling-to-fold grasps of a t-shirt's flat template (bool, collar up): for the image-left side and the
-    image-right side, (2, 2) = (the sleeve grasp, the bottom corner on that side), template pixels.
-
-    The cuff is the stretch of outline furthest out along the sleeve (its axis drops 30 degrees below horizontal in
-    ``world.garments``); the corner the pixel furthest out and down among those below the centroid; the shoulder
-    the template's top pixel above the corner (a t-shirt's side seam is upright). The sleeve grasp lies
-    ``toward_shoulder`` of the way from the cuff's middle to the shoulder (0: the cuff, as the reference's sleeve
-    point; ``on_edge``: moved to the nearest outline pixel). Why not the cuff: the fling-to-fold lays the held
-    edge down and folds the side over along a crease parallel to it, and from the cuff to the corner that edge
-    leans about 23 degrees off the side seam, so the shoulder is left unfolded (docs/evaluation.md, twenty-third
-    session)."""
-    v, u = np.nonzero(template)
-    cu, cv = u.mean(), v.mean()
-    pts = np.stack([u, v], axis=1).astype(float)
-    edge = None
-    if on_edge:
-        contours, _ = cv2.findContours(np.asarray(template, np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-        edge = np.concatenate([c.reshape(-1, 2) for c in contours]).astype(float)
-    out = []
-    for sgn in (-1.0, 1.0):
-        side = (u - cu) * sgn > 0
-        along = sgn * (u - cu) * math.cos(math.radians(30.0)) + (v - cv) * math.sin(math.radians(30.0))
-        upper = side & (v < cv)
-        cuff = pts[upper & (along >= along[upper].max() - 1.5)].mean(axis=0)
-        lower = side & (v > cv)
-        corner = pts[np.flatnonzero(lower)[np.argmax(sgn * (u[lower] - cu) + (v[lower] - cv))]]
-        column = side & (np.abs(u - corner[0]) <= 2)
-        shoulder = pts[np.flatnonzero(column)[np.argmin(v[column])]]
-        grasp = cuff + toward_shoulder * (shoulder - cuff)
-        if edge is not None:
-            grasp = _nearest(edge, grasp)
-        out.append(np.array([grasp, corner]))
-    return out[0], out[1]
-
-
 class TemplateSmoothingPolicy:
     """``models.heuristic.HeuristicSmoothingPolicy`` with template-guided pick-and-places: between ``fling_below``
     and ``done_coverage`` the candidates are, best first, the unfolds of the registered template's missing parts
@@ -290,10 +246,9 @@ class TemplateSmoothingPolicy:
         self.params, self.template, self.min_missing_px = params, np.asarray(template, bool), min_missing_px
         self.fling_template, self.min_fling_iou, self.min_fling_spread = fling_template, min_fling_iou, min_fling_spread
         self._top = top_points(self.template)
-        # (label, pair) per sleeve grasp and side, in the order tried: the better first fold first, the
-        # reference's cuff when that is out of reach
-        self._f2f = [(f"{kind}_{side}", pair) for kind, (f, edge) in F2F_SLEEVE_GRASPS.items()
-                     for side, pair in zip(("image-left", "image-right"), fling_to_fold_points(self.template, f, edge))]
+        from models.heuristic_f2f import sleeve_grasp_pairs
+
+        self.f2f_pairs = sleeve_grasp_pairs(self.template)  # (label, (sleeve, corner)) per sleeve grasp and side
         self.min_f2f_iou = min_f2f_iou  # fling-to-fold only on a shirt the template fits this well (rigid IoU)
         self.last_fit: RigidFit | None = None
 
@@ -342,48 +297,11 @@ class TemplateSmoothingPolicy:
         return Proposal(Primitive.PICK_AND_PLACE, None, iter(allc), len(allc), info)
 
     def propose_fling_to_fold(self, obs, reach=None):
-        """Fling-to-fold candidates (a sleeve and the bottom corner on its side, code facts 4.2) where the template
-        placed on the mask shows them: the fit's IoU at least ``min_f2f_iou`` and, per side, the two mask points
-        nearest the placed sleeve and corner at least ``min_fling_spread`` of their template distance apart (the
-        shirt is not bunched between them), both reachable; the side whose spread is nearest its template's first.
-        None when neither side qualifies, or when the shirt is Sufficiently Smoothed by the usual rule (the caller
-        goes on with its usual proposal): a fling-to-fold there would fling a smoothed shirt up again, and when it
-        is out of reach the tree's fallback, a fling, throws it back to a pile (t-shirt seed 0: proposed at coverage
-        0.72, refused by IK, flung to 0.36, the horizon spent; twenty-third session)."""
-        from dataclasses import replace
+        """Fling-to-fold candidates where the placed template shows a sleeve and its side's bottom corner, or None
+        (``models.heuristic_f2f.propose_fling_to_fold``)."""
+        from models.heuristic_f2f import propose_fling_to_fold
 
-        from models.action import Action, Primitive
-        from models.heuristic import _arms, _pose, _reachable
-        from models.policy import Proposal, full_masks
-        from perception.segmentation import coverage, segment_observation
-
-        seg = segment_observation(obs)
-        if seg.empty or self.base.propose(obs, reach).primitive == Primitive.DONE:
-            return None  # a smoothed shirt is folded as it lies (see the docstring)
-        fit = self.last_fit = fit_template(seg.mask, self.template)
-        if fit.iou < self.min_f2f_iou:
-            return None
-        H, W = seg.mask.shape
-        reach = full_masks(1, H, W) if reach is None else np.asarray(reach)
-        cov = coverage(seg, self.params.flat_area_px)
-        c = np.asarray(seg.centroid, float)
-        cands = []
-        for label, pair in self._f2f:
-            sleeve, corner = fling_points(seg.mask, fit, pair)
-            ratio = float(np.hypot(*(sleeve - corner)) / max(np.hypot(*(pair[0] - pair[1])), 1e-9))
-            if ratio < self.min_fling_spread:
-                continue
-            p1, p2 = _pose(sleeve, c - sleeve, self.params.inset_px), _pose(corner, c - corner, self.params.inset_px)
-            act = Action(Primitive.FLING_TO_FOLD, p1, p2, 1.0 - cov, _arms(p1, p2), source=f"template_f2f_{label}")
-            if all(_reachable(reach, p, m) for p, m in zip((p1, p2), act.arms)):
-                cands.append((label.split("_")[0], abs(ratio - 1.0), len(cands), act))
-        if not cands:
-            return None
-        order = {k: i for i, k in enumerate(F2F_SLEEVE_GRASPS)}
-        cands.sort(key=lambda c: (order[c[0]], c[1], c[2]))  # grasp kind in order, then the less bunched side
-        allc = [replace(a, rank=i) for i, (_, _, _, a) in enumerate(cands)]
-        return Proposal(Primitive.FLING_TO_FOLD, None, iter(allc), len(allc),
-                        {"template_iou": fit.iou, "template_f2f": len(allc)})
+        return propose_fling_to_fold(self, obs, reach)
 
     def _fling(self, seg, fit, cov, reach, prop):
         """The template's top points (shoulders) first when the fit is good enough, then the plain flings."""

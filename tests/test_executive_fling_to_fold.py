@@ -121,7 +121,7 @@ def test_fling_to_fold_points_are_a_sleeve_and_the_bottom_corner_on_its_side():
     import cv2
 
     from executive.adapters.heuristic import _template
-    from models.heuristic_template import fling_to_fold_points
+    from models.heuristic_f2f import fling_to_fold_points
 
     t = _template("tshirt")
     # the flat shirt's keypoints (world.garments, as the world lays it) projected into the network view
