@@ -313,7 +313,6 @@ def choose_alternative(instruction: Instruction, reg: Registration, tie_px: floa
     return i, alts[i]
 
 
-
 @lru_cache(maxsize=16)
 def prefolded(instruction: Instruction, alternative: int, n_lines: int) -> Instruction:
     """``instruction`` as it stands after its alternative ``alternative``'s first ``n_lines`` lines were folded:

@@ -174,9 +174,9 @@ class HeuristicPolicy(ModelPolicy):
     OFFERABLE = ("fling_to_fold",)  # primitives a tree may offer (AskPolicy's ``offer``)
 
     def act(self, observation, ctx, primitive: str | None = None, offer: tuple[str, ...] = ()):
-        """``offer`` ('fling_to_fold'): the strategy lets the policy fling-to-fold; a t-shirt then gets one as soon
-        as the template placed on its mask shows a sleeve and the bottom corner on its side spread apart
-        (``TemplateSmoothingPolicy.propose_fling_to_fold``), before any other action or a done."""
+        """``offer`` ('fling_to_fold'): the strategy lets the policy fling-to-fold; a t-shirt it would not call
+        smoothed then gets one as soon as the template placed on its mask shows a sleeve and the bottom corner on
+        its side spread apart (``TemplateSmoothingPolicy.propose_fling_to_fold``), before any other action."""
         if self.policy is None:
             self.bind(ctx)
         forced = primitive or self._unstick(observation)

@@ -8,7 +8,7 @@ from py_trees.ports import NoDataAvailable
 
 from executive.leaves.observe import _NeedsPerception
 from executive.nodes import Leaf, leaf, port
-from executive.ports import ActionLike, SkillResult
+from executive.ports import PRIMITIVES, ActionLike, SkillResult
 from world.types import Observation
 
 
@@ -46,6 +46,7 @@ class CountPrefoldedLines(Leaf):
     successful run of one of ``primitives`` (a fling-to-fold lands a t-shirt with its first side folded), else 0
     (nothing ran yet, or smoothing ended otherwise). Always SUCCESS; feeds RegisterInstruction's ``prefolded``."""
 
+    PORT_CHOICES = {"primitives": PRIMITIVES}
     INPUT_PORTS = {"result": port(SkillResult, "the last skill result", required=False),
                    "primitives": port(str, "comma-separated primitives that fold lines", default="fling_to_fold"),
                    "lines": port(int, "lines such a primitive folds", default=1)}
