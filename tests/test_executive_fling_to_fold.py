@@ -164,3 +164,19 @@ def test_the_heuristic_flings_to_fold_a_spread_shirt_and_not_a_bunched_one():
     bunched = np.zeros_like(t)
     bunched[70:130, 90:170] = True  # a pile the template does not fit
     assert pol.propose_fling_to_fold(_flat_obs(bunched)) is None
+
+
+@pytest.mark.slow
+def test_a_fling_to_fold_episode_on_the_simulator():
+    """The real path (PyBullet, PlaCo, TOPP-RA, the heuristic): t-shirt seed 9 is flung once, flung-to-fold, and
+    its two remaining lines folded (twenty-third session: SUCCESS by the tree in 51.8 s of robot time)."""
+    from executive.bench.episode import Trial, run_trial
+
+    r = run_trial(Trial(cell="f2f", tree="trees/fling_to_fold.yaml", garment="tshirt", policy="heuristic",
+                        backend="sim", seed=9, index=0))
+    done = [(a["primitive"], a["status"]) for a in r["actions"]]
+    assert ("fling_to_fold", "ok") in done, done
+    after = done[done.index(("fling_to_fold", "ok")) + 1:]
+    assert not any(p in ("fling", "pick_and_place", "drag") for p, _ in after)  # smoothing ended with it
+    assert r["status"] == "SUCCESS" and r["folded"], r["failure"]
+    assert r["fold_rule"]["iou"] > 0.4  # a folded stack, not a flat shirt (0.24)
