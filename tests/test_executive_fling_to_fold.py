@@ -180,3 +180,24 @@ def test_a_fling_to_fold_episode_on_the_simulator():
     assert not any(p in ("fling", "pick_and_place", "drag") for p, _ in after)  # smoothing ended with it
     assert r["status"] == "SUCCESS" and r["folded"], r["failure"]
     assert r["fold_rule"]["iou"] > 0.4  # a folded stack, not a flat shirt (0.24)
+
+
+def test_prefolding_every_line_of_an_instruction_fails_the_episode_with_one_message():
+    """A one-line instruction (the 2-second template) after a fling-to-fold: nothing would remain to fold."""
+    from executive.adapters.perception import PerceptionFacade
+    from executive.runner import failure_reason
+    from perception.instructions import load_instruction
+
+    mask = load_instruction("tshirt").template_net()
+    obs = _flat_obs(mask)
+    with pytest.raises(ValueError, match="one must remain"):
+        PerceptionFacade(None, garment="tshirt").register_instruction(mask, obs, "2s", prefolded=1)
+
+    class OneLine(FakePerception):
+        def register_instruction(self, mask, obs, instruction, prefolded=0):
+            raise ValueError(f"instruction {instruction!r}, alternative 0: prefold 0..0 of its 1 lines (one must "
+                             f"remain), not {prefolded}")
+
+    ctx = make_ctx(policy=FakePolicy(["fling_to_fold"]), skills=fake_skills(ticks=1), perception=OneLine())
+    root = run_tree_file("fling_to_fold", ctx, max_ticks=600)
+    assert root.status == Status.FAILURE and "one must remain" in failure_reason(root)

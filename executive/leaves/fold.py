@@ -30,8 +30,13 @@ class RegisterInstruction(_NeedsPerception):
         if prefolded < 0:
             return self.fail(f"prefolded must be >= 0 lines, got {prefolded}")
         args = (self.inp("mask"), self.inp("observation"), name)
-        reg = self.ctx.perception.register_instruction(*args, prefolded=prefolded) if prefolded else \
-            self.ctx.perception.register_instruction(*args)
+        try:
+            reg = self.ctx.perception.register_instruction(*args, prefolded=prefolded) if prefolded else \
+                self.ctx.perception.register_instruction(*args)
+        except ValueError as e:  # more lines prefolded than the instruction has (a one-line instruction)
+            if not prefolded:
+                raise
+            return self.fail(str(e))
         self.ctx.metrics.begin_folding()  # moves from here on belong to the fold, not to smoothing
         self.out("registration", reg)
         self.out("fold_index", 0)
