@@ -91,12 +91,10 @@ def test_the_facade_goes_on_with_the_prefolded_alternatives_remaining_lines():
     from executive.adapters.perception import PerceptionFacade
     from perception.instructions import load_instruction
     from perception.registration import prefolded
-    from world.types import PHOXI_T_WORLD_CAMERA, Observation, network_intrinsics
 
     inst = load_instruction("tshirt")
     mask = prefolded(inst, 1, 1).template_net()
-    obs = Observation((mask * 200).astype(np.uint8), np.full(mask.shape, 1.0, np.float32), network_intrinsics(),
-                      PHOXI_T_WORLD_CAMERA, 0.0)
+    obs = _flat_obs(mask)
     f = PerceptionFacade(None, garment="tshirt", flat_area_px=float(inst.template_net().sum()))
     reg = f.register_instruction(mask, obs, "tshirt", prefolded=1)
     assert reg.prefolded_from == 1 and reg.alternative == 0 and len(reg.fold_lines) == 2

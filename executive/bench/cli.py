@@ -22,8 +22,9 @@ def add_parser(sub) -> None:
     b.add_argument("--seed", type=int, help="the first trial's seed (overrides the file's seed:)")
     b.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="local worker processes "
                    "(default: the number of cores)")
-    b.add_argument("--ray", metavar="ADDRESS", help="run the trials as Ray tasks (needs ray): 'local' starts Ray on this machine, 'auto' joins the "
-                   "cluster `ray start` runs here, HOST:PORT or ray://HOST:PORT a remote one")
+    b.add_argument("--ray", metavar="ADDRESS", help="run the trials as Ray tasks (needs ray): 'local' starts Ray "
+                   "on this machine, 'auto' joins the cluster `ray start` runs here, HOST:PORT or ray://HOST:PORT a "
+                   "remote one")
     b.add_argument("--out", help="results folder (default: results/<experiment>-<quick|full>-<UTC date>)")
     b.add_argument("--cells", action="append", default=[], metavar="TEXT",
                    help="only cells whose name contains TEXT (repeatable)")
